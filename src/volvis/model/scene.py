@@ -1,0 +1,172 @@
+"""Scene: everything needed to reproduce an image — the volume reference and the render settings.
+
+A scene is stored as JSON (DESIGN.md §5). Older documents are brought up to date by a chain of
+migrations, one per schema version, before they are validated:
+
+- version 0 (pre-release): ``settings.tf1d`` was a flat list of ``[value, r, g, b, a]`` rows and
+  ``settings.camera`` held ``azimuth_deg`` / ``elevation_deg`` (and optionally ``roll_deg``)
+  instead of a rotation quaternion.
+- version 1 (current): ``settings.tf1d = {"points": [{"value", "r", "g", "b", "a"}, ...]}`` and
+  ``settings.camera.rotation = [w, x, y, z]``.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+from collections.abc import Callable
+from typing import Any, Literal
+
+from pydantic import Field, model_validator
+
+from volvis.model.base import Frozen
+from volvis.model.camera import Camera
+from volvis.model.settings import RenderSettings
+
+#: The scene schema version this code writes.
+SCHEMA_VERSION = 1
+
+ReaderOption = str | int | float | list[int] | list[float]
+
+
+class SceneFormatError(ValueError):
+    """A scene document that is not JSON, has no usable schema version or cannot be migrated."""
+
+
+class VolumeReference(Frozen):
+    """Which volume a scene shows: where it comes from and the content digest of its voxels.
+
+    Exactly one source is given: a ``path`` (file or DICOM folder, as the user gave it), the
+    built-in ``demo`` volume, or an analytic ``phantom`` by name.
+    """
+
+    path: str | None = Field(default=None, description="file or DICOM folder, as given")
+    sha256: str = Field(
+        pattern=r"^[0-9a-f]{64}$", description="Volume.sha256 of the voxels (dtype, shape and bytes)"
+    )
+    demo: bool = Field(default=False, description="the built-in demo volume (volvis.io.phantoms)")
+    phantom: str | None = Field(
+        default=None, description="name of an analytic phantom (volvis.io.phantoms.make_phantom)"
+    )
+    options: dict[str, ReaderOption] = Field(
+        default_factory=dict,
+        description="reader options, e.g. shape/dtype/spacing for headerless raw files",
+    )
+
+    @model_validator(mode="after")
+    def _one_source(self) -> VolumeReference:
+        sources = [self.path is not None, self.demo, self.phantom is not None]
+        if sum(sources) != 1:
+            raise ValueError("a volume reference needs exactly one of 'path', 'demo' or 'phantom'")
+        return self
+
+    def describe(self) -> str:
+        """Short human-readable name of the source: the path, ``demo`` or ``phantom NAME``."""
+        if self.demo:
+            return "the built-in demo volume"
+        if self.phantom is not None:
+            return f"phantom {self.phantom!r}"
+        return str(self.path)
+
+
+class Scene(Frozen):
+    """A reproducible image: schema version, volume reference and render settings."""
+
+    schema_version: Literal[1] = SCHEMA_VERSION
+    volume: VolumeReference
+    settings: RenderSettings = RenderSettings()
+
+    def to_json(self) -> str:
+        """Readable JSON (indented, every field written) of this scene."""
+        return self.model_dump_json(indent=2) + "\n"
+
+    @classmethod
+    def from_json(cls, text: str | bytes) -> Scene:
+        """Parse, migrate and validate a scene document.
+
+        Raises
+        ------
+        SceneFormatError
+            The text is not a JSON object or its schema version is unknown.
+        pydantic.ValidationError
+            A field is missing, unknown or out of range (the error names it).
+        """
+        try:
+            document = json.loads(text)
+        except (json.JSONDecodeError, UnicodeDecodeError) as error:
+            raise SceneFormatError(f"not valid JSON: {error}") from None
+        return cls.from_dict(document)
+
+    @classmethod
+    def from_dict(cls, document: Any) -> Scene:
+        """Migrate a decoded scene document to the current schema and validate it."""
+        return cls.model_validate(migrate(document))
+
+
+def scene_json_schema() -> dict[str, Any]:
+    """The JSON Schema (draft 2020-12) of the current scene document."""
+    schema = Scene.model_json_schema(mode="validation")
+    schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
+    schema["title"] = f"volvis scene, schema version {SCHEMA_VERSION}"
+    return schema
+
+
+def _migrate_0_to_1(document: dict[str, Any]) -> dict[str, Any]:
+    """Version 0 → 1: TF rows become control points, camera angles become a quaternion."""
+    settings = document.get("settings")
+    if not isinstance(settings, dict):
+        return document
+    rows = settings.get("tf1d")
+    if isinstance(rows, list):
+        settings["tf1d"] = {"points": [_control_point_from_row(row) for row in rows]}
+    camera = settings.get("camera")
+    if isinstance(camera, dict) and not {"azimuth_deg", "elevation_deg", "roll_deg"}.isdisjoint(
+        camera
+    ):
+        angles = {k: camera.pop(k) for k in ("azimuth_deg", "elevation_deg", "roll_deg") if k in camera}
+        try:
+            rotation = Camera.from_angles(**{k: float(v) for k, v in angles.items()}).rotation
+        except (TypeError, ValueError):
+            raise SceneFormatError(f"schema 0 camera angles must be numbers, got {angles}") from None
+        camera["rotation"] = list(rotation)
+    return document
+
+
+def _control_point_from_row(row: Any) -> Any:
+    """A schema-0 ``[value, r, g, b, a]`` row as a control point mapping (other shapes pass on)."""
+    if isinstance(row, list) and len(row) == 5:
+        return dict(zip(("value", "r", "g", "b", "a"), row, strict=True))
+    if isinstance(row, list):
+        raise SceneFormatError(
+            f"schema 0 tf1d rows are [value, r, g, b, a]; got a row of {len(row)} numbers: {row}"
+        )
+    return row
+
+
+#: ``MIGRATIONS[v]`` turns a version-``v`` document into a version ``v + 1`` document.
+MIGRATIONS: dict[int, Callable[[dict[str, Any]], dict[str, Any]]] = {0: _migrate_0_to_1}
+
+
+def migrate(document: Any) -> dict[str, Any]:
+    """Bring a decoded scene document of any known schema version up to :data:`SCHEMA_VERSION`.
+
+    The input is not modified.
+    """
+    if not isinstance(document, dict):
+        raise SceneFormatError(f"a scene is a JSON object, got {type(document).__name__}")
+    version = document.get("schema_version")
+    if version is None:
+        raise SceneFormatError("the scene has no 'schema_version'")
+    if isinstance(version, bool) or not isinstance(version, int):
+        raise SceneFormatError(f"schema_version must be an integer, got {version!r}")
+    if version > SCHEMA_VERSION or version < min(MIGRATIONS, default=SCHEMA_VERSION):
+        raise SceneFormatError(
+            f"unknown schema_version {version} (this volvis reads versions "
+            f"{min(MIGRATIONS)} to {SCHEMA_VERSION}; a newer volvis may have written it)"
+        )
+    document = copy.deepcopy(document)
+    while version < SCHEMA_VERSION:
+        document = MIGRATIONS[version](document)
+        version += 1
+        document["schema_version"] = version
+    return document

@@ -1,0 +1,124 @@
+"""Render settings: everything an image depends on besides the volume (DESIGN.md §3, §5)."""
+
+from __future__ import annotations
+
+from enum import StrEnum
+from typing import TYPE_CHECKING, Annotated
+
+from pydantic import Field, model_validator
+
+from volvis.model.base import Colour, Frozen
+from volvis.model.camera import Camera
+from volvis.model.shading import Shading
+from volvis.model.transfer import TransferFunction1D, TransferFunction2D, TriangleWidget
+
+if TYPE_CHECKING:
+    from volvis.model.volume import Volume
+
+
+class RenderMode(StrEnum):
+    """The ray-casting techniques."""
+
+    SLICER = "slicer"
+    """One view-aligned plane through the centre, grey by value (or through the 1-D TF)."""
+    MIP = "mip"
+    """Maximum intensity along each ray."""
+    MINIP = "minip"
+    """Minimum intensity along each ray (inside the volume)."""
+    AVERAGE = "average"
+    """Mean value along each ray: an X-ray-like projection."""
+    COMPOSITE = "composite"
+    """Front-to-back compositing through the 1-D transfer function."""
+    TF2D = "tf2d"
+    """Compositing through Levoy's gradient-based 2-D transfer function (triangle widgets)."""
+    ISOSURFACE = "isosurface"
+    """First crossing of an iso value along the ray, refined and shaded in one colour."""
+
+
+class ImageSettings(Frozen):
+    """The picture: size in pixels and the colour behind the volume."""
+
+    width: Annotated[int, Field(ge=1, le=16384)] = 512
+    height: Annotated[int, Field(ge=1, le=16384)] = 512
+    background: Colour = (0.0, 0.0, 0.0)
+
+
+class Sampling(Frozen):
+    """How densely rays are sampled and when they stop."""
+
+    step_voxels: Annotated[float, Field(gt=0.0, le=64.0)] = Field(
+        default=1.0, description="distance between samples, in units of the smallest voxel spacing"
+    )
+    early_termination: Annotated[float, Field(gt=0.0, le=1.0)] = Field(
+        default=0.99, description="stop a ray once its opacity reaches this (1.0 disables)"
+    )
+    interactive_factor: Annotated[int, Field(ge=1, le=16)] = Field(
+        default=3, description="k: while interacting, every k-th pixel fills its k×k block"
+    )
+
+
+class GreyWindow(Frozen):
+    """Value window that maps to black..white in the slicer, MIP, MinIP and average modes.
+
+    ``None`` bounds follow the volume: low = min(0, volume min) and high = volume max, which is
+    the specification's ``grey = value / max`` for data that starts at 0.
+    """
+
+    low: float | None = None
+    high: float | None = None
+
+    @model_validator(mode="after")
+    def _ordered(self) -> GreyWindow:
+        if self.low is not None and self.high is not None and not self.low < self.high:
+            raise ValueError(f"window low ({self.low}) must be below high ({self.high})")
+        return self
+
+    def resolve(self, value_range: tuple[float, float]) -> tuple[float, float]:
+        """The (low, high) window for a volume with this value range (high > low)."""
+        low = min(0.0, value_range[0]) if self.low is None else self.low
+        high = value_range[1] if self.high is None else self.high
+        return (low, high if high > low else low + 1.0)
+
+
+class SlicerSettings(Frozen):
+    """The slicer's plane and colouring."""
+
+    offset: float = Field(default=0.0, description="plane offset from the centre along the view direction, world units")
+    use_tf: bool = Field(default=False, description="colour the slice through the 1-D transfer function")
+
+
+class IsoSurface(Frozen):
+    """The iso value and colour of the isosurface mode."""
+
+    value: float = 128.0
+    color: Colour = (0.9, 0.85, 0.75)
+
+
+class RenderSettings(Frozen):
+    """All settings of one rendered image; frozen, validated, JSON round trip."""
+
+    mode: RenderMode = RenderMode.COMPOSITE
+    camera: Camera = Camera()
+    image: ImageSettings = ImageSettings()
+    sampling: Sampling = Sampling()
+    window: GreyWindow = GreyWindow()
+    tf1d: TransferFunction1D = TransferFunction1D()
+    tf2d: TransferFunction2D = TransferFunction2D()
+    shading: Shading = Shading()
+    slicer: SlicerSettings = SlicerSettings()
+    isosurface: IsoSurface = IsoSurface()
+
+    @classmethod
+    def for_volume(cls, volume: Volume, **fields) -> RenderSettings:
+        """Defaults that follow a volume: the VolVis ramp over its value range, the template widget.
+
+        The template widget needs the volume's largest gradient magnitude, so this computes the
+        gradient volume (cached on the volume).
+        """
+        low, high = volume.value_range
+        defaults = {
+            "tf1d": TransferFunction1D.ramp(low, high),
+            "tf2d": TransferFunction2D(widgets=(TriangleWidget.template(high, volume.max_gradient),)),
+            "isosurface": IsoSurface(value=(low + high) / 2.0),
+        }
+        return cls(**(defaults | fields))

@@ -1,0 +1,156 @@
+"""The volume: a read-only scalar grid with its physical geometry and derived statistics."""
+
+from __future__ import annotations
+
+import hashlib
+import threading
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from functools import cached_property
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from volvis.model.gradient import compute_gradient
+
+#: dtypes a volume may hold; anything else is converted by the reader that produced it.
+SUPPORTED_DTYPES = tuple(
+    np.dtype(t)
+    for t in ("uint8", "int8", "uint16", "int16", "uint32", "int32", "float32", "float64")
+)
+
+
+def _native_readonly(data: np.ndarray) -> np.ndarray:
+    """Return ``data`` C-contiguous, in native byte order and write-protected (no copy if possible)."""
+    array = np.asarray(data)
+    if array.dtype.byteorder not in ("=", "|"):
+        array = array.astype(array.dtype.newbyteorder("="))
+    array = np.ascontiguousarray(array)
+    if array.flags.writeable:
+        array = array.view()
+        array.flags.writeable = False
+    return array
+
+
+@dataclass(frozen=True, eq=False)
+class Volume:
+    """A scalar volume indexed ``data[z, y, x]`` (x fastest, as stored in the files).
+
+    Parameters
+    ----------
+    data
+        3-D array of a supported real dtype; stored read-only, integer data keeps its dtype.
+    spacing
+        Voxel size along (x, y, z) in physical units (usually mm); all positive.
+    origin
+        Physical position of voxel (0, 0, 0) along (x, y, z).
+    name
+        Short human-readable name (usually the file name).
+    metadata
+        Reader-specific facts (format, source path, header fields), shown by ``volvis info``.
+    """
+
+    data: np.ndarray
+    spacing: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    name: str = "volume"
+    metadata: Mapping[str, Any] = field(default_factory=dict)
+    _lock: threading.Lock = field(default_factory=threading.Lock, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        data = _native_readonly(self.data)
+        if data.ndim != 3:
+            raise ValueError(f"a volume needs 3 dimensions, got shape {data.shape}")
+        if min(data.shape) < 1:
+            raise ValueError(f"a volume needs at least one voxel per axis, got shape {data.shape}")
+        if data.dtype not in SUPPORTED_DTYPES:
+            raise ValueError(f"unsupported voxel type {data.dtype}")
+        spacing = tuple(float(s) for s in self.spacing)
+        if len(spacing) != 3 or not all(np.isfinite(s) and s > 0 for s in spacing):
+            raise ValueError(f"spacing must be three positive numbers, got {self.spacing}")
+        origin = tuple(float(o) for o in self.origin)
+        if len(origin) != 3 or not all(np.isfinite(o) for o in origin):
+            raise ValueError(f"origin must be three finite numbers, got {self.origin}")
+        object.__setattr__(self, "data", data)
+        object.__setattr__(self, "spacing", spacing)
+        object.__setattr__(self, "origin", origin)
+        object.__setattr__(self, "metadata", MappingProxyType(dict(self.metadata)))
+
+    @property
+    def shape_xyz(self) -> tuple[int, int, int]:
+        """Number of voxels along (x, y, z)."""
+        nz, ny, nx = self.data.shape
+        return (nx, ny, nz)
+
+    @property
+    def extent_xyz(self) -> tuple[float, float, float]:
+        """Physical size of the box spanned by the voxel centres, along (x, y, z)."""
+        return tuple((n - 1) * s for n, s in zip(self.shape_xyz, self.spacing, strict=True))  # type: ignore[return-value]
+
+    @property
+    def diagonal(self) -> float:
+        """Length of the box diagonal in physical units (at least one voxel spacing)."""
+        return max(float(np.linalg.norm(self.extent_xyz)), min(self.spacing))
+
+    @property
+    def nbytes(self) -> int:
+        """Size of the voxel array in bytes."""
+        return int(self.data.nbytes)
+
+    @cached_property
+    def value_range(self) -> tuple[float, float]:
+        """Smallest and largest voxel value."""
+        return (float(self.data.min()), float(self.data.max()))
+
+    @cached_property
+    def sha256(self) -> str:
+        """Content digest: SHA-256 of dtype, shape and voxel bytes (little-endian, C order)."""
+        digest = hashlib.sha256()
+        digest.update(f"{self.data.dtype.newbyteorder('<').str}{self.data.shape}".encode())
+        digest.update(memoryview(self.data.astype(self.data.dtype.newbyteorder("<"), copy=False)).cast("B"))
+        return digest.hexdigest()
+
+    def histogram(self, bins: int = 256) -> tuple[np.ndarray, np.ndarray]:
+        """Voxel counts over ``bins`` equal bins spanning the value range.
+
+        For integer data with fewer distinct values than ``bins`` each bin holds one value.
+
+        Returns
+        -------
+        counts, edges
+            ``counts`` has ``bins`` entries (int64), ``edges`` ``bins + 1`` (float64).
+        """
+        low, high = self.value_range
+        if np.issubdtype(self.data.dtype, np.integer) and high - low + 1 <= bins:
+            bins, value_span = int(high - low + 1), (low - 0.5, high + 0.5)
+        else:
+            value_span = (low, high) if high > low else (low - 0.5, high + 0.5)
+        counts, edges = np.histogram(self.data, bins=bins, range=value_span)
+        return counts.astype(np.int64), edges
+
+    def gradient(self, progress: Callable[[float], None] | None = None) -> np.ndarray:
+        """Gradient volume ``(nz, ny, nx, 4)`` float32: ``gx, gy, gz, |g|`` (computed once, cached).
+
+        Parameters
+        ----------
+        progress
+            Called with the fraction done while the volume is computed; not called when cached.
+        """
+        with self._lock:
+            cached = self.__dict__.get("_gradient")
+            if cached is None:
+                cached = compute_gradient(self.data, progress)
+                cached.flags.writeable = False
+                self.__dict__["_gradient"] = cached
+            return cached
+
+    @property
+    def has_gradient(self) -> bool:
+        """Whether the gradient volume is already computed."""
+        return "_gradient" in self.__dict__
+
+    @cached_property
+    def max_gradient(self) -> float:
+        """Largest gradient magnitude (value units per voxel); computes the gradient if needed."""
+        return float(self.gradient()[..., 3].max())

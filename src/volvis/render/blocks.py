@@ -1,0 +1,74 @@
+"""Min/max block structure for empty-space skipping.
+
+About this technique: the cells of the volume are grouped into blocks of ``2**BLOCK_SHIFT`` cells
+a side; for each block the smallest and largest voxel value (and gradient magnitude) over all the
+voxels its cells touch — its own plus the one-voxel rim that trilinear interpolation reads — is
+stored. Against a transfer function a block is *empty* when no value in its range can be
+visible; rays jump over empty blocks, and MIP rays over blocks that cannot raise their maximum.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from volvis.render.lut import Table1D
+
+BLOCK_SHIFT = 3
+
+
+def block_grid_shape(n_zyx: tuple[int, ...]) -> tuple[int, int, int]:
+    """Number of blocks along (z, y, x) for a volume of that shape."""
+    size = 1 << BLOCK_SHIFT
+    return tuple(max(1, -(-max(n - 1, 1) // size)) for n in n_zyx)  # type: ignore[return-value]
+
+
+@numba.njit(parallel=True, nogil=True, cache=True)
+def _block_ranges(data, out_min, out_max, shift):  # pragma: no cover - compiled
+    nz, ny, nx = data.shape
+    nbz, nby, nbx = out_min.shape
+    size = 1 << shift
+    for bz in numba.prange(nbz):
+        for by in range(nby):
+            for bx in range(nbx):
+                low = np.inf
+                high = -np.inf
+                for z in range(bz * size, min(bz * size + size, nz - 1) + 1):
+                    for y in range(by * size, min(by * size + size, ny - 1) + 1):
+                        for x in range(bx * size, min(bx * size + size, nx - 1) + 1):
+                            v = np.float64(data[z, y, x])
+                            low = min(low, v)
+                            high = max(high, v)
+                out_min[bz, by, bx] = low
+                out_max[bz, by, bx] = high
+
+
+def block_ranges(data: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per-block (min, max) float64 arrays of a ``[z, y, x]`` array (its rim voxels included)."""
+    shape = block_grid_shape(data.shape)
+    low, high = np.empty(shape), np.empty(shape)
+    _block_ranges(data, low, high, BLOCK_SHIFT)
+    return low, high
+
+
+def empty_blocks_1d(low: np.ndarray, high: np.ndarray, table: Table1D) -> np.ndarray:
+    """uint8 mask of blocks whose whole value range maps to zero opacity in ``table``."""
+    visible = np.concatenate([[0], np.cumsum(table.rgba[:, 3] > 0)])
+    first = np.floor(table.index_of(low)).astype(np.int64)
+    last = np.ceil(table.index_of(high)).astype(np.int64)
+    return (visible[last + 1] - visible[first] == 0).astype(np.uint8)
+
+
+def empty_blocks_2d(
+    low: np.ndarray, high: np.ndarray, g_low: np.ndarray, g_high: np.ndarray, widgets: np.ndarray
+) -> np.ndarray:
+    """uint8 mask of blocks that no triangle widget (rows of ``lut.widget_rows``) can reach."""
+    reachable = np.zeros(low.shape, dtype=bool)
+    for fv, r, opacity, _r, _g, _b, g_base, g_min, g_max in widgets:
+        if opacity <= 0:
+            continue
+        half_width = r * (g_max - g_base)
+        reachable |= (
+            (high >= fv - half_width) & (low <= fv + half_width) & (g_high >= g_min) & (g_low <= g_max)
+        )
+    return (~reachable).astype(np.uint8)

@@ -1,0 +1,111 @@
+"""``render(volume, settings)``: the pure entry point of the renderer."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from volvis.model.settings import RenderSettings
+from volvis.model.volume import Volume
+from volvis.render.rays import ray_parameters
+from volvis.render.registry import KERNELS
+
+#: A frame is cast in about this many bands of rows; cancel() and progress() run in between.
+_BANDS = 24
+
+
+class RenderCancelled(Exception):
+    """Raised by :func:`render` when its ``cancel`` callback asked it to stop."""
+
+
+@dataclass(frozen=True, eq=False)
+class RenderResult:
+    """One rendered frame.
+
+    Attributes
+    ----------
+    image
+        float32 ``(H, W, 3)`` RGB in [0, 1].
+    settings
+        The settings it was rendered with.
+    elapsed_s
+        Wall-clock seconds spent in :func:`render`.
+    samples
+        Number of ray samples taken (skipped empty space not counted).
+    interactive_factor
+        Block size k of the frame (1 for a full-resolution frame).
+    """
+
+    image: np.ndarray
+    settings: RenderSettings
+    elapsed_s: float
+    samples: int
+    interactive_factor: int
+
+    def rgba8(self) -> np.ndarray:
+        """The image as uint8 ``(H, W, 4)`` RGBA, rounded, alpha 255."""
+        height, width, _ = self.image.shape
+        out = np.full((height, width, 4), 255, dtype=np.uint8)
+        out[..., :3] = np.rint(np.clip(self.image, 0.0, 1.0) * 255.0)
+        return out
+
+
+def _bands(rows: int) -> list[tuple[int, int]]:
+    bounds = np.unique(np.linspace(0, rows, min(_BANDS, rows) + 1).astype(int))
+    return list(zip(bounds[:-1].tolist(), bounds[1:].tolist(), strict=True))
+
+
+def render(
+    volume: Volume,
+    settings: RenderSettings,
+    *,
+    progress: Callable[[float], None] | None = None,
+    cancel: Callable[[], bool] | None = None,
+    interactive: bool = False,
+) -> RenderResult:
+    """Render ``volume`` with ``settings``.
+
+    Parameters
+    ----------
+    volume
+        The volume to show.
+    settings
+        Mode, camera, image, sampling, transfer functions, shading.
+    progress
+        Called with the fraction of rows done after each band of rows.
+    cancel
+        Polled before each band; when it returns True, :class:`RenderCancelled` is raised.
+    interactive
+        Cast only every k-th pixel (k = ``settings.sampling.interactive_factor``) and fill its
+        k×k block, for fast frames while the user drags.
+
+    Returns
+    -------
+    RenderResult
+        The image and how it was made.
+    """
+    start = time.perf_counter()
+    entry = KERNELS[settings.mode]
+    k = settings.sampling.interactive_factor if interactive else 1
+    width, height = settings.image.width, settings.image.height
+    rays = ray_parameters(volume, settings.camera, width, height)
+    mode_arguments = entry.arguments(volume, settings)
+    image = np.empty((height, width, 3), dtype=np.float32)
+    block_rows = -(-height // k)
+    counts = np.zeros(block_rows, dtype=np.int64)
+    for row_start, row_stop in _bands(block_rows):
+        if cancel is not None and cancel():
+            raise RenderCancelled("render cancelled")
+        entry.kernel(image, counts, row_start, row_stop, k, rays, volume.data, *mode_arguments)
+        if progress is not None:
+            progress(row_stop / block_rows)
+    return RenderResult(
+        image=image,
+        settings=settings,
+        elapsed_s=time.perf_counter() - start,
+        samples=int(counts.sum()),
+        interactive_factor=k,
+    )

@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# Install volvis and everything it needs on a fresh Debian machine (run as root, or with sudo).
+#   tools/install.sh          the application (CLI + GUI)
+#   tools/install.sh --test   also the test tools
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+# Shared libraries Qt's xcb/offscreen platforms load; installed only when one is missing.
+system_packages=(libegl1 libgl1 libxkbcommon0 libxkbcommon-x11-0 libfontconfig1 libdbus-1-3
+  libxcb-cursor0 libxcb-icccm4 libxcb-keysyms1 libxcb-image0 libxcb-render-util0 libxcb-shape0)
+missing=()
+for p in "${system_packages[@]}"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done
+if [ ${#missing[@]} -gt 0 ] && command -v apt-get >/dev/null 2>&1; then
+  SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${missing[@]}"
+fi
+
+extras="gui"
+[ "${1:-}" = "--test" ] && extras="gui,test"
+python3 -m pip install --quiet --disable-pip-version-check -e ".[${extras}]"
