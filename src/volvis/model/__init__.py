@@ -11,7 +11,12 @@ from volvis.model.settings import (
     SlicerSettings,
 )
 from volvis.model.shading import Shading
-from volvis.model.transfer import ControlPoint, TransferFunction1D, TransferFunction2D, TriangleWidget
+from volvis.model.transfer import (
+    ControlPoint,
+    TransferFunction1D,
+    TransferFunction2D,
+    TriangleWidget,
+)
 from volvis.model.volume import Volume
 
 __all__ = [

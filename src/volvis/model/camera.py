@@ -66,13 +66,15 @@ class Camera(Frozen):
     """
 
     rotation: Quaternion = Field(
-        default=(1.0, 0.0, 0.0, 0.0), description="camera-to-world rotation, unit quaternion (w, x, y, z)"
+        default=(1.0, 0.0, 0.0, 0.0),
+        description="camera-to-world rotation, unit quaternion (w, x, y, z)",
     )
     zoom: Annotated[float, Field(gt=0.0, le=1000.0)] = Field(
         default=1.0, description="1 = the image's shorter side spans the volume diagonal"
     )
     pan: tuple[float, float] = Field(
-        default=(0.0, 0.0), description="shift of the view centre along the camera's right/up axes, world units"
+        default=(0.0, 0.0),
+        description="shift of the view centre along the camera's right/up axes, world units",
     )
     projection: Projection = Projection.ORTHOGRAPHIC
     fov_deg: Annotated[float, Field(gt=1.0, lt=170.0)] = Field(
@@ -101,7 +103,7 @@ class Camera(Frozen):
     def from_angles(
         cls, azimuth_deg: float = 0.0, elevation_deg: float = 0.0, roll_deg: float = 0.0, **fields
     ) -> Camera:
-        """Camera turned by azimuth (about world y), then elevation (about its right axis), then roll."""
+        """Camera turned by azimuth (about world y), elevation (about its right axis), roll."""
         q: Quaternion = (1.0, 0.0, 0.0, 0.0)
         q = quaternion_multiply(q, quaternion_from_axis_angle((0.0, 1.0, 0.0), azimuth_deg))
         q = quaternion_multiply(q, quaternion_from_axis_angle((1.0, 0.0, 0.0), -elevation_deg))

@@ -9,6 +9,7 @@ renderer's memory budget allows), laid out so that one cache line serves a sampl
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable
 
 import numba
@@ -68,7 +69,7 @@ def compute_gradient(
     out = np.empty((*data.shape, 4), dtype=np.float32)
     nz = data.shape[0]
     bounds = np.linspace(0, nz, min(_SLABS, nz) + 1).astype(int)
-    for start, stop in zip(bounds[:-1], bounds[1:], strict=True):
+    for start, stop in itertools.pairwise(bounds):
         _gradient_slab(data, out, int(start), int(stop))
         if progress is not None:
             progress(stop / nz)

@@ -83,8 +83,13 @@ class GreyWindow(Frozen):
 class SlicerSettings(Frozen):
     """The slicer's plane and colouring."""
 
-    offset: float = Field(default=0.0, description="plane offset from the centre along the view direction, world units")
-    use_tf: bool = Field(default=False, description="colour the slice through the 1-D transfer function")
+    offset: float = Field(
+        default=0.0,
+        description="plane offset from the centre along the view direction, world units",
+    )
+    use_tf: bool = Field(
+        default=False, description="colour the slice through the 1-D transfer function"
+    )
 
 
 class IsoSurface(Frozen):
@@ -118,7 +123,9 @@ class RenderSettings(Frozen):
         low, high = volume.value_range
         defaults = {
             "tf1d": TransferFunction1D.ramp(low, high),
-            "tf2d": TransferFunction2D(widgets=(TriangleWidget.template(high, volume.max_gradient),)),
+            "tf2d": TransferFunction2D(
+                widgets=(TriangleWidget.template(high, volume.max_gradient),)
+            ),
             "isosurface": IsoSurface(value=(low + high) / 2.0),
         }
         return cls(**(defaults | fields))

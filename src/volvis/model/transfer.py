@@ -1,4 +1,4 @@
-"""Transfer functions: the 1-D control-point curve and Levoy's 2-D triangle widgets (DESIGN.md §3)."""
+"""Transfer functions: the 1-D control-point curve and Levoy's 2-D triangle widgets (DESIGN §3)."""
 
 from __future__ import annotations
 

@@ -22,7 +22,7 @@ SUPPORTED_DTYPES = tuple(
 
 
 def _native_readonly(data: np.ndarray) -> np.ndarray:
-    """Return ``data`` C-contiguous, in native byte order and write-protected (no copy if possible)."""
+    """Return ``data`` C-contiguous, native byte order, write-protected (no copy if it can)."""
     array = np.asarray(data)
     if array.dtype.byteorder not in ("=", "|"):
         array = array.astype(array.dtype.newbyteorder("="))
@@ -108,7 +108,9 @@ class Volume:
         """Content digest: SHA-256 of dtype, shape and voxel bytes (little-endian, C order)."""
         digest = hashlib.sha256()
         digest.update(f"{self.data.dtype.newbyteorder('<').str}{self.data.shape}".encode())
-        digest.update(memoryview(self.data.astype(self.data.dtype.newbyteorder("<"), copy=False)).cast("B"))
+        digest.update(
+            memoryview(self.data.astype(self.data.dtype.newbyteorder("<"), copy=False)).cast("B")
+        )
         return digest.hexdigest()
 
     def histogram(self, bins: int = 256) -> tuple[np.ndarray, np.ndarray]:

@@ -1,4 +1,4 @@
-"""The renderer: ``render(volume, settings) -> RenderResult``, pure apart from a derived-data cache."""
+"""The renderer: ``render(volume, settings) -> RenderResult``, pure but for a derived-data cache."""
 
 from volvis.render.engine import RenderCancelled, RenderResult, render
 from volvis.render.registry import KERNELS

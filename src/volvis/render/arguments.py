@@ -30,7 +30,9 @@ def value_blocks(volume: Volume) -> tuple[np.ndarray, np.ndarray]:
 def magnitude_blocks(volume: Volume) -> tuple[np.ndarray, np.ndarray]:
     """Per-block (min, max) of the gradient magnitude, cached per volume."""
     return derived(
-        volume, "magnitude_blocks", lambda: block_ranges(np.ascontiguousarray(volume.gradient()[..., 3]))
+        volume,
+        "magnitude_blocks",
+        lambda: block_ranges(np.ascontiguousarray(volume.gradient()[..., 3])),
     )
 
 
@@ -100,5 +102,6 @@ def isosurface_arguments(volume: Volume, settings: RenderSettings) -> tuple:
     return (
         volume.gradient(), step_world(volume, settings), settings.isosurface.value,
         np.asarray(settings.isosurface.color, dtype=np.float64),
-        shade_vector(settings.shading, volume.value_range), _background(settings), high, BLOCK_SHIFT,
+        shade_vector(settings.shading, volume.value_range), _background(settings),
+        high, BLOCK_SHIFT,
     )  # fmt: skip

@@ -69,6 +69,9 @@ def empty_blocks_2d(
             continue
         half_width = r * (g_max - g_base)
         reachable |= (
-            (high >= fv - half_width) & (low <= fv + half_width) & (g_high >= g_min) & (g_low <= g_max)
+            (high >= fv - half_width)
+            & (low <= fv + half_width)
+            & (g_high >= g_min)
+            & (g_low <= g_max)
         )
     return (~reachable).astype(np.uint8)

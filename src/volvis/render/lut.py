@@ -35,7 +35,9 @@ class Table1D:
 
     def index_of(self, values: np.ndarray) -> np.ndarray:
         """Fractional table index of ``values`` (clipped into the table)."""
-        return np.clip((np.asarray(values, dtype=np.float64) - self.low) * self.scale, 0, len(self.rgba) - 1)
+        return np.clip(
+            (np.asarray(values, dtype=np.float64) - self.low) * self.scale, 0, len(self.rgba) - 1
+        )
 
 
 def table_size(volume: Volume) -> int:

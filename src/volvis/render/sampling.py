@@ -81,6 +81,13 @@ def trilinear(data, x, y, z):  # pragma: no cover - compiled
     x0, a = cell(x, nx)
     y0, b = cell(y, ny)
     z0, c = cell(z, nz)
+    return trilinear_cell(data, x0, y0, z0, a, b, c)
+
+
+@numba.njit(inline="always", cache=True)
+def trilinear_cell(data, x0, y0, z0, a, b, c):  # pragma: no cover - compiled
+    """Trilinear value in the cell with lower corner (x0, y0, z0) at weights (a, b, c)."""
+    nz, ny, nx = data.shape
     x1 = min(x0 + 1, nx - 1)
     y1 = min(y0 + 1, ny - 1)
     z1 = min(z0 + 1, nz - 1)
@@ -130,12 +137,6 @@ def _weighted(
         + w011 * grad[z1, y1, x0, ch]
         + w111 * grad[z1, y1, x1, ch]
     )
-
-
-@numba.njit(inline="always", cache=True)
-def block_of(x, y, z, nx, ny, nz, shift):  # pragma: no cover - compiled
-    """Block indices (bx, by, bz) of the cell holding index position (x, y, z)."""
-    return cell(x, nx)[0] >> shift, cell(y, ny)[0] >> shift, cell(z, nz)[0] >> shift
 
 
 @numba.njit(inline="always", cache=True)

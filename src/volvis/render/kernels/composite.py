@@ -22,7 +22,7 @@ from volvis.render.sampling import (
     next_sample_after_block,
     sample_count,
     setup_ray,
-    trilinear,
+    trilinear_cell,
     trilinear_gradient,
 )
 
@@ -85,9 +85,27 @@ def classify_2d(value, magnitude, widgets, step_voxels):  # pragma: no cover - c
 
 @numba.njit(parallel=True, nogil=True, cache=True)
 def composite_kernel(
-    image, counts, row_start, row_stop, k, rays, data,
-    grad, step, step_voxels, use_2d, table, table_low, table_scale, widgets,
-    use_shading, shade, termination, background, empty, shift,
+    image,
+    counts,
+    row_start,
+    row_stop,
+    k,
+    rays,
+    data,
+    grad,
+    step,
+    step_voxels,
+    use_2d,
+    table,
+    table_low,
+    table_scale,
+    widgets,
+    use_shading,
+    shade,
+    termination,
+    background,
+    empty,
+    shift,
 ):  # pragma: no cover - compiled
     nz, ny, nx = data.shape
     height, width, _ = image.shape
@@ -108,14 +126,19 @@ def composite_kernel(
                 x = ox + t * ix
                 y = oy + t * iy
                 z = oz + t * iz
-                bx = cell(x, nx)[0] >> shift
-                by = cell(y, ny)[0] >> shift
-                bz = cell(z, nz)[0] >> shift
+                x0, wx = cell(x, nx)
+                y0, wy = cell(y, ny)
+                z0, wz = cell(z, nz)
+                bx = x0 >> shift
+                by = y0 >> shift
+                bz = z0 >> shift
                 if empty[bz, by, bx]:
-                    s = next_sample_after_block(bx, by, bz, shift, ox, oy, oz, ix, iy, iz, t_in, step, s)
+                    s = next_sample_after_block(
+                        bx, by, bz, shift, ox, oy, oz, ix, iy, iz, t_in, step, s
+                    )
                     continue
                 taken += 1
-                value = trilinear(data, x, y, z)
+                value = trilinear_cell(data, x0, y0, z0, wx, wy, wz)
                 gx = gy = gz = gm = 0.0
                 if use_2d:
                     gx, gy, gz, gm = trilinear_gradient(grad, x, y, z)
@@ -140,7 +163,10 @@ def composite_kernel(
                 s += 1
             rest = 1.0 - acc_a
             fill_block(
-                image, block_row, block_col, k,
+                image,
+                block_row,
+                block_col,
+                k,
                 acc_r + rest * background[0],
                 acc_g + rest * background[1],
                 acc_b + rest * background[2],

@@ -18,14 +18,28 @@ from volvis.render.sampling import (
     sample_count,
     setup_ray,
     trilinear,
+    trilinear_cell,
     trilinear_gradient,
 )
 
 
 @numba.njit(parallel=True, nogil=True, cache=True)
 def isosurface_kernel(
-    image, counts, row_start, row_stop, k, rays, data,
-    grad, step, iso_value, colour, shade, background, block_max, shift,
+    image,
+    counts,
+    row_start,
+    row_stop,
+    k,
+    rays,
+    data,
+    grad,
+    step,
+    iso_value,
+    colour,
+    shade,
+    background,
+    block_max,
+    shift,
 ):  # pragma: no cover - compiled
     nz, ny, nx = data.shape
     height, width, _ = image.shape
@@ -42,18 +56,25 @@ def isosurface_kernel(
             s = 0
             while s < n:
                 t = t_in + s * step
-                bx = cell(ox + t * ix, nx)[0] >> shift
-                by = cell(oy + t * iy, ny)[0] >> shift
-                bz = cell(oz + t * iz, nz)[0] >> shift
+                x0, wx = cell(ox + t * ix, nx)
+                y0, wy = cell(oy + t * iy, ny)
+                z0, wz = cell(oz + t * iz, nz)
+                bx = x0 >> shift
+                by = y0 >> shift
+                bz = z0 >> shift
                 if block_max[bz, by, bx] < iso_value:
-                    s = next_sample_after_block(bx, by, bz, shift, ox, oy, oz, ix, iy, iz, t_in, step, s)
+                    s = next_sample_after_block(
+                        bx, by, bz, shift, ox, oy, oz, ix, iy, iz, t_in, step, s
+                    )
                     continue
                 taken += 1
-                value = trilinear(data, ox + t * ix, oy + t * iy, oz + t * iz)
+                value = trilinear_cell(data, x0, y0, z0, wx, wy, wz)
                 if value >= iso_value:
                     if s > 0:
                         t_prev = t - step
-                        previous = trilinear(data, ox + t_prev * ix, oy + t_prev * iy, oz + t_prev * iz)
+                        previous = trilinear(
+                            data, ox + t_prev * ix, oy + t_prev * iy, oz + t_prev * iz
+                        )
                         t = t_prev + step * (iso_value - previous) / (value - previous)
                     gx, gy, gz, gm = trilinear_gradient(grad, ox + t * ix, oy + t * iy, oz + t * iz)
                     intensity = phong(gx, gy, gz, dx, dy, dz, rays, shade)

@@ -12,15 +12,34 @@ from __future__ import annotations
 import numba
 
 from volvis.render.kernels.common import block_pixel, fill_block
-from volvis.render.sampling import cell, next_sample_after_block, sample_count, setup_ray, trilinear
+from volvis.render.sampling import (
+    cell,
+    next_sample_after_block,
+    sample_count,
+    setup_ray,
+    trilinear_cell,
+)
 
 MAXIMUM, MINIMUM, MEAN = 0, 1, 2
 
 
 @numba.njit(parallel=True, nogil=True, cache=True)
 def projection_kernel(
-    image, counts, row_start, row_stop, k, rays, data,
-    step, operator, window_low, window_scale, background, block_min, block_max, shift,
+    image,
+    counts,
+    row_start,
+    row_stop,
+    k,
+    rays,
+    data,
+    step,
+    operator,
+    window_low,
+    window_scale,
+    background,
+    block_min,
+    block_max,
+    shift,
 ):  # pragma: no cover - compiled
     nz, ny, nx = data.shape
     height, width, _ = image.shape
@@ -32,7 +51,9 @@ def projection_kernel(
             ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz = setup_ray(row, col, rays, nx, ny, nz)
             n = sample_count(t_in, t_out, step)
             if n == 0:
-                fill_block(image, block_row, block_col, k, background[0], background[1], background[2])
+                fill_block(
+                    image, block_row, block_col, k, background[0], background[1], background[2]
+                )
                 continue
             best = 0.0
             total = 0.0
@@ -42,10 +63,13 @@ def projection_kernel(
                 x = ox + t * ix
                 y = oy + t * iy
                 z = oz + t * iz
+                x0, wx = cell(x, nx)
+                y0, wy = cell(y, ny)
+                z0, wz = cell(z, nz)
                 if s > 0 and operator != MEAN:
-                    bx = cell(x, nx)[0] >> shift
-                    by = cell(y, ny)[0] >> shift
-                    bz = cell(z, nz)[0] >> shift
+                    bx = x0 >> shift
+                    by = y0 >> shift
+                    bz = z0 >> shift
                     if (operator == MAXIMUM and block_max[bz, by, bx] <= best) or (
                         operator == MINIMUM and block_min[bz, by, bx] >= best
                     ):
@@ -54,7 +78,7 @@ def projection_kernel(
                         )
                         continue
                 taken += 1
-                value = trilinear(data, x, y, z)
+                value = trilinear_cell(data, x0, y0, z0, wx, wy, wz)
                 if s == 0:
                     best = value
                 elif operator == MAXIMUM:

@@ -19,8 +19,21 @@ _INSIDE = 1e-6
 
 @numba.njit(parallel=True, nogil=True, cache=True)
 def slicer_kernel(
-    image, counts, row_start, row_stop, k, rays, data,
-    offset, use_tf, table, table_low, table_scale, window_low, window_scale, background,
+    image,
+    counts,
+    row_start,
+    row_stop,
+    k,
+    rays,
+    data,
+    offset,
+    use_tf,
+    table,
+    table_low,
+    table_scale,
+    window_low,
+    window_scale,
+    background,
 ):  # pragma: no cover - compiled
     nz, ny, nx = data.shape
     height, width, _ = image.shape
