@@ -26,7 +26,7 @@ from volvis.model.settings import RenderSettings
 #: The scene schema version this code writes.
 SCHEMA_VERSION = 1
 
-ReaderOption = str | int | float | list[int] | list[float]
+ReaderOption = bool | int | float | str | list[int] | list[float]
 
 
 class SceneFormatError(ValueError):
@@ -42,7 +42,8 @@ class VolumeReference(Frozen):
 
     path: str | None = Field(default=None, description="file or DICOM folder, as given")
     sha256: str = Field(
-        pattern=r"^[0-9a-f]{64}$", description="Volume.sha256 of the voxels (dtype, shape and bytes)"
+        pattern=r"^[0-9a-f]{64}$",
+        description="Volume.sha256 of the voxels (dtype, shape and bytes)",
     )
     demo: bool = Field(default=False, description="the built-in demo volume (volvis.io.phantoms)")
     phantom: str | None = Field(
@@ -123,11 +124,15 @@ def _migrate_0_to_1(document: dict[str, Any]) -> dict[str, Any]:
     if isinstance(camera, dict) and not {"azimuth_deg", "elevation_deg", "roll_deg"}.isdisjoint(
         camera
     ):
-        angles = {k: camera.pop(k) for k in ("azimuth_deg", "elevation_deg", "roll_deg") if k in camera}
+        angles = {
+            k: camera.pop(k) for k in ("azimuth_deg", "elevation_deg", "roll_deg") if k in camera
+        }
         try:
             rotation = Camera.from_angles(**{k: float(v) for k, v in angles.items()}).rotation
         except (TypeError, ValueError):
-            raise SceneFormatError(f"schema 0 camera angles must be numbers, got {angles}") from None
+            raise SceneFormatError(
+                f"schema 0 camera angles must be numbers, got {angles}"
+            ) from None
         camera["rotation"] = list(rotation)
     return document
 

@@ -1,4 +1,5 @@
-"""Settings → the arrays and scalars each kernel takes (the only place that reads the model)."""
+"""Settings → the tuple of arrays and scalars each march function takes (the only place that
+reads the model for the kernels)."""
 
 from __future__ import annotations
 
@@ -7,14 +8,14 @@ import numpy as np
 from volvis.model.settings import RenderSettings
 from volvis.model.volume import Volume
 from volvis.render.blocks import BLOCK_SHIFT, block_ranges, empty_blocks_1d, empty_blocks_2d
-from volvis.render.derived import derived
+from volvis.render.derived import derived, kernel_data, kernel_gradient
 from volvis.render.kernels.common import shade_vector
-from volvis.render.kernels.projection import MAXIMUM, MEAN, MINIMUM
 from volvis.render.lut import bake_1d, widget_rows
 
-#: Stand-in gradient for kernels that do not read it this frame.
-_NO_GRADIENT = np.zeros((1, 1, 1, 4), dtype=np.float32)
-_NO_GRADIENT.flags.writeable = False  # the same Numba type as a volume's read-only gradient
+#: Stand-in gradient for frames that do not read it; read-only like a volume's, so the kernels'
+#: compiled type is the same either way.
+_NO_GRADIENT = np.zeros((2, 2, 2, 4), dtype=np.float32)
+_NO_GRADIENT.flags.writeable = False
 
 
 def step_world(volume: Volume, settings: RenderSettings) -> float:
@@ -24,7 +25,7 @@ def step_world(volume: Volume, settings: RenderSettings) -> float:
 
 def value_blocks(volume: Volume) -> tuple[np.ndarray, np.ndarray]:
     """Per-block (min, max) of the voxel values, cached per volume."""
-    return derived(volume, "value_blocks", lambda: block_ranges(volume.data))
+    return derived(volume, "value_blocks", lambda: block_ranges(kernel_data(volume)))
 
 
 def magnitude_blocks(volume: Volume) -> tuple[np.ndarray, np.ndarray]:
@@ -32,7 +33,7 @@ def magnitude_blocks(volume: Volume) -> tuple[np.ndarray, np.ndarray]:
     return derived(
         volume,
         "magnitude_blocks",
-        lambda: block_ranges(np.ascontiguousarray(volume.gradient()[..., 3])),
+        lambda: block_ranges(np.ascontiguousarray(kernel_gradient(volume)[..., 3])),
     )
 
 
@@ -45,28 +46,39 @@ def _background(settings: RenderSettings) -> np.ndarray:
     return np.asarray(settings.image.background, dtype=np.float64)
 
 
-def _projection(operator: int):
-    def arguments(volume: Volume, settings: RenderSettings) -> tuple:
-        low, high = value_blocks(volume)
-        return (
-            step_world(volume, settings), operator, *_window(volume, settings),
-            _background(settings), low, high, BLOCK_SHIFT,
-        )  # fmt: skip
-
-    return arguments
+def _shade(volume: Volume, settings: RenderSettings) -> np.ndarray:
+    return shade_vector(settings.shading, volume.value_range, volume.spacing)
 
 
-mip_arguments = _projection(MAXIMUM)
-minip_arguments = _projection(MINIMUM)
-average_arguments = _projection(MEAN)
+def maximum_arguments(volume: Volume, settings: RenderSettings) -> tuple:
+    """MIP: step, window, background, block maxima, block shift."""
+    _low, high = value_blocks(volume)
+    window = _window(volume, settings)
+    return (step_world(volume, settings), *window, _background(settings), high, BLOCK_SHIFT)
 
 
-def slicer_arguments(volume: Volume, settings: RenderSettings) -> tuple:
-    """Arguments of the slicer kernel."""
+def minimum_arguments(volume: Volume, settings: RenderSettings) -> tuple:
+    """MinIP: step, window, background, block minima, block shift."""
+    low, _high = value_blocks(volume)
+    window = _window(volume, settings)
+    return (step_world(volume, settings), *window, _background(settings), low, BLOCK_SHIFT)
+
+
+def mean_arguments(volume: Volume, settings: RenderSettings) -> tuple:
+    """Average: step, window, background."""
+    return (step_world(volume, settings), *_window(volume, settings), _background(settings))
+
+
+def slice_arguments(volume: Volume, settings: RenderSettings) -> tuple:
+    """Slicer: offset, TF table, window, background, plane geometry, smallest ray parameter."""
     table = bake_1d(settings.tf1d, volume, 1.0)
+    _right, _up, view = settings.camera.basis()
+    centre = (np.asarray(kernel_data(volume).shape[::-1], dtype=np.float64) - 1) / 2.0
+    plane = np.concatenate([view, centre, np.asarray(volume.spacing, dtype=np.float64)])
+    t_min = -np.inf if settings.camera.projection == "orthographic" else 0.0
     return (
         settings.slicer.offset, settings.slicer.use_tf, table.rgba, table.low, table.scale,
-        *_window(volume, settings), _background(settings),
+        *_window(volume, settings), _background(settings), plane, t_min,
     )  # fmt: skip
 
 
@@ -83,9 +95,9 @@ def _composite(use_2d: bool):
         needs_gradient = use_2d or settings.shading.enabled
         termination = settings.sampling.early_termination
         return (
-            volume.gradient() if needs_gradient else _NO_GRADIENT,
+            kernel_gradient(volume) if needs_gradient else _NO_GRADIENT,
             step_world(volume, settings), step_voxels, use_2d, table.rgba, table.low, table.scale,
-            widgets, settings.shading.enabled, shade_vector(settings.shading, volume.value_range),
+            widgets, settings.shading.enabled, _shade(volume, settings),
             termination if termination < 1.0 else np.inf, _background(settings), empty, BLOCK_SHIFT,
         )  # fmt: skip
 
@@ -97,11 +109,10 @@ tf2d_arguments = _composite(use_2d=True)
 
 
 def isosurface_arguments(volume: Volume, settings: RenderSettings) -> tuple:
-    """Arguments of the isosurface kernel."""
+    """Isosurface: gradient, step, iso value and colour, shading, background, block maxima."""
     _low, high = value_blocks(volume)
+    colour = np.asarray(settings.isosurface.color, dtype=np.float64)
     return (
-        volume.gradient(), step_world(volume, settings), settings.isosurface.value,
-        np.asarray(settings.isosurface.color, dtype=np.float64),
-        shade_vector(settings.shading, volume.value_range), _background(settings),
-        high, BLOCK_SHIFT,
+        kernel_gradient(volume), step_world(volume, settings), settings.isosurface.value, colour,
+        _shade(volume, settings), _background(settings), high, BLOCK_SHIFT,
     )  # fmt: skip

@@ -7,6 +7,8 @@ import weakref
 from collections.abc import Callable
 from typing import Any
 
+import numpy as np
+
 from volvis.model.volume import Volume
 
 _cache: weakref.WeakKeyDictionary[Volume, dict[str, Any]] = weakref.WeakKeyDictionary()
@@ -20,3 +22,31 @@ def derived(volume: Volume, key: str, compute: Callable[[], Any]) -> Any:
         if key not in entries:
             entries[key] = compute()
         return entries[key]
+
+
+def _widen(array: np.ndarray) -> np.ndarray:
+    """``array`` with every single-voxel axis of its first three repeated to two voxels."""
+    for axis in range(3):
+        if array.shape[axis] == 1:
+            array = np.repeat(array, 2, axis=axis)
+    if array.flags.writeable:
+        array.flags.writeable = False
+    return array
+
+
+def kernel_data(volume: Volume) -> np.ndarray:
+    """The voxels as the kernels read them: every axis at least two voxels long.
+
+    A single-voxel axis (a 2-D image read as a volume) becomes two identical voxels one spacing
+    apart, so trilinear interpolation never needs a special case.
+    """
+    if min(volume.data.shape) >= 2:
+        return volume.data
+    return derived(volume, "kernel_data", lambda: _widen(volume.data))
+
+
+def kernel_gradient(volume: Volume) -> np.ndarray:
+    """The gradient volume widened like :func:`kernel_data`."""
+    if min(volume.data.shape) >= 2:
+        return volume.gradient()
+    return derived(volume, "kernel_gradient", lambda: _widen(volume.gradient()))

@@ -10,6 +10,7 @@ import numpy as np
 
 from volvis.model.settings import RenderSettings
 from volvis.model.volume import Volume
+from volvis.render.derived import kernel_data
 from volvis.render.rays import ray_parameters
 from volvis.render.registry import KERNELS
 
@@ -91,15 +92,16 @@ def render(
     entry = KERNELS[settings.mode]
     k = settings.sampling.interactive_factor if interactive else 1
     width, height = settings.image.width, settings.image.height
-    rays = ray_parameters(volume, settings.camera, width, height)
-    mode_arguments = entry.arguments(volume, settings)
+    data = kernel_data(volume)
+    rays = ray_parameters(volume, data.shape, settings.camera, width, height)
+    params = entry.arguments(volume, settings)
     image = np.empty((height, width, 3), dtype=np.float32)
     block_rows = -(-height // k)
     counts = np.zeros(block_rows, dtype=np.int64)
     for row_start, row_stop in _bands(block_rows):
         if cancel is not None and cancel():
             raise RenderCancelled("render cancelled")
-        entry.kernel(image, counts, row_start, row_stop, k, rays, volume.data, *mode_arguments)
+        entry.kernel(image, counts, row_start, row_stop, k, rays, data, params)
         if progress is not None:
             progress(row_stop / block_rows)
     return RenderResult(

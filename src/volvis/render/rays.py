@@ -17,8 +17,13 @@ from volvis.model.volume import Volume
 RAY_PARAMS = 28
 
 
-def ray_parameters(volume: Volume, camera: Camera, width: int, height: int) -> np.ndarray:
-    """Pack the rays of a ``width × height`` image seen by ``camera`` into one float64 vector."""
+def ray_parameters(
+    volume: Volume, grid_shape_zyx: tuple[int, ...], camera: Camera, width: int, height: int
+) -> np.ndarray:
+    """Pack the rays of a ``width × height`` image seen by ``camera`` into one float64 vector.
+
+    ``grid_shape_zyx`` is the shape of the array the kernels sample (see ``kernel_data``).
+    """
     right, up, view = camera.basis()
     diagonal = volume.diagonal
     shorter = min(width, height)
@@ -43,6 +48,6 @@ def ray_parameters(volume: Volume, camera: Camera, width: int, height: int) -> n
         params[15:18] = -scale * up
         params[24] = 0.0
     params[18:21] = 1.0 / np.asarray(volume.spacing)
-    params[21:24] = (np.asarray(volume.shape_xyz) - 1) / 2.0
+    params[21:24] = (np.asarray(grid_shape_zyx[::-1], dtype=np.float64) - 1) / 2.0
     params[25:28] = view
     return params

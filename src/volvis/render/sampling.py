@@ -1,10 +1,13 @@
-"""Shared Numba helpers: ray setup and box clipping, trilinear interpolation, block skipping.
+"""Shared Numba helpers: ray setup and box clipping, trilinear interpolation, block walking.
 
 About this technique: a ray ``p(t) = o + t·d`` (t in world units along the unit direction) is
 clipped to the box of voxel centres by the slab test in index space; samples sit at
-``t_in + k·step``. Values between voxel centres are found by trilinear interpolation of the eight
-neighbours (specification §2.1.1). Empty-space skipping jumps over blocks of ``2**shift`` cells
-that cannot change the ray's result, straight to the first sample past the block's far face.
+``t_in + k·step``. Values between voxel centres are found by trilinear interpolation of the
+eight neighbours (specification §2.1.1). Empty-space skipping walks a ray block by block
+(blocks of ``2**shift`` cells, a 3-D DDA in the manner of Amanatides & Woo): a block that cannot
+change the ray's result is passed over whole, the samples of the others are taken in a tight
+loop. The blocks' value ranges include the rim voxels their cells touch, so a sample on a
+block face is covered either way.
 """
 
 from __future__ import annotations
@@ -12,11 +15,16 @@ from __future__ import annotations
 import math
 
 import numba
+import numpy as np
 
 EPSILON = 1e-9
 
+#: LLVM fast-math flags for every kernel: reassociation and contraction, but infinities and NaNs
+#: keep their meaning (the slab test relies on them).
+FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 
-@numba.njit(inline="always", cache=True)
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def setup_ray(row, col, rp, nx, ny, nz):  # pragma: no cover - compiled
     """Index-space origin and direction of the pixel's ray and its [t_in, t_out] inside the box."""
     dx = rp[9] + col * rp[12] + row * rp[15]
@@ -40,7 +48,7 @@ def setup_ray(row, col, rp, nx, ny, nz):  # pragma: no cover - compiled
     return ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz
 
 
-@numba.njit(inline="always", cache=True)
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def _slab(origin, direction, upper, t_in, t_out):  # pragma: no cover - compiled
     if abs(direction) < EPSILON:
         if origin < -EPSILON or origin > upper + EPSILON:
@@ -53,7 +61,7 @@ def _slab(origin, direction, upper, t_in, t_out):  # pragma: no cover - compiled
     return max(t_in, t0), min(t_out, t1)
 
 
-@numba.njit(inline="always", cache=True)
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def sample_count(t_in, t_out, step):  # pragma: no cover - compiled
     """Number of samples ``t_in + k·step`` with ``t <= t_out`` (0 if the ray misses)."""
     if not t_out >= t_in:
@@ -61,20 +69,18 @@ def sample_count(t_in, t_out, step):  # pragma: no cover - compiled
     return int(math.floor((t_out - t_in) / step + 1e-6)) + 1
 
 
-@numba.njit(inline="always", cache=True)
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def cell(position, n):  # pragma: no cover - compiled
-    """Lower corner index and weight of the cell holding ``position`` (clamped into the box)."""
-    if position <= 0.0:
-        return 0, 0.0
-    if n < 2:
-        return 0, 0.0
-    i = int(position)
-    if i >= n - 1:
-        return n - 2, 1.0
-    return i, position - i
+    """Lower corner index and weight of the cell holding ``position``, clamped into [0, n − 1].
+
+    Needs ``n >= 2`` (the engine widens single-voxel axes).
+    """
+    clamped = min(max(position, 0.0), n - 1.0)
+    i = min(int(clamped), n - 2)
+    return i, clamped - i
 
 
-@numba.njit(inline="always", cache=True)
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def trilinear(data, x, y, z):  # pragma: no cover - compiled
     """Trilinearly interpolated value of ``data[z, y, x]`` at index position (x, y, z)."""
     nz, ny, nx = data.shape
@@ -84,30 +90,32 @@ def trilinear(data, x, y, z):  # pragma: no cover - compiled
     return trilinear_cell(data, x0, y0, z0, a, b, c)
 
 
-@numba.njit(inline="always", cache=True)
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def trilinear_cell(data, x0, y0, z0, a, b, c):  # pragma: no cover - compiled
     """Trilinear value in the cell with lower corner (x0, y0, z0) at weights (a, b, c)."""
-    nz, ny, nx = data.shape
-    x1 = min(x0 + 1, nx - 1)
-    y1 = min(y0 + 1, ny - 1)
-    z1 = min(z0 + 1, nz - 1)
-    c00 = (1.0 - a) * data[z0, y0, x0] + a * data[z0, y0, x1]
-    c10 = (1.0 - a) * data[z0, y1, x0] + a * data[z0, y1, x1]
-    c01 = (1.0 - a) * data[z1, y0, x0] + a * data[z1, y0, x1]
-    c11 = (1.0 - a) * data[z1, y1, x0] + a * data[z1, y1, x1]
-    return (1.0 - c) * ((1.0 - b) * c00 + b * c10) + c * ((1.0 - b) * c01 + b * c11)
+    v000 = np.float64(data[z0, y0, x0])
+    v010 = np.float64(data[z0, y0 + 1, x0])
+    v001 = np.float64(data[z0 + 1, y0, x0])
+    v011 = np.float64(data[z0 + 1, y0 + 1, x0])
+    c00 = v000 + a * (data[z0, y0, x0 + 1] - v000)
+    c10 = v010 + a * (data[z0, y0 + 1, x0 + 1] - v010)
+    c01 = v001 + a * (data[z0 + 1, y0, x0 + 1] - v001)
+    c11 = v011 + a * (data[z0 + 1, y0 + 1, x0 + 1] - v011)
+    c0 = c00 + b * (c10 - c00)
+    c1 = c01 + b * (c11 - c01)
+    return c0 + c * (c1 - c0)
 
 
-@numba.njit(inline="always", cache=True)
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def trilinear_gradient(grad, x, y, z):  # pragma: no cover - compiled
     """Interpolated ``(gx, gy, gz, |g|)`` of the gradient volume ``grad[z, y, x, 4]``."""
     nz, ny, nx, _ = grad.shape
     x0, a = cell(x, nx)
     y0, b = cell(y, ny)
     z0, c = cell(z, nz)
-    x1 = min(x0 + 1, nx - 1)
-    y1 = min(y0 + 1, ny - 1)
-    z1 = min(z0 + 1, nz - 1)
+    x1 = x0 + 1
+    y1 = y0 + 1
+    z1 = z0 + 1
     w000 = (1.0 - a) * (1.0 - b) * (1.0 - c)
     w100 = a * (1.0 - b) * (1.0 - c)
     w010 = (1.0 - a) * b * (1.0 - c)
@@ -123,7 +131,7 @@ def trilinear_gradient(grad, x, y, z):  # pragma: no cover - compiled
     return gx, gy, gz, gm
 
 
-@numba.njit(inline="always", cache=True)
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def _weighted(
     grad, ch, x0, x1, y0, y1, z0, z1, w000, w100, w010, w110, w001, w101, w011, w111
 ):  # pragma: no cover - compiled
@@ -139,25 +147,55 @@ def _weighted(
     )
 
 
-@numba.njit(inline="always", cache=True)
-def next_sample_after_block(
-    bx, by, bz, shift, ox, oy, oz, ix, iy, iz, t_in, step, k
-):  # pragma: no cover - compiled
-    """Index of the first sample beyond the far face of block (bx, by, bz), at least ``k + 1``."""
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def _axis_walk(origin, direction, position, n, shift):  # pragma: no cover - compiled
+    """Block index, t of the next block face, t per block and index step along one axis."""
+    block = cell(position, n)[0] >> shift
     size = float(1 << shift)
-    t_exit = math.inf
-    t_exit = min(t_exit, _face_exit(ox, ix, bx * size, size))
-    t_exit = min(t_exit, _face_exit(oy, iy, by * size, size))
-    t_exit = min(t_exit, _face_exit(oz, iz, bz * size, size))
-    # A sample exactly on the far face already belongs to the next block.
-    k_next = int(math.ceil((t_exit - t_in) / step - 1e-9))
-    return max(k_next, k + 1)
-
-
-@numba.njit(inline="always", cache=True)
-def _face_exit(origin, direction, low, size):  # pragma: no cover - compiled
     if direction > EPSILON:
-        return (low + size - origin) / direction
+        return block, ((block + 1) * size - origin) / direction, size / direction, 1
     if direction < -EPSILON:
-        return (low - origin) / direction
-    return math.inf
+        return block, (block * size - origin) / direction, -size / direction, -1
+    return block, math.inf, math.inf, 0
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def walk_start(ox, oy, oz, ix, iy, iz, t_in, nx, ny, nz, shift):  # pragma: no cover - compiled
+    """Start a block walk (3-D DDA over blocks of ``2**shift`` cells) at the ray's entry."""
+    bx, tx, dtx, sx = _axis_walk(ox, ix, ox + t_in * ix, nx, shift)
+    by, ty, dty, sy = _axis_walk(oy, iy, oy + t_in * iy, ny, shift)
+    bz, tz, dtz, sz = _axis_walk(oz, iz, oz + t_in * iz, nz, shift)
+    return bx, by, bz, tx, ty, tz, dtx, dty, dtz, sx, sy, sz
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def walk_next(walk):  # pragma: no cover - compiled
+    """The walk moved into the next block along the ray."""
+    bx, by, bz, tx, ty, tz, dtx, dty, dtz, sx, sy, sz = walk
+    if tx <= ty and tx <= tz:
+        return bx + sx, by, bz, tx + dtx, ty, tz, dtx, dty, dtz, sx, sy, sz
+    if ty <= tz:
+        return bx, by + sy, bz, tx, ty + dty, tz, dtx, dty, dtz, sx, sy, sz
+    return bx, by, bz + sz, tx, ty, tz + dtz, dtx, dty, dtz, sx, sy, sz
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def walk_block(walk, blocks_shape):  # pragma: no cover - compiled
+    """(bz, by, bx) of the walk's block, clamped into the block grid, and its last sample + 1.
+
+    Returns the block and ``t_exit``: the ray leaves the block at ``t_exit``.
+    """
+    bx, by, bz, tx, ty, tz = walk[0], walk[1], walk[2], walk[3], walk[4], walk[5]
+    nbz, nby, nbx = blocks_shape
+    return (
+        min(max(bz, 0), nbz - 1),
+        min(max(by, 0), nby - 1),
+        min(max(bx, 0), nbx - 1),
+        min(tx, ty, tz),
+    )
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def samples_before(t_exit, t_in, step, n):  # pragma: no cover - compiled
+    """Number of samples ``t_in + k·step`` before ``t_exit`` (a sample on it belongs beyond)."""
+    return min(int(math.ceil((t_exit - t_in) / step - 1e-9)), n)

@@ -16,38 +16,37 @@ import math
 
 import numba
 
-from volvis.render.kernels.common import block_pixel, fill_block, phong
+from volvis.render.kernels.cast import cast_row
+from volvis.render.kernels.common import phong
 from volvis.render.sampling import (
+    FASTMATH,
     cell,
-    next_sample_after_block,
     sample_count,
-    setup_ray,
+    samples_before,
     trilinear_cell,
     trilinear_gradient,
+    walk_block,
+    walk_next,
+    walk_start,
 )
 
 
-@numba.njit(inline="always", cache=True)
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def classify_1d(value, table, table_low, table_scale):  # pragma: no cover - compiled
     """Premultiplied (r, g, b, a) of ``value`` from the baked table, linearly interpolated."""
-    position = (value - table_low) * table_scale
     last = table.shape[0] - 1
-    if position <= 0.0:
-        i, w = 0, 0.0
-    elif position >= last:
-        i, w = last - 1, 1.0
-    else:
-        i = int(position)
-        w = position - i
+    position = min(max((value - table_low) * table_scale, 0.0), float(last))
+    i = min(int(position), last - 1)
+    w = position - i
     return (
-        (1.0 - w) * table[i, 0] + w * table[i + 1, 0],
-        (1.0 - w) * table[i, 1] + w * table[i + 1, 1],
-        (1.0 - w) * table[i, 2] + w * table[i + 1, 2],
-        (1.0 - w) * table[i, 3] + w * table[i + 1, 3],
+        table[i, 0] + w * (table[i + 1, 0] - table[i, 0]),
+        table[i, 1] + w * (table[i + 1, 1] - table[i, 1]),
+        table[i, 2] + w * (table[i + 1, 2] - table[i, 2]),
+        table[i, 3] + w * (table[i + 1, 3] - table[i, 3]),
     )
 
 
-@numba.njit(inline="always", cache=True)
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def classify_2d(value, magnitude, widgets, step_voxels):  # pragma: no cover - compiled
     """Premultiplied, step-corrected (r, g, b, a) of a (value, |∇f|) pair from triangle widgets."""
     transparency = 1.0
@@ -56,9 +55,9 @@ def classify_2d(value, magnitude, widgets, step_voxels):  # pragma: no cover - c
     g = 0.0
     b = 0.0
     for w in range(widgets.shape[0]):
-        g_rel = magnitude - widgets[w, 6]
         if magnitude < widgets[w, 7] or magnitude > widgets[w, 8]:
             continue
+        g_rel = magnitude - widgets[w, 6]
         distance = abs(widgets[w, 0] - value)
         if g_rel > 0.0:
             reach = widgets[w, 1] * g_rel
@@ -83,92 +82,76 @@ def classify_2d(value, magnitude, widgets, step_voxels):  # pragma: no cover - c
     return r * scale, g * scale, b * scale, alpha
 
 
-@numba.njit(parallel=True, nogil=True, cache=True)
-def composite_kernel(
-    image,
-    counts,
-    row_start,
-    row_stop,
-    k,
-    rays,
-    data,
-    grad,
-    step,
-    step_voxels,
-    use_2d,
-    table,
-    table_low,
-    table_scale,
-    widgets,
-    use_shading,
-    shade,
-    termination,
-    background,
-    empty,
-    shift,
-):  # pragma: no cover - compiled
+@numba.njit(cache=True, fastmath=FASTMATH)
+def march_composite(
+    data, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params
+):  # pragma: no cover
+    """params: gradient, step, step_voxels, use 2-D TF, table, table low, table scale, widgets,
+    use shading, shading vector, termination, background, empty-block mask, block shift."""
+    (grad, step, step_voxels, use_2d, table, table_low, table_scale, widgets,
+     use_shading, shade, termination, background, empty, shift) = params  # fmt: skip
     nz, ny, nx = data.shape
-    height, width, _ = image.shape
-    block_cols = (width + k - 1) // k
-    for block_row in numba.prange(row_start, row_stop):
-        taken = 0
-        for block_col in range(block_cols):
-            row, col = block_pixel(block_row, block_col, k, height, width)
-            ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz = setup_ray(row, col, rays, nx, ny, nz)
-            n = sample_count(t_in, t_out, step)
-            acc_r = 0.0
-            acc_g = 0.0
-            acc_b = 0.0
-            acc_a = 0.0
-            s = 0
-            while s < n:
-                t = t_in + s * step
-                x = ox + t * ix
-                y = oy + t * iy
-                z = oz + t * iz
-                x0, wx = cell(x, nx)
-                y0, wy = cell(y, ny)
-                z0, wz = cell(z, nz)
-                bx = x0 >> shift
-                by = y0 >> shift
-                bz = z0 >> shift
-                if empty[bz, by, bx]:
-                    s = next_sample_after_block(
-                        bx, by, bz, shift, ox, oy, oz, ix, iy, iz, t_in, step, s
-                    )
-                    continue
-                taken += 1
-                value = trilinear_cell(data, x0, y0, z0, wx, wy, wz)
-                gx = gy = gz = gm = 0.0
-                if use_2d:
+    n = sample_count(t_in, t_out, step)
+    acc_r = 0.0
+    acc_g = 0.0
+    acc_b = 0.0
+    acc_a = 0.0
+    taken = 0
+    if n == 0:
+        return background[0], background[1], background[2], taken
+    walk = walk_start(ox, oy, oz, ix, iy, iz, t_in, nx, ny, nz, shift)
+    s = 0
+    while s < n and acc_a < termination:
+        bz, by, bx, t_exit = walk_block(walk, empty.shape)
+        s_end = samples_before(t_exit, t_in, step, n)
+        walk = walk_next(walk)
+        if s_end <= s or empty[bz, by, bx]:
+            s = max(s, s_end)
+            continue
+        for k in range(s, s_end):
+            taken += 1
+            t = t_in + k * step
+            x = ox + t * ix
+            y = oy + t * iy
+            z = oz + t * iz
+            x0, wx = cell(x, nx)
+            y0, wy = cell(y, ny)
+            z0, wz = cell(z, nz)
+            value = trilinear_cell(data, x0, y0, z0, wx, wy, wz)
+            gx = gy = gz = gm = 0.0
+            if use_2d:
+                gx, gy, gz, gm = trilinear_gradient(grad, x, y, z)
+                r, g, b, a = classify_2d(value, gm, widgets, step_voxels)
+            else:
+                r, g, b, a = classify_1d(value, table, table_low, table_scale)
+            if a <= 0.0:
+                continue
+            if use_shading:
+                if not use_2d:
                     gx, gy, gz, gm = trilinear_gradient(grad, x, y, z)
-                    r, g, b, a = classify_2d(value, gm, widgets, step_voxels)
-                else:
-                    r, g, b, a = classify_1d(value, table, table_low, table_scale)
-                if a > 0.0:
-                    if use_shading:
-                        if not use_2d:
-                            gx, gy, gz, gm = trilinear_gradient(grad, x, y, z)
-                        intensity = phong(gx, gy, gz, dx, dy, dz, rays, shade)
-                        r = min(intensity * r, a)
-                        g = min(intensity * g, a)
-                        b = min(intensity * b, a)
-                    weight = 1.0 - acc_a
-                    acc_r += weight * r
-                    acc_g += weight * g
-                    acc_b += weight * b
-                    acc_a += weight * a
-                    if acc_a >= termination:
-                        break
-                s += 1
-            rest = 1.0 - acc_a
-            fill_block(
-                image,
-                block_row,
-                block_col,
-                k,
-                acc_r + rest * background[0],
-                acc_g + rest * background[1],
-                acc_b + rest * background[2],
-            )
-        counts[block_row] = taken
+                intensity = phong(gx, gy, gz, dx, dy, dz, shade)
+                r = min(intensity * r, a)
+                g = min(intensity * g, a)
+                b = min(intensity * b, a)
+            weight = 1.0 - acc_a
+            acc_r += weight * r
+            acc_g += weight * g
+            acc_b += weight * b
+            acc_a += weight * a
+            if acc_a >= termination:
+                break
+        s = s_end
+    rest = 1.0 - acc_a
+    return (
+        acc_r + rest * background[0],
+        acc_g + rest * background[1],
+        acc_b + rest * background[2],
+        taken,
+    )
+
+
+@numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
+def composite_kernel(image, counts, row_start, row_stop, k, rays, data, params):  # pragma: no cover
+    """Compositing kernel: casts block rows ``row_start .. row_stop - 1`` (see ``cast_row``)."""
+    for block_row in numba.prange(row_start, row_stop):
+        counts[block_row] = cast_row(image, block_row, k, rays, data, march_composite, params)

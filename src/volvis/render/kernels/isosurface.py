@@ -11,77 +11,71 @@ from __future__ import annotations
 
 import numba
 
-from volvis.render.kernels.common import block_pixel, fill_block, phong
+from volvis.render.kernels.cast import cast_row
+from volvis.render.kernels.common import phong
 from volvis.render.sampling import (
+    FASTMATH,
     cell,
-    next_sample_after_block,
     sample_count,
-    setup_ray,
+    samples_before,
     trilinear,
     trilinear_cell,
     trilinear_gradient,
+    walk_block,
+    walk_next,
+    walk_start,
 )
 
 
-@numba.njit(parallel=True, nogil=True, cache=True)
-def isosurface_kernel(
-    image,
-    counts,
-    row_start,
-    row_stop,
-    k,
-    rays,
-    data,
-    grad,
-    step,
-    iso_value,
-    colour,
-    shade,
-    background,
-    block_max,
-    shift,
-):  # pragma: no cover - compiled
+@numba.njit(cache=True, fastmath=FASTMATH)
+def march_isosurface(
+    data, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params
+):  # pragma: no cover
+    """params: gradient, step, iso value, colour, shading vector, background, block maxima,
+    block shift."""
+    grad, step, iso_value, colour, shade, background, block_max, shift = params
     nz, ny, nx = data.shape
-    height, width, _ = image.shape
-    block_cols = (width + k - 1) // k
+    n = sample_count(t_in, t_out, step)
+    taken = 0
+    if n == 0:
+        return background[0], background[1], background[2], taken
+    walk = walk_start(ox, oy, oz, ix, iy, iz, t_in, nx, ny, nz, shift)
+    s = 0
+    while s < n:
+        bz, by, bx, t_exit = walk_block(walk, block_max.shape)
+        s_end = samples_before(t_exit, t_in, step, n)
+        walk = walk_next(walk)
+        if s_end <= s or block_max[bz, by, bx] < iso_value:
+            s = max(s, s_end)
+            continue
+        for k in range(s, s_end):
+            taken += 1
+            t = t_in + k * step
+            x0, wx = cell(ox + t * ix, nx)
+            y0, wy = cell(oy + t * iy, ny)
+            z0, wz = cell(oz + t * iz, nz)
+            value = trilinear_cell(data, x0, y0, z0, wx, wy, wz)
+            if value >= iso_value:
+                if k > 0:
+                    t_prev = t - step
+                    previous = trilinear(data, ox + t_prev * ix, oy + t_prev * iy, oz + t_prev * iz)
+                    t = t_prev + step * (iso_value - previous) / (value - previous)
+                gx, gy, gz, _ = trilinear_gradient(grad, ox + t * ix, oy + t * iy, oz + t * iz)
+                intensity = phong(gx, gy, gz, dx, dy, dz, shade)
+                return (
+                    min(max(intensity * colour[0], 0.0), 1.0),
+                    min(max(intensity * colour[1], 0.0), 1.0),
+                    min(max(intensity * colour[2], 0.0), 1.0),
+                    taken,
+                )
+        s = s_end
+    return background[0], background[1], background[2], taken
+
+
+@numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
+def isosurface_kernel(
+    image, counts, row_start, row_stop, k, rays, data, params
+):  # pragma: no cover
+    """Isosurface kernel: casts block rows ``row_start .. row_stop - 1`` (see ``cast_row``)."""
     for block_row in numba.prange(row_start, row_stop):
-        taken = 0
-        for block_col in range(block_cols):
-            row, col = block_pixel(block_row, block_col, k, height, width)
-            ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz = setup_ray(row, col, rays, nx, ny, nz)
-            n = sample_count(t_in, t_out, step)
-            r = background[0]
-            g = background[1]
-            b = background[2]
-            s = 0
-            while s < n:
-                t = t_in + s * step
-                x0, wx = cell(ox + t * ix, nx)
-                y0, wy = cell(oy + t * iy, ny)
-                z0, wz = cell(oz + t * iz, nz)
-                bx = x0 >> shift
-                by = y0 >> shift
-                bz = z0 >> shift
-                if block_max[bz, by, bx] < iso_value:
-                    s = next_sample_after_block(
-                        bx, by, bz, shift, ox, oy, oz, ix, iy, iz, t_in, step, s
-                    )
-                    continue
-                taken += 1
-                value = trilinear_cell(data, x0, y0, z0, wx, wy, wz)
-                if value >= iso_value:
-                    if s > 0:
-                        t_prev = t - step
-                        previous = trilinear(
-                            data, ox + t_prev * ix, oy + t_prev * iy, oz + t_prev * iz
-                        )
-                        t = t_prev + step * (iso_value - previous) / (value - previous)
-                    gx, gy, gz, gm = trilinear_gradient(grad, ox + t * ix, oy + t * iy, oz + t * iz)
-                    intensity = phong(gx, gy, gz, dx, dy, dz, rays, shade)
-                    r = min(max(intensity * colour[0], 0.0), 1.0)
-                    g = min(max(intensity * colour[1], 0.0), 1.0)
-                    b = min(max(intensity * colour[2], 0.0), 1.0)
-                    break
-                s += 1
-            fill_block(image, block_row, block_col, k, r, g, b)
-        counts[block_row] = taken
+        counts[block_row] = cast_row(image, block_row, k, rays, data, march_isosurface, params)

@@ -1,94 +1,128 @@
 """Projections along the ray: maximum (MIP), minimum (MinIP) and mean (X-ray-like average).
 
-About this technique (specification §2.1.3): every ray keeps the largest (smallest, or the sum
-and count) of its trilinear samples inside the volume; the pixel is grey
-``(v − low) / (high − low)`` for the value window, or the background where the ray misses the
-volume. MIP rays jump over blocks whose largest value cannot beat the ray's maximum so far
-(MinIP: whose smallest cannot go below its minimum).
+About this technique (specification §2.1.3): every ray keeps the largest (smallest, or the mean)
+of its trilinear samples inside the volume; the pixel is grey ``(v − low) / (high − low)`` for the
+value window, or the background where the ray misses the volume. MIP rays jump over blocks
+whose largest value cannot beat the ray's maximum so far (MinIP: whose smallest cannot go below
+its minimum), which leaves the result unchanged.
 """
 
 from __future__ import annotations
 
+import math
+
 import numba
 
-from volvis.render.kernels.common import block_pixel, fill_block
+from volvis.render.kernels.cast import cast_row
+from volvis.render.kernels.common import grey
 from volvis.render.sampling import (
+    FASTMATH,
     cell,
-    next_sample_after_block,
     sample_count,
-    setup_ray,
+    samples_before,
     trilinear_cell,
+    walk_block,
+    walk_next,
+    walk_start,
 )
 
-MAXIMUM, MINIMUM, MEAN = 0, 1, 2
 
-
-@numba.njit(parallel=True, nogil=True, cache=True)
-def projection_kernel(
-    image,
-    counts,
-    row_start,
-    row_stop,
-    k,
-    rays,
-    data,
-    step,
-    operator,
-    window_low,
-    window_scale,
-    background,
-    block_min,
-    block_max,
-    shift,
-):  # pragma: no cover - compiled
+@numba.njit(cache=True, fastmath=FASTMATH)
+def _extreme(
+    data, ox, oy, oz, ix, iy, iz, t_in, t_out, step, blocks, shift, sign
+):  # pragma: no cover
+    """Largest of ``sign * value`` along the ray, passing over blocks whose bound cannot beat it."""
     nz, ny, nx = data.shape
-    height, width, _ = image.shape
-    block_cols = (width + k - 1) // k
+    n = sample_count(t_in, t_out, step)
+    best = -math.inf
+    taken = 0
+    if n == 0:
+        return best, n, taken
+    walk = walk_start(ox, oy, oz, ix, iy, iz, t_in, nx, ny, nz, shift)
+    s = 0
+    while s < n:
+        bz, by, bx, t_exit = walk_block(walk, blocks.shape)
+        s_end = samples_before(t_exit, t_in, step, n)
+        walk = walk_next(walk)
+        if s_end <= s:
+            continue
+        if sign * blocks[bz, by, bx] > best:
+            taken += s_end - s
+            for k in range(s, s_end):
+                t = t_in + k * step
+                x0, a = cell(ox + t * ix, nx)
+                y0, b = cell(oy + t * iy, ny)
+                z0, c = cell(oz + t * iz, nz)
+                best = max(best, sign * trilinear_cell(data, x0, y0, z0, a, b, c))
+        s = s_end
+    return sign * best, n, taken
+
+
+@numba.njit(cache=True, fastmath=FASTMATH)
+def march_maximum(
+    data, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params
+):  # pragma: no cover
+    """MIP. params: step, window low, window scale, background, block maxima, block shift."""
+    step, low, scale, background, block_max, shift = params
+    value, n, taken = _extreme(
+        data, ox, oy, oz, ix, iy, iz, t_in, t_out, step, block_max, shift, 1.0
+    )
+    if n == 0:
+        return background[0], background[1], background[2], 0
+    level = grey(value, low, scale)
+    return level, level, level, taken
+
+
+@numba.njit(cache=True, fastmath=FASTMATH)
+def march_minimum(
+    data, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params
+):  # pragma: no cover
+    """MinIP. params: step, window low, window scale, background, block minima, block shift."""
+    step, low, scale, background, block_min, shift = params
+    value, n, taken = _extreme(
+        data, ox, oy, oz, ix, iy, iz, t_in, t_out, step, block_min, shift, -1.0
+    )
+    if n == 0:
+        return background[0], background[1], background[2], 0
+    level = grey(value, low, scale)
+    return level, level, level, taken
+
+
+@numba.njit(cache=True, fastmath=FASTMATH)
+def march_mean(data, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params):  # pragma: no cover
+    """Average. params: step, window low, window scale, background."""
+    step, low, scale, background = params
+    nz, ny, nx = data.shape
+    n = sample_count(t_in, t_out, step)
+    if n == 0:
+        return background[0], background[1], background[2], 0
+    total = 0.0
+    for s in range(n):
+        t = t_in + s * step
+        x0, a = cell(ox + t * ix, nx)
+        y0, b = cell(oy + t * iy, ny)
+        z0, c = cell(oz + t * iz, nz)
+        total += trilinear_cell(data, x0, y0, z0, a, b, c)
+    level = grey(total / n, low, scale)
+    return level, level, level, n
+
+
+@numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
+def maximum_kernel(image, counts, row_start, row_stop, k, rays, data, params):  # pragma: no cover
+    """MIP kernel: casts block rows ``row_start .. row_stop - 1`` (see ``cast_row``)."""
     for block_row in numba.prange(row_start, row_stop):
-        taken = 0
-        for block_col in range(block_cols):
-            row, col = block_pixel(block_row, block_col, k, height, width)
-            ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz = setup_ray(row, col, rays, nx, ny, nz)
-            n = sample_count(t_in, t_out, step)
-            if n == 0:
-                fill_block(
-                    image, block_row, block_col, k, background[0], background[1], background[2]
-                )
-                continue
-            best = 0.0
-            total = 0.0
-            s = 0
-            while s < n:
-                t = t_in + s * step
-                x = ox + t * ix
-                y = oy + t * iy
-                z = oz + t * iz
-                x0, wx = cell(x, nx)
-                y0, wy = cell(y, ny)
-                z0, wz = cell(z, nz)
-                if s > 0 and operator != MEAN:
-                    bx = x0 >> shift
-                    by = y0 >> shift
-                    bz = z0 >> shift
-                    if (operator == MAXIMUM and block_max[bz, by, bx] <= best) or (
-                        operator == MINIMUM and block_min[bz, by, bx] >= best
-                    ):
-                        s = next_sample_after_block(
-                            bx, by, bz, shift, ox, oy, oz, ix, iy, iz, t_in, step, s
-                        )
-                        continue
-                taken += 1
-                value = trilinear_cell(data, x0, y0, z0, wx, wy, wz)
-                if s == 0:
-                    best = value
-                elif operator == MAXIMUM:
-                    best = max(best, value)
-                elif operator == MINIMUM:
-                    best = min(best, value)
-                total += value
-                s += 1
-            if operator == MEAN:
-                best = total / n
-            grey = min(max((best - window_low) * window_scale, 0.0), 1.0)
-            fill_block(image, block_row, block_col, k, grey, grey, grey)
-        counts[block_row] = taken
+        counts[block_row] = cast_row(image, block_row, k, rays, data, march_maximum, params)
+
+
+@numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
+def minimum_kernel(image, counts, row_start, row_stop, k, rays, data, params):  # pragma: no cover
+    """MinIP kernel: casts block rows ``row_start .. row_stop - 1`` (see ``cast_row``)."""
+    for block_row in numba.prange(row_start, row_stop):
+        counts[block_row] = cast_row(image, block_row, k, rays, data, march_minimum, params)
+
+
+@numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
+def mean_kernel(image, counts, row_start, row_stop, k, rays, data, params):  # pragma: no cover
+    """Average kernel: casts block rows ``row_start .. row_stop - 1`` (see ``cast_row``)."""
+    for block_row in numba.prange(row_start, row_stop):
+        counts[block_row] = cast_row(image, block_row, k, rays, data, march_mean, params)

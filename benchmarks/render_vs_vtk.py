@@ -1,0 +1,711 @@
+"""Benchmark: volvis against VTK's CPU ray caster, ``vtkFixedPointVolumeRayCastMapper``.
+
+Both renderers draw the same volume with the same camera, transfer function, sample distance and
+image size, interleaved in one run (volvis frame, VTK frame, volvis, VTK, ...), the camera turning
+a few degrees between frames so that no image cache helps. Per mode it prints the median seconds
+of each, their ratio, volvis's samples per second and the PSNR between the two pictures, plus the
+gradient-volume time, the interactive frame time and the first render in a fresh process; the same
+figures go to ``benchmarks/results/render_vs_vtk.json`` and PNGs of the first timed frame of each
+renderer to ``benchmarks/results/``.
+
+Offscreen VTK (no display): VTK >= 9.4 PyPI wheels choose the OpenGL window class at run time.
+This script sets ``VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow`` (unless already set) before VTK
+is imported and renders with ``SetOffScreenRendering(1)``; EGL comes from Mesa (Debian packages
+``libegl1 libegl-mesa0 libgl1-mesa-dri``; ``libosmesa6`` with ``vtkOSOpenGLRenderWindow`` is the
+fallback). The ray casting itself runs on the CPU; OpenGL only shows the finished image.
+
+Matching the two renderers (``docs/rendering.md``):
+
+- camera: orthographic, parallel scale = half the image height in world units (pixel size
+  ``D / (zoom * min(W, H))``), position/focal point/view-up from ``Camera.basis()``; the VTK
+  image data's origin is ``-(n - 1) / 2 * spacing`` so that the volume centre is the world origin;
+- sampling: ``SetSampleDistance(step_voxels * min(spacing))``, ``SetImageSampleDistance(1)``,
+  ``AutoAdjustSampleDistancesOff()``, linear interpolation, scalar opacity unit distance
+  ``min(spacing)`` (volvis corrects opacity per voxel step: ``1 - (1 - a) ** step_voxels``);
+- MIP: VTK maps the maximum through its transfer functions, so colour = the grey window ramp and
+  opacity = 1;
+- shading: ambient/diffuse/specular/specular power = volvis's constants; one headlight of volvis's
+  light intensity whose ambient colour is white (VTK's default light has a black ambient colour);
+  one-sided lighting. Known differences of the models: VTK adds the specular term in white where
+  volvis multiplies it by the sample colour (so the TFs here use near-white colours); VTK shades
+  per-voxel normals quantised by its direction encoder and interpolates the shading, volvis
+  interpolates the gradient; VTK lights zero-gradient samples with the ambient term only (its
+  mapper does not expose the zero-normal intensities), volvis leaves them unshaded; VTK truncates
+  interpolated values to its lookup table's integer steps.
+
+Run ``python benchmarks/render_vs_vtk.py [--frames N] [--size PX] [--datasets pig8 demo]
+[--quick]`` (``pip install -e '.[bench]'`` first).
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
+
+import argparse
+import ctypes
+import datetime
+import json
+import platform
+import statistics
+import subprocess
+import sys
+import textwrap
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import imageio.v3 as iio
+import numba
+import numpy as np
+import vtkmodules.vtkRenderingOpenGL2  # registers the OpenGL render window
+import vtkmodules.vtkRenderingVolumeOpenGL2  # noqa: F401  (shows the ray-cast image)
+from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
+from vtkmodules.vtkCommonCore import vtkMultiThreader, vtkVersion
+from vtkmodules.vtkCommonDataModel import vtkImageData, vtkPiecewiseFunction
+from vtkmodules.vtkRenderingCore import (
+    vtkColorTransferFunction,
+    vtkLight,
+    vtkRenderer,
+    vtkRenderWindow,
+    vtkVolume,
+    vtkVolumeProperty,
+    vtkWindowToImageFilter,
+)
+from vtkmodules.vtkRenderingVolume import vtkFixedPointVolumeRayCastMapper
+
+from volvis.io import read_volume
+from volvis.io.phantoms import demo_volume
+from volvis.model import (
+    Camera,
+    ControlPoint,
+    ImageSettings,
+    RenderMode,
+    RenderSettings,
+    Sampling,
+    Shading,
+    TransferFunction1D,
+    TransferFunction2D,
+    TriangleWidget,
+    Volume,
+)
+from volvis.model.camera import quaternion_from_axis_angle
+from volvis.render import render
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+PIG8_PATH = REPO_ROOT.parent / "shared" / "data" / "pig8.fld"
+RESULTS_DIR = REPO_ROOT / "benchmarks" / "results"
+#: Degrees the camera turns about ``ROTATION_AXIS`` between two frames.
+ROTATION_STEP_DEG = 7.0
+ROTATION_AXIS = (0.2, 1.0, 0.1)
+#: The fixed-point ray caster's 1.0 (VTKKW_FP_SCALE).
+_FIXED_POINT_ONE = 32767.0
+#: Pixels that miss by more than this (per channel) count as differing.
+DIFF_THRESHOLD = 8.0 / 255.0
+
+
+# ---------------------------------------------------------------------------------------------
+# Data sets, transfer functions and the benchmarked modes
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Dataset:
+    """A volume with the transfer function and first view the benchmark uses for it."""
+
+    name: str
+    volume: Volume
+    tf1d: TransferFunction1D
+    tf2d: TransferFunction2D
+    camera: Camera
+
+
+def surface_tf(low: float, high: float, value_max: float) -> TransferFunction1D:
+    """Transparent below ``low``, opaque near-white by ``high`` (near-white: see module notes)."""
+    return TransferFunction1D(
+        points=(
+            ControlPoint(value=low, r=1.0, g=0.85, b=0.75, a=0.0),
+            ControlPoint(value=high, r=1.0, g=0.95, b=0.9, a=1.0),
+            ControlPoint(value=max(value_max, high), r=1.0, g=1.0, b=1.0, a=1.0),
+        )
+    )
+
+
+def surface_widget(volume: Volume, intensity: float) -> TransferFunction2D:
+    """One wide triangle widget on the boundary around ``intensity``.
+
+    Radius 0.8 × the largest value and g_min 5 % of the largest gradient magnitude: a narrower
+    widget keeps so thin a layer of the boundary that one-voxel steps alias it into rings, and
+    the cut-off drops the noise of homogeneous material.
+    """
+    value_max, gradient_max = volume.value_range[1], volume.max_gradient
+    widget = TriangleWidget.template(
+        value_max,
+        gradient_max,
+        intensity=intensity,
+        radius=0.8 * value_max,
+        g_min=0.05 * gradient_max,
+        opacity=0.9,
+        color=(1.0, 0.9, 0.8),
+    )
+    return TransferFunction2D(widgets=(widget,))
+
+
+def pig8_dataset() -> Dataset:
+    """The VolVis piggy bank: its plastic shell (values ~130) over a base plate (~45).
+
+    The base plate lies at large y, so the view is turned upside down (up = world -y) and tilted.
+    """
+    volume = read_volume(PIG8_PATH)
+    upright = Camera(rotation=quaternion_from_axis_angle((1.0, 0.0, 0.0), 180.0))
+    return Dataset(
+        name="pig8",
+        volume=volume,
+        tf1d=surface_tf(50.0, 120.0, volume.value_range[1]),
+        tf2d=surface_widget(volume, intensity=110.0),
+        camera=upright.rotated((1.0, 0.0, 0.0), -20.0).rotated((0.0, 1.0, 0.0), 30.0),
+    )
+
+
+def demo_dataset() -> Dataset:
+    """The built-in demo piggy bank: its ceramic shell (values ~120); +y is up."""
+    volume = demo_volume()
+    return Dataset(
+        name="demo",
+        volume=volume,
+        tf1d=surface_tf(70.0, 120.0, volume.value_range[1]),
+        tf2d=surface_widget(volume, intensity=115.0),
+        camera=Camera().rotated((1.0, 0.0, 0.0), -20.0).rotated((0.0, 1.0, 0.0), 30.0),
+    )
+
+
+DATASETS: dict[str, Callable[[], Dataset]] = {"pig8": pig8_dataset, "demo": demo_dataset}
+
+
+@dataclass(frozen=True)
+class Mode:
+    """One benchmarked technique: the volvis mode, shading, and whether VTK can draw it too."""
+
+    name: str
+    mode: RenderMode
+    shaded: bool
+    with_vtk: bool
+
+
+MODES = (
+    Mode("mip", RenderMode.MIP, shaded=False, with_vtk=True),
+    Mode("composite", RenderMode.COMPOSITE, shaded=False, with_vtk=True),
+    Mode("composite+shading", RenderMode.COMPOSITE, shaded=True, with_vtk=True),
+    Mode("tf2d+shading", RenderMode.TF2D, shaded=True, with_vtk=False),
+)
+
+
+def settings_for(dataset: Dataset, mode: Mode, size_px: int) -> RenderSettings:
+    """Settings of the benchmark's first frame: step 1 voxel, orthographic, ``size_px`` square."""
+    return RenderSettings(
+        mode=mode.mode,
+        camera=dataset.camera,
+        image=ImageSettings(width=size_px, height=size_px),
+        sampling=Sampling(step_voxels=1.0),
+        tf1d=dataset.tf1d,
+        tf2d=dataset.tf2d,
+        shading=Shading(enabled=mode.shaded),
+    )
+
+
+def turned(settings: RenderSettings, frame: int) -> RenderSettings:
+    """``settings`` with the camera turned ``frame`` steps about the benchmark's axis."""
+    camera = settings.camera.rotated(ROTATION_AXIS, frame * ROTATION_STEP_DEG)
+    return settings.model_copy(update={"camera": camera})
+
+
+# ---------------------------------------------------------------------------------------------
+# VTK side
+# ---------------------------------------------------------------------------------------------
+
+
+def vtk_image_data(volume: Volume) -> vtkImageData:
+    """The volume as vtkImageData centred on the world origin (x fastest, as in ``data``)."""
+    image = vtkImageData()
+    image.SetDimensions(*volume.shape_xyz)
+    image.SetSpacing(*volume.spacing)
+    image.SetOrigin(
+        *(-(n - 1) / 2.0 * s for n, s in zip(volume.shape_xyz, volume.spacing, strict=True))
+    )
+    scalars = numpy_to_vtk(volume.data.ravel(order="C"), deep=True)
+    scalars.SetName("values")
+    image.GetPointData().SetScalars(scalars)
+    return image
+
+
+def vtk_transfer_functions(
+    settings: RenderSettings, volume: Volume
+) -> tuple[vtkColorTransferFunction, vtkPiecewiseFunction]:
+    """Colour and opacity functions equal to volvis's: the grey window for MIP, else ``tf1d``."""
+    colour, opacity = vtkColorTransferFunction(), vtkPiecewiseFunction()
+    if settings.mode is RenderMode.MIP:
+        low, high = settings.window.resolve(volume.value_range)
+        colour.AddRGBPoint(low, 0.0, 0.0, 0.0)
+        colour.AddRGBPoint(high, 1.0, 1.0, 1.0)
+        opacity.AddPoint(low, 1.0)
+        opacity.AddPoint(high, 1.0)
+        return colour, opacity
+    for point in settings.tf1d.points:
+        colour.AddRGBPoint(point.value, point.r, point.g, point.b)
+        opacity.AddPoint(point.value, point.a)
+    return colour, opacity
+
+
+def set_vtk_camera(renderer: vtkRenderer, settings: RenderSettings, volume: Volume) -> None:
+    """Point VTK's active camera exactly like volvis's orthographic camera."""
+    camera = settings.camera
+    right, up, view = camera.basis()
+    width, height = settings.image.width, settings.image.height
+    diagonal = volume.diagonal
+    pixel_size = diagonal / (camera.zoom * min(width, height))
+    focal = camera.pan[0] * right + camera.pan[1] * up
+    vtk_camera = renderer.GetActiveCamera()
+    vtk_camera.ParallelProjectionOn()
+    vtk_camera.SetFocalPoint(*focal)
+    vtk_camera.SetPosition(*(focal - diagonal * view))
+    vtk_camera.SetViewUp(*up)
+    vtk_camera.SetParallelScale(pixel_size * height / 2.0)
+    vtk_camera.SetClippingRange(0.25 * diagonal, 2.0 * diagonal)
+
+
+class VtkRayCaster:
+    """An offscreen VTK pipeline around one volume: fixed-point ray cast mapper, headlight."""
+
+    def __init__(self, volume: Volume, width: int, height: int) -> None:
+        self.volume = volume
+        self.mapper = vtkFixedPointVolumeRayCastMapper()
+        self.mapper.SetInputData(vtk_image_data(volume))
+        self.mapper.AutoAdjustSampleDistancesOff()
+        self.mapper.SetImageSampleDistance(1.0)
+        self.mapper.IntermixIntersectingGeometryOff()
+        self.property = vtkVolumeProperty()
+        self.property.SetInterpolationTypeToLinear()
+        self.property.SetScalarOpacityUnitDistance(min(volume.spacing))
+        self.actor = vtkVolume()
+        self.actor.SetMapper(self.mapper)
+        self.actor.SetProperty(self.property)
+        self.renderer = vtkRenderer()
+        self.renderer.AddVolume(self.actor)
+        self.renderer.TwoSidedLightingOff()
+        self.renderer.AutomaticLightCreationOff()
+        self.light = vtkLight()
+        self.light.SetLightTypeToHeadlight()
+        self.light.SetAmbientColor(1.0, 1.0, 1.0)
+        self.renderer.AddLight(self.light)
+        self.window = vtkRenderWindow()
+        self.window.SetOffScreenRendering(1)
+        self.window.SetSize(width, height)
+        self.window.AddRenderer(self.renderer)
+        self.grabber = vtkWindowToImageFilter()
+        self.grabber.SetInput(self.window)
+        self.grabber.SetInputBufferTypeToRGB()
+        self.grabber.ReadFrontBufferOff()
+
+    @property
+    def threads(self) -> int:
+        """Number of threads the mapper casts rays with."""
+        return int(self.mapper.GetNumberOfThreads())
+
+    @property
+    def window_class(self) -> str:
+        """The OpenGL render window class VTK chose (EGL, OSMesa, X)."""
+        return self.window.GetClassName()
+
+    def configure(self, settings: RenderSettings) -> None:
+        """Blend mode, transfer functions, sampling and shading of ``settings``."""
+        volume = self.volume
+        if settings.mode is RenderMode.MIP:
+            self.mapper.SetBlendModeToMaximumIntensity()
+        elif settings.mode is RenderMode.COMPOSITE:
+            self.mapper.SetBlendModeToComposite()
+        else:
+            raise ValueError(f"VTK's fixed-point ray caster has no mode {settings.mode.value!r}")
+        self.mapper.SetSampleDistance(settings.sampling.step_voxels * min(volume.spacing))
+        colour, opacity = vtk_transfer_functions(settings, volume)
+        self.property.SetColor(colour)
+        self.property.SetScalarOpacity(opacity)
+        self.configure_shading(settings.shading, settings.mode is RenderMode.COMPOSITE)
+        self.renderer.SetBackground(*settings.image.background)
+        self.window.SetSize(settings.image.width, settings.image.height)
+
+    def configure_shading(self, shading: Shading, composite: bool) -> None:
+        """Phong constants and a headlight equal to volvis's."""
+        self.property.SetShade(int(shading.enabled and composite))
+        self.property.SetAmbient(shading.ambient)
+        self.property.SetDiffuse(shading.diffuse)
+        self.property.SetSpecular(shading.specular)
+        self.property.SetSpecularPower(shading.shininess)
+        self.renderer.SetTwoSidedLighting(int(shading.two_sided))
+        self.light.SetIntensity(shading.light_intensity)
+
+    def render(self, settings: RenderSettings) -> tuple[float, np.ndarray, np.ndarray]:
+        """Render one frame of ``settings``.
+
+        Returns
+        -------
+        seconds, window_image, ray_cast_image
+            The wall time of ``Render()``, the RGB picture VTK shows (read back from the window)
+            and the mapper's own ray-cast image laid over the background, both in [0, 1].
+        """
+        set_vtk_camera(self.renderer, settings, self.volume)
+        start = time.perf_counter()
+        self.window.Render()
+        seconds = time.perf_counter() - start
+        return seconds, self.window_image(), self.ray_cast_image(settings.image.background)
+
+    def window_image(self) -> np.ndarray:
+        """The window's pixels as RGB in [0, 1], row 0 at the top."""
+        self.grabber.Modified()
+        self.grabber.Update()
+        output = self.grabber.GetOutput()
+        width, height, _ = output.GetDimensions()
+        pixels = vtk_to_numpy(output.GetPointData().GetScalars()).reshape(height, width, -1)
+        return pixels[::-1, :, :3].astype(np.float32) / 255.0
+
+    def ray_cast_image(self, background: tuple[float, float, float]) -> np.ndarray:
+        """The mapper's ray-cast image (before OpenGL shows it) over ``background``, RGB in [0, 1].
+
+        VTK shows this image as a linearly filtered texture whose coordinates run from the first
+        to the last texel centre across the whole footprint, which magnifies it by n / (n - 1)
+        and resamples it; this copy is what the ray caster itself computed. It is read from the
+        mapper's buffer: premultiplied RGBA, 15-bit fixed point, rows from the bottom.
+        """
+        image = self.mapper.GetRayCastImage()
+        mem_w, mem_h = image.GetImageMemorySize()
+        use_w, use_h = image.GetImageInUseSize()
+        x0, y0 = image.GetImageOrigin()
+        address = int(image.GetImage().split("_")[1], 16)
+        buffer = (ctypes.c_uint16 * (mem_w * mem_h * 4)).from_address(address)
+        rgba = np.ctypeslib.as_array(buffer).reshape(mem_h, mem_w, 4)[:use_h, :use_w]
+        rgba = rgba.astype(np.float32) / _FIXED_POINT_ONE
+        width, height = self.window.GetSize()
+        out = np.empty((height, width, 3), dtype=np.float32)
+        out[:] = background
+        footprint = out[y0 : y0 + use_h, x0 : x0 + use_w]
+        footprint[:] = rgba[..., :3] + (1.0 - rgba[..., 3:]) * footprint
+        return out[::-1].copy()
+
+
+# ---------------------------------------------------------------------------------------------
+# Measurements
+# ---------------------------------------------------------------------------------------------
+
+
+def psnr_db(a: np.ndarray, b: np.ndarray) -> float:
+    """Peak signal-to-noise ratio of two images in [0, 1], in dB (inf when equal)."""
+    mse = float(np.mean((a.astype(np.float64) - b.astype(np.float64)) ** 2))
+    return float("inf") if mse == 0.0 else 10.0 * np.log10(1.0 / mse)
+
+
+def differing_fraction(a: np.ndarray, b: np.ndarray) -> float:
+    """Fraction of pixels where some channel differs by more than ``DIFF_THRESHOLD``."""
+    return float(np.mean(np.abs(a - b).max(axis=-1) > DIFF_THRESHOLD))
+
+
+def volvis_frame(
+    volume: Volume, settings: RenderSettings, **options
+) -> tuple[float, int, np.ndarray]:
+    """Render one volvis frame; return its wall seconds, sample count and image."""
+    start = time.perf_counter()
+    result = render(volume, settings, **options)
+    seconds = time.perf_counter() - start
+    return seconds, int(result.samples), result.image
+
+
+def save_png(path: Path, image: np.ndarray) -> None:
+    """Write an RGB float image in [0, 1] as an 8-bit PNG."""
+    iio.imwrite(path, np.round(np.clip(image, 0.0, 1.0) * 255.0).astype(np.uint8))
+
+
+def run_mode(dataset: Dataset, vtk: VtkRayCaster, mode: Mode, size_px: int, frames: int) -> dict:
+    """Interleaved timed frames of one mode (after one untimed warm-up frame of each renderer)."""
+    base = settings_for(dataset, mode, size_px)
+    if mode.with_vtk:
+        vtk.configure(base)
+    record: dict = {"dataset": dataset.name, "mode": mode.name, "volvis_s": [], "samples": []}
+    if mode.with_vtk:
+        record |= {"vtk_s": [], "psnr_db": [], "psnr_ray_cast_db": [], "differing": []}
+    for frame in range(-1, frames):
+        settings = turned(base, frame)
+        seconds, samples, image = volvis_frame(dataset.volume, settings)
+        vtk_frame = vtk.render(settings) if mode.with_vtk else None
+        if frame < 0:
+            continue
+        record["volvis_s"].append(seconds)
+        record["samples"].append(samples)
+        if frame == 0:
+            save_png(RESULTS_DIR / f"{dataset.name}_{mode.name}_volvis.png", image)
+        if vtk_frame is not None:
+            add_comparison(record, image, *vtk_frame)
+            if frame == 0:
+                save_png(RESULTS_DIR / f"{dataset.name}_{mode.name}_vtk.png", vtk_frame[1])
+    return summarise(record)
+
+
+def add_comparison(
+    record: dict, image: np.ndarray, vtk_s: float, window: np.ndarray, ray_cast: np.ndarray
+) -> None:
+    """Append one VTK frame's time and its agreement with volvis's ``image`` to ``record``."""
+    record["vtk_s"].append(vtk_s)
+    record["psnr_db"].append(psnr_db(image, window))
+    record["psnr_ray_cast_db"].append(psnr_db(image, ray_cast))
+    record["differing"].append(differing_fraction(image, window))
+
+
+def summarise(record: dict) -> dict:
+    """Add medians, the VTK / volvis ratio and volvis's samples per second to a mode's record."""
+    volvis_s = statistics.median(record["volvis_s"])
+    rates = [n / s for n, s in zip(record["samples"], record["volvis_s"], strict=True)]
+    record |= {"volvis_median_s": volvis_s, "volvis_min_s": min(record["volvis_s"])}
+    record["volvis_samples_per_s"] = statistics.median(rates)
+    if "vtk_s" in record:
+        vtk_s = statistics.median(record["vtk_s"])
+        record |= {
+            "vtk_median_s": vtk_s,
+            "vtk_min_s": min(record["vtk_s"]),
+            "ratio_vtk_over_volvis": vtk_s / volvis_s,
+            "psnr_median_db": statistics.median(record["psnr_db"]),
+            "psnr_ray_cast_median_db": statistics.median(record["psnr_ray_cast_db"]),
+            "differing_median": statistics.median(record["differing"]),
+        }
+    return record
+
+
+def gradient_timing(path: Path) -> dict:
+    """Seconds for pig8's gradient volume on fresh Volume objects.
+
+    The first call loads the kernel; ``warm_s`` is the second call (on a new Volume, so nothing
+    is cached); ``later_s`` are two more such calls, for the spread.
+    """
+    volume = read_volume(path)
+    seconds = []
+    for _ in range(4):
+        fresh = Volume(volume.data, spacing=volume.spacing, origin=volume.origin, name=volume.name)
+        start = time.perf_counter()
+        fresh.gradient()
+        seconds.append(time.perf_counter() - start)
+        del fresh
+    return {"first_s": seconds[0], "warm_s": seconds[1], "later_s": seconds[2:]}
+
+
+def interactive_timing(dataset: Dataset, size_px: int, frames: int) -> dict:
+    """Median full and interactive (k = 3) frame seconds of shaded compositing, interleaved."""
+    base = settings_for(dataset, MODES[2], size_px)
+    base = base.model_copy(update={"sampling": Sampling(step_voxels=1.0, interactive_factor=3)})
+    full, fast = [], []
+    for frame in range(-1, frames):
+        settings = turned(base, frame)
+        full_s, _, _ = volvis_frame(dataset.volume, settings)
+        fast_s, _, _ = volvis_frame(dataset.volume, settings, interactive=True)
+        if frame >= 0:
+            full.append(full_s)
+            fast.append(fast_s)
+    full_s, fast_s = statistics.median(full), statistics.median(fast)
+    return {"k": 3, "full_s": full_s, "interactive_s": fast_s, "fraction": fast_s / full_s}
+
+
+FIRST_RENDER_SCRIPT = textwrap.dedent(
+    """
+    import sys, time
+    start = time.perf_counter()
+    from volvis.io import read_volume
+    from volvis.model import RenderSettings
+    from volvis.render import render
+    imported = time.perf_counter()
+    settings = RenderSettings.model_validate_json(sys.stdin.read())
+    volume = read_volume(sys.argv[1])
+    read = time.perf_counter()
+    render(volume, settings)
+    done = time.perf_counter()
+    print(imported - start, read - imported, done - read)
+    """
+)
+
+
+def first_render_timing(path: Path, settings: RenderSettings, runs: int) -> dict:
+    """A fresh ``python -c`` reading ``path`` and rendering once (Numba cache warm).
+
+    One untimed run first makes sure the on-disk Numba cache holds every kernel it needs.
+    Reports medians over ``runs`` of the whole process's wall seconds and of the seconds spent
+    importing volvis, reading the file and rendering (gradient volume included).
+    """
+    process_s, phases_s = [], []
+    for run in range(runs + 1):
+        start = time.perf_counter()
+        completed = subprocess.run(
+            [sys.executable, "-c", FIRST_RENDER_SCRIPT, str(path)],
+            input=settings.model_dump_json(),
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        if run > 0:
+            process_s.append(time.perf_counter() - start)
+            phases_s.append([float(x) for x in completed.stdout.split()[-3:]])
+    import_s, read_s, render_s = (statistics.median(p) for p in zip(*phases_s, strict=True))
+    return {
+        "mode": "composite+shading",
+        "process_s": statistics.median(process_s),
+        "import_read_render_s": import_s + read_s + render_s,
+        "import_s": import_s,
+        "read_s": read_s,
+        "render_s": render_s,
+    }
+
+
+# ---------------------------------------------------------------------------------------------
+# Report
+# ---------------------------------------------------------------------------------------------
+
+
+def machine_info() -> dict:
+    """CPU model, core count and memory of this machine, and the date of the run."""
+    model = platform.processor() or "unknown"
+    lscpu = subprocess.run(["lscpu"], capture_output=True, text=True, check=False).stdout
+    for line in lscpu.splitlines():
+        if line.startswith("Model name:"):
+            model = line.split(":", 1)[1].strip()
+    mem_kib = 0
+    for line in Path("/proc/meminfo").read_text().splitlines():
+        if line.startswith("MemTotal:"):
+            mem_kib = int(line.split()[1])
+    return {
+        "cpu": model,
+        "cores": os.cpu_count(),
+        "memory_gib": round(mem_kib / 2**20, 1),
+        "date": datetime.date.today().isoformat(),
+        "python": platform.python_version(),
+        "numba": numba.__version__,
+        "vtk": vtkVersion.GetVTKVersion(),
+    }
+
+
+def table(records: list[dict]) -> str:
+    """The per-mode results as a Markdown table."""
+    lines = [
+        "| data | mode | volvis s | VTK s | VTK / volvis | volvis Msamples/s "
+        "| PSNR dB | PSNR ray-cast dB | px > 8/255 |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for r in records:
+        cells = [r["dataset"], r["mode"], f"{r['volvis_median_s']:.3f}"]
+        if "vtk_median_s" in r:
+            cells += [f"{r['vtk_median_s']:.3f}", f"{r['ratio_vtk_over_volvis']:.2f}×"]
+        else:
+            cells += ["–", "–"]
+        cells.append(f"{r['volvis_samples_per_s'] / 1e6:.1f}")
+        if "vtk_median_s" in r:
+            cells += [
+                f"{r['psnr_median_db']:.1f}",
+                f"{r['psnr_ray_cast_median_db']:.1f}",
+                f"{100 * r['differing_median']:.1f} %",
+            ]
+        else:
+            cells += ["–", "–", "–"]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def extra_lines(report: dict) -> str:
+    """The gradient, interactive and first-render figures, one line each."""
+    lines = []
+    if "gradient" in report:
+        g = report["gradient"]
+        later = ", ".join(f"{t:.3f}" for t in g["later_s"])
+        lines.append(
+            f"gradient volume of pig8: {g['warm_s']:.3f} s warm (first call {g['first_s']:.3f} s, "
+            f"later calls {later} s)"
+        )
+    if "interactive" in report:
+        i = report["interactive"]
+        lines.append(
+            f"interactive k={i['k']} frame (pig8, composite+shading): {i['interactive_s']:.3f} s "
+            f"vs full {i['full_s']:.3f} s = {i['fraction']:.3f} of the full frame"
+        )
+    if "first_render" in report:
+        f = report["first_render"]
+        lines.append(
+            f"first render in a new process (read pig8 + {f['mode']}, Numba cache warm): "
+            f"{f['process_s']:.2f} s whole process, {f['import_read_render_s']:.2f} s from the "
+            f"first import (import {f['import_s']:.2f} + read {f['read_s']:.2f} "
+            f"+ render {f['render_s']:.2f})"
+        )
+    return "\n".join(lines)
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    """Command-line options."""
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--frames", type=int, default=5, help="timed frames per mode (default 5)")
+    parser.add_argument("--size", type=int, default=512, help="image width = height in pixels")
+    parser.add_argument(
+        "--datasets", nargs="+", choices=sorted(DATASETS), default=["pig8", "demo"], help="volumes"
+    )
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="smoke run: 2 frames at 256 px, result file *_quick.json",
+    )
+    args = parser.parse_args(argv)
+    if args.quick:
+        args.frames, args.size = min(args.frames, 2), min(args.size, 256)
+    if args.frames < 1 or args.size < 8:
+        parser.error("--frames must be at least 1 and --size at least 8")
+    return args
+
+
+def main(argv: list[str] | None = None) -> dict:
+    """Run the benchmark, print the table and write the JSON report."""
+    args = parse_args(argv)
+    RESULTS_DIR.mkdir(parents=True, exist_ok=True)
+    report: dict = {"machine": machine_info(), "frames": args.frames, "size_px": args.size}
+    report["load_average_start"] = os.getloadavg()[0]
+    records = []
+    for name in args.datasets:
+        dataset = DATASETS[name]()
+        vtk = VtkRayCaster(dataset.volume, args.size, args.size)
+        report["threads"] = {
+            "volvis_numba": numba.get_num_threads(),
+            "vtk_mapper": vtk.threads,
+            "vtk_multithreader_default": vtkMultiThreader.GetGlobalDefaultNumberOfThreads(),
+            "vtk_window": vtk.window_class,
+        }
+        print(
+            f"{name}: {dataset.volume.shape_xyz} voxels; threads: volvis (Numba) "
+            f"{numba.get_num_threads()}, VTK mapper {vtk.threads} of {os.cpu_count()} cores; "
+            f"VTK window {vtk.window_class}",
+            flush=True,
+        )
+        for mode in MODES:
+            records.append(run_mode(dataset, vtk, mode, args.size, args.frames))
+            print(table(records[-1:]).splitlines()[-1], flush=True)
+        if name == "pig8":
+            report["gradient"] = gradient_timing(PIG8_PATH)
+            report["interactive"] = interactive_timing(dataset, args.size, args.frames)
+            first = settings_for(dataset, MODES[2], args.size)
+            report["first_render"] = first_render_timing(PIG8_PATH, first, 1 if args.quick else 3)
+    report["modes"] = records
+    report["load_average_end"] = os.getloadavg()[0]
+    print()
+    print(table(records))
+    print(extra_lines(report))
+    print(
+        f"1-minute load average: {report['load_average_start']:.2f} at the start, "
+        f"{report['load_average_end']:.2f} at the end ({os.cpu_count()} cores)"
+    )
+    suffix = "_quick" if args.quick else ""
+    out = RESULTS_DIR / f"render_vs_vtk{suffix}.json"
+    out.write_text(json.dumps(report, indent=2) + "\n")
+    print(f"wrote {out.relative_to(REPO_ROOT)}")
+    return report
+
+
+if __name__ == "__main__":
+    main()

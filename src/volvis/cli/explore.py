@@ -1,0 +1,73 @@
+"""``volvis explore``: the specification's data exploration as an HTML report."""
+
+from __future__ import annotations
+
+import argparse
+
+from volvis.cli.common import (
+    HelpFormatter,
+    add_source_arguments,
+    add_view_arguments,
+    apply_assignments,
+    ensure_gradient,
+    load_source,
+    progress_bar,
+    view_assignments,
+)
+from volvis.model import RenderSettings
+
+EXPLORE_EXAMPLES = """\
+examples:
+  volvis explore pig8.fld -o pig-report           (then open pig-report/index.html)
+  volvis explore --demo --size 384x384 --azimuth 30 --elevation 20 -o demo-report
+  volvis explore tooth.raw --shape 103 94 161 --dtype uint8 --repeats 9 -o tooth-report
+
+The report holds the slicer, MIP, compositing, 2-D TF and shaded 2-D TF images (each also as a
+PNG carrying its scene), the volume's metadata and histograms with the automatic transfer
+functions drawn on them, and the specification's Table 4.1 with measured frame times.
+"""
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``explore`` subcommand."""
+    parser = subparsers.add_parser(
+        "explore",
+        help="write an HTML report of every technique on a volume, with measured timings",
+        description="Explore a volume the way the specification does (§3): render every "
+        "technique from automatic transfer functions, time it, and write one HTML page.",
+        epilog=EXPLORE_EXAMPLES,
+        formatter_class=HelpFormatter,
+    )
+    add_source_arguments(parser)
+    add_view_arguments(parser, with_mode=False)
+    parser.add_argument(
+        "--repeats",
+        type=int,
+        default=5,
+        metavar="N",
+        help="timed frames per technique and kind (default 5)",
+    )
+    parser.add_argument(
+        "-o", "--output", required=True, metavar="DIR", help="folder to write index.html to"
+    )
+    parser.set_defaults(handler=run_explore)
+
+
+def run_explore(args: argparse.Namespace) -> int:
+    """Explore the volume and write the report."""
+    from volvis.cli.common import CliError
+    from volvis.report.explore import explore, write_report
+
+    if args.repeats < 1:
+        raise CliError(f"--repeats must be at least 1, got {args.repeats}")
+    assignments = view_assignments(args)
+    source = load_source(args)
+    ensure_gradient(source.volume)
+    base = apply_assignments(RenderSettings.for_volume(source.volume), assignments)
+    with progress_bar("exploring") as update:
+        exploration = explore(
+            source.volume, source.reference, base, repeats=args.repeats, progress=update
+        )
+    page = write_report(exploration, args.output)
+    print(f"wrote {page}")
+    return 0

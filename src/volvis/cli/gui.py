@@ -1,0 +1,58 @@
+"""``volvis gui``: open the desktop app (imported lazily; no Qt import without a display)."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+from volvis.cli.common import CliError, HelpFormatter
+
+GUI_EXAMPLES = """\
+examples:
+  volvis                          (the app with the built-in demo volume)
+  volvis pig8.fld                 (the same as: volvis gui pig8.fld)
+  volvis gui --scene pig.json     (a saved scene, with its volume)
+"""
+
+#: Modules whose absence means the GUI is not installed (rather than broken).
+_GUI_MODULES = ("PySide6", "shiboken6", "volvis.gui")
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``gui`` subcommand."""
+    parser = subparsers.add_parser(
+        "gui",
+        help="open the desktop app (the default when no command is given)",
+        description="Open the interactive desktop app, optionally with a volume or a scene.",
+        epilog=GUI_EXAMPLES,
+        formatter_class=HelpFormatter,
+    )
+    parser.add_argument(
+        "path", nargs="?", metavar="PATH", help="volume file or DICOM folder to open"
+    )
+    parser.add_argument("--scene", metavar="FILE", help="scene JSON to open")
+    parser.set_defaults(handler=run_gui)
+
+
+def display_available() -> bool:
+    """Whether Qt can show a window: a display server, or an explicitly chosen Qt platform."""
+    if sys.platform in ("win32", "darwin"):
+        return True
+    return any(os.environ.get(name) for name in ("DISPLAY", "WAYLAND_DISPLAY", "QT_QPA_PLATFORM"))
+
+
+def run_gui(args: argparse.Namespace) -> int:
+    """Start the desktop app and return its exit status."""
+    if not display_available():
+        raise CliError(
+            "no display available (DISPLAY and WAYLAND_DISPLAY are unset); "
+            "use `volvis render` to make images without one"
+        )
+    try:
+        from volvis.gui.app import main as gui_main
+    except ImportError as error:
+        if error.name is None or not error.name.startswith(_GUI_MODULES):
+            raise
+        raise CliError("the desktop app needs PySide6 (pip install 'volvis[gui]')") from None
+    return int(gui_main(args.path, args.scene) or 0)

@@ -1,0 +1,120 @@
+"""The ``volvis`` command: parse, dispatch, and turn every user error into one line and exit 2."""
+
+from __future__ import annotations
+
+import argparse
+import difflib
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from pydantic import ValidationError
+
+from volvis import __version__
+from volvis.cli import animate, explore, gui, info, render, scenes
+from volvis.cli.common import CliError, HelpFormatter
+from volvis.io.errors import VolumeReadError
+from volvis.io.png import PngError
+from volvis.io.scenes import SceneFileError, describe_validation_error
+from volvis.model.scene import SceneFormatError
+
+#: Subcommand modules, in the order ``--help`` lists them.
+COMMANDS = (gui, info, render, scenes, animate, explore)
+
+EPILOG = """\
+examples:
+  volvis                                   open the desktop app with the demo volume
+  volvis pig8.fld                          open a file in the desktop app
+  volvis info pig8.fld --json              what the file holds
+  volvis render --demo -o demo.png         an image without a display
+  volvis defaults pig8.fld -o pig.json     a scene to edit; then:
+  volvis render --scene pig.json -o pig.png
+  volvis rerender pig.png -o again.png     the same pixels again, from the PNG alone
+  volvis animate --demo --frames 36 -o spin.gif
+  volvis explore pig8.fld -o pig-report    an HTML report of every technique, with timings
+
+`volvis COMMAND --help` describes each command.
+"""
+
+#: Errors a user can act on: printed as ``volvis: error: <message>``.
+USER_ERRORS = (CliError, VolumeReadError, SceneFileError, SceneFormatError, PngError, OSError)
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one-line :class:`CliError` s."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        raise CliError(f"{message} (see `{self.prog} --help`)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every subcommand."""
+    parser = _Parser(
+        prog="volvis",
+        description="Interactive, reproducible volume visualization by ray casting: slicer, MIP, "
+        "compositing, Levoy 2-D transfer functions and Phong shading.",
+        epilog=EPILOG,
+        formatter_class=HelpFormatter,
+    )
+    parser.add_argument("--version", action="version", version=f"volvis {__version__}")
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", title="commands")
+    for module in COMMANDS:
+        module.register(subparsers)
+    return parser
+
+
+def _command_names(parser: argparse.ArgumentParser) -> list[str]:
+    for action in parser._subparsers._group_actions:  # type: ignore[union-attr]
+        if isinstance(action, argparse._SubParsersAction):
+            return list(action.choices)
+    return []
+
+
+def _with_command(argv: list[str], commands: list[str]) -> list[str]:
+    """``argv`` with ``gui`` put in front when it names no command (``volvis``, ``volvis PATH``)."""
+    if not argv:
+        return ["gui"]
+    first = argv[0]
+    if first in commands or first in ("-h", "--help", "--version"):
+        return argv
+    if not first.startswith("-") and not Path(first).exists():
+        close = difflib.get_close_matches(first, commands, n=1)
+        if close:
+            raise CliError(f"unknown command {first!r} (did you mean {close[0]!r}?)")
+    return ["gui", *argv]
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``volvis`` with ``argv`` (default ``sys.argv[1:]``) and return the exit status."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(
+            _with_command(list(sys.argv[1:] if argv is None else argv), _command_names(parser))
+        )
+        return int(args.handler(args))
+    except USER_ERRORS as error:
+        return _fail(_message(error))
+    except ValidationError as error:
+        return _fail(f"invalid value: {describe_validation_error(error)}")
+    except SystemExit as exit_:  # --help and --version
+        return exit_.code if isinstance(exit_.code, int) else 0
+    except KeyboardInterrupt:
+        print("volvis: interrupted; nothing was written", file=sys.stderr)
+        return 130
+
+
+def _message(error: BaseException) -> str:
+    """The one-line message of a user error (an OSError names its file)."""
+    if isinstance(error, OSError) and error.filename is not None and error.strerror:
+        return f"{error.filename}: {error.strerror}"
+    return str(error)
+
+
+def _fail(message: str) -> int:
+    print(f"volvis: error: {message}", file=sys.stderr)
+    return 2
+
+
+def run() -> None:
+    """Console-script entry point: ``sys.exit(main())``."""
+    sys.exit(main())

@@ -1,0 +1,317 @@
+"""Checks and helpers shared by the readers: sizes, memory, chunked reads, final validation."""
+
+from __future__ import annotations
+
+import math
+import os
+import warnings
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, BinaryIO
+
+import numpy as np
+
+from volvis.io.errors import VolumeReadError, VolumeReadWarning
+from volvis.model import Volume
+from volvis.model.volume import SUPPORTED_DTYPES
+
+Progress = Callable[[float], None] | None
+
+#: Bytes read per call while filling a large array, so progress can be reported.
+CHUNK_BYTES = 16 * 2**20
+
+_INT16 = np.iinfo(np.int16)
+
+
+@dataclass
+class Decoded:
+    """What a reader hands back: voxels ``[z, y, x]`` and their geometry, not yet validated."""
+
+    data: np.ndarray
+    spacing: Sequence[float] = (1.0, 1.0, 1.0)
+    origin: Sequence[float] = (0.0, 0.0, 0.0)
+    metadata: dict[str, Any] = field(default_factory=dict)
+
+
+def report(progress: Progress, fraction: float) -> None:
+    """Call ``progress(fraction)`` when a callback was given."""
+    if progress is not None:
+        progress(min(1.0, max(0.0, float(fraction))))
+
+
+def format_bytes(count: int) -> str:
+    """``count`` bytes in a short human form, e.g. ``"2.0 GiB"``."""
+    value, unit = float(count), "B"
+    for bigger in ("KiB", "MiB", "GiB", "TiB", "PiB"):
+        if value < 1024:
+            break
+        value, unit = value / 1024, bigger
+    return f"{count} B" if unit == "B" else f"{value:.1f} {unit}"
+
+
+def format_dims(sizes: Sequence[int]) -> str:
+    """Sizes joined with ``×``, e.g. ``"256×256×180"``."""
+    return "×".join(str(int(s)) for s in sizes)
+
+
+def physical_memory_bytes() -> int | None:
+    """Installed physical memory, or None where the platform does not tell."""
+    try:
+        pages = os.sysconf("SC_PHYS_PAGES")
+        page_bytes = os.sysconf("SC_PAGE_SIZE")
+    except (AttributeError, ValueError, OSError):
+        return None
+    if pages <= 0 or page_bytes <= 0:
+        return None
+    return int(pages) * int(page_bytes)
+
+
+def check_memory(path: Path, shape: Sequence[int], dtype: np.dtype | str) -> int:
+    """Refuse, before allocating, an array that would not fit in this machine's memory.
+
+    Returns
+    -------
+    int
+        The number of bytes the array needs.
+    """
+    itemsize = np.dtype(dtype).itemsize
+    needed = math.prod(int(s) for s in shape) * itemsize
+    available = physical_memory_bytes()
+    if available is not None and needed > available:
+        raise VolumeReadError(
+            path,
+            f"dims {format_dims(shape)} of {np.dtype(dtype).name} need {format_bytes(needed)}, "
+            f"more than this machine's {format_bytes(available)} of memory",
+        )
+    return needed
+
+
+def grid_shape(path: Path, sizes_xyz: Sequence[int], what: str = "the data") -> tuple[int, ...]:
+    """Pick the (up to) three spatial axes of a grid and return their indices.
+
+    ``sizes_xyz`` lists the axis sizes fastest first (x, y, z, ...). Axes of size 1 are dropped
+    from the fast end (a single channel) and from the slow end (a single time point) until three
+    remain. Two axes are accepted as one slice of depth 1.
+
+    Returns
+    -------
+    tuple of int
+        Indices into ``sizes_xyz`` of the kept axes, fastest first (two or three of them).
+    """
+    sizes = [int(s) for s in sizes_xyz]
+    if any(s < 1 for s in sizes):
+        raise VolumeReadError(path, f"{what} has an axis of size 0 or less: {format_dims(sizes)}")
+    first, stop = 0, len(sizes)
+    while stop - first > 3 and sizes[first] == 1:
+        first += 1
+    while stop - first > 3 and sizes[stop - 1] == 1:
+        stop -= 1
+    count = stop - first
+    if count > 3 or count < 2:
+        raise VolumeReadError(
+            path,
+            f"{what} is {len(sizes)}-D (sizes {format_dims(sizes)}, fastest first); "
+            "only a scalar 3-D volume (or one 2-D slice) can be shown",
+        )
+    return tuple(range(first, stop))
+
+
+def shape_zyx(sizes_xyz: Sequence[int], axes: Sequence[int]) -> tuple[int, int, int]:
+    """NumPy shape ``(nz, ny, nx)`` of the kept ``axes``; a 2-D grid gets depth 1."""
+    kept = [int(sizes_xyz[a]) for a in axes]
+    if len(kept) == 2:
+        kept.append(1)
+    return (kept[2], kept[1], kept[0])
+
+
+def pick_per_axis(values: Sequence[float], axes: Sequence[int], default: float) -> list[float]:
+    """Per-axis values of the kept ``axes`` (x, y, z); ``default`` for the z of a slice."""
+    picked = [float(values[a]) for a in axes]
+    while len(picked) < 3:
+        picked.append(default)
+    return picked
+
+
+def data_file(header_path: Path, name: str, what: str = "data file") -> Path:
+    """Resolve a data file named in a header (relative to the header's folder); it must exist."""
+    candidate = Path(name)
+    if not candidate.is_absolute():
+        candidate = header_path.parent / candidate
+    if not candidate.is_file():
+        raise VolumeReadError(
+            header_path, f"the {what} '{name}' does not exist (looked for {candidate})"
+        )
+    return candidate
+
+
+def file_size(path: Path) -> int:
+    """Size of a file in bytes, as a VolumeReadError when it cannot be read."""
+    try:
+        return path.stat().st_size
+    except OSError as exc:
+        raise VolumeReadError(path, f"cannot read the file: {exc.strerror or exc}") from exc
+
+
+def check_data_size(
+    path: Path, available: int, needed: int, what: str, *, exact: bool = True
+) -> None:
+    """Compare the bytes a file holds with the bytes its header asks for.
+
+    Parameters
+    ----------
+    available
+        Bytes the file holds where the data should be.
+    needed
+        Bytes the header's dims and type need.
+    what
+        Description of the data, e.g. ``"256×256×180 uint8"``.
+    exact
+        Whether extra bytes are a mismatch too (False where a trailer may follow).
+    """
+    if available < needed:
+        raise VolumeReadError(
+            path,
+            f"truncated: {what} needs {needed:,} bytes of data, but the file holds only "
+            f"{max(available, 0):,}",
+        )
+    if exact and available > needed:
+        raise VolumeReadError(
+            path,
+            f"size mismatch: {what} needs {needed:,} bytes of data, but the file holds "
+            f"{available:,}",
+        )
+
+
+def read_into(
+    path: Path,
+    stream: BinaryIO,
+    dtype: np.dtype | str,
+    shape: Sequence[int],
+    progress: Progress = None,
+) -> np.ndarray:
+    """Read exactly one array of ``shape`` from ``stream`` in chunks, reporting progress."""
+    check_memory(path, shape, dtype)
+    out = np.empty(tuple(int(s) for s in shape), dtype=dtype)
+    buffer = memoryview(out.reshape(-1).view(np.uint8))
+    total, done = len(buffer), 0
+    while done < total:
+        count = stream.readinto(buffer[done : done + CHUNK_BYTES])
+        if not count:
+            raise VolumeReadError(
+                path, f"truncated: the data ends after {done:,} of {total:,} bytes"
+            )
+        done += count
+        report(progress, done / total)
+    return out
+
+
+def rescale_dtype(slope: float, intercept: float, low: float, high: float) -> np.dtype | None:
+    """Type of ``value * slope + intercept`` for stored values in [low, high]; None if identity.
+
+    int16 when slope and intercept are whole numbers and every result fits, float32 otherwise.
+    """
+    if slope == 1 and intercept == 0:
+        return None
+    if float(slope).is_integer() and float(intercept).is_integer():
+        ends = (low * slope + intercept, high * slope + intercept)
+        if _INT16.min <= min(ends) and max(ends) <= _INT16.max:
+            return np.dtype(np.int16)
+    return np.dtype(np.float32)
+
+
+def apply_rescale(raw: np.ndarray, slope: float, intercept: float, dtype: np.dtype) -> np.ndarray:
+    """``raw * slope + intercept`` as ``dtype`` (from :func:`rescale_dtype`)."""
+    if np.issubdtype(dtype, np.integer):
+        # Integer arithmetic wraps modulo 2**16; the result is exact because it fits (see above).
+        out = raw.astype(dtype)
+        out *= dtype.type(slope)
+        out += dtype.type(intercept)
+        return out
+    out = raw.astype(np.float32)
+    out *= np.float32(slope)
+    out += np.float32(intercept)
+    return out
+
+
+def parse_triple(path: Path, value: Any, option: str, *, positive: bool) -> tuple[float, ...]:
+    """A three-number option such as ``spacing=(x, y, z)`` (a string ``"1,1,2"`` works too)."""
+    if isinstance(value, str):
+        value = value.replace("x", ",").replace("×", ",").split(",")
+    try:
+        numbers = tuple(float(v) for v in value)
+    except (TypeError, ValueError):
+        raise VolumeReadError(path, f"option {option}={value!r} is not three numbers") from None
+    if len(numbers) != 3 or not all(math.isfinite(n) for n in numbers):
+        raise VolumeReadError(path, f"option {option}={value!r} is not three finite numbers")
+    if positive and min(numbers) <= 0:
+        raise VolumeReadError(path, f"option {option}={value!r} must be three positive numbers")
+    return numbers
+
+
+def spacing_option(path: Path, value: Any, default: Sequence[float]) -> list[float]:
+    """The ``spacing=(x, y, z)`` option when given (not None), else ``default``."""
+    if value is None:
+        return list(default)
+    return list(parse_triple(path, value, "spacing", positive=True))
+
+
+def _storable(path: Path, data: np.ndarray) -> np.ndarray:
+    """Convert voxels to a dtype :class:`~volvis.model.Volume` holds (only when needed)."""
+    native = data.dtype.newbyteorder("=")
+    if native in SUPPORTED_DTYPES:
+        return data
+    if data.dtype.kind == "b":
+        return data.astype(np.uint8)
+    if data.dtype.kind == "f" and data.dtype.itemsize < 4:
+        return data.astype(np.float32)
+    if data.dtype.kind in "iu":
+        low, high = int(data.min()), int(data.max())
+        for candidate in (np.int32, np.uint32):
+            info = np.iinfo(candidate)
+            if info.min <= low and high <= info.max:
+                return data.astype(candidate)
+        warnings.warn(
+            f"{path}: values {low}..{high} do not fit 32 bits; stored as float64",
+            VolumeReadWarning,
+            stacklevel=4,
+        )
+        return data.astype(np.float64)
+    raise VolumeReadError(path, f"voxel type {data.dtype} is not a real scalar type")
+
+
+def _check_values(path: Path, data: np.ndarray) -> None:
+    """Refuse NaN or infinite values and constant volumes (nothing could be seen)."""
+    low, high = data.min(), data.max()
+    if data.dtype.kind == "f" and not (np.isfinite(low) and np.isfinite(high)):
+        raise VolumeReadError(
+            path, "the data holds NaN or infinite values, which cannot be rendered"
+        )
+    if low == high:
+        value = low.item()
+        raise VolumeReadError(
+            path,
+            f"every voxel has the same value ({value:g}): a constant volume shows nothing",
+        )
+
+
+def finish(path: Path, decoded: Decoded, format_name: str) -> Volume:
+    """Validate a reader's result and build the :class:`~volvis.model.Volume`."""
+    data = _storable(path, decoded.data)
+    if data.ndim != 3:
+        raise VolumeReadError(path, f"the data has shape {data.shape}, not 3-D")
+    _check_values(path, data)
+    spacing = tuple(float(s) for s in decoded.spacing)
+    if len(spacing) != 3 or not all(math.isfinite(s) and s > 0 for s in spacing):
+        raise VolumeReadError(path, f"voxel spacing {spacing} is not three positive numbers")
+    metadata = {**decoded.metadata, "format": format_name, "path": str(path)}
+    try:
+        return Volume(
+            data=data,
+            spacing=spacing,
+            origin=tuple(float(o) for o in decoded.origin),
+            name=path.name,
+            metadata=metadata,
+        )
+    except ValueError as exc:
+        raise VolumeReadError(path, str(exc)) from exc

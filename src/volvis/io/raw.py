@@ -1,0 +1,125 @@
+"""Headerless raw voxels, described by options or by a ``NAME_103x94x161_uint8.raw`` file name.
+
+Options: ``shape=(x, y, z)``, ``dtype="uint16"``, ``spacing=(x, y, z)``, ``offset=`` (bytes
+before the data), ``byte_order="little" | "big"`` (little by default). The file must hold exactly
+``offset + x*y*z*itemsize`` bytes.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from volvis.io.common import (
+    Decoded,
+    Progress,
+    check_data_size,
+    check_memory,
+    file_size,
+    format_dims,
+    read_into,
+    spacing_option,
+)
+from volvis.io.errors import VolumeReadError
+from volvis.io.registry import Format
+
+#: ``anything_<x>x<y>x<z>_<dtype>.raw``, as in the open SciVis data sets.
+_NAME = re.compile(r"_(\d+)x(\d+)x(\d+)_([a-z]+[0-9]+)\.raw$", re.IGNORECASE)
+_BYTE_ORDERS = {"little": "<", "<": "<", "big": ">", ">": ">", "native": "=", "=": "="}
+
+
+def read_raw(
+    path: Path,
+    progress: Progress = None,
+    *,
+    shape: Any = None,
+    dtype: Any = None,
+    spacing: Any = None,
+    offset: int = 0,
+    byte_order: str = "little",
+) -> Decoded:
+    """Read headerless voxels (x fastest) described by options or the file name."""
+    named_shape, named_dtype = _from_name(path)
+    if shape is None or dtype is None:
+        if named_shape is None:
+            raise VolumeReadError(
+                path,
+                "a raw file needs the options shape=(x, y, z) and dtype=... "
+                "(or a name like NAME_256x256x128_uint8.raw)",
+            )
+        shape = named_shape if shape is None else shape
+        dtype = named_dtype if dtype is None else dtype
+    sizes = _sizes(path, shape)
+    voxel_type = _dtype(path, dtype, byte_order)
+    start = _offset(path, offset)
+    grid = (sizes[2], sizes[1], sizes[0])
+    check_memory(path, grid, voxel_type)
+    needed = math.prod(sizes) * voxel_type.itemsize
+    what = f"{format_dims(sizes)} {voxel_type.name}"
+    check_data_size(path, file_size(path) - start, needed, what)
+    with open(path, "rb") as stream:
+        stream.seek(start)
+        data = read_into(path, stream, voxel_type, grid, progress)
+    return Decoded(
+        data=data,
+        spacing=spacing_option(path, spacing, (1.0, 1.0, 1.0)),
+        metadata={"raw_dtype": voxel_type.str, "offset": start},
+    )
+
+
+def _from_name(path: Path) -> tuple[tuple[int, int, int] | None, str | None]:
+    match = _NAME.search(path.name)
+    if match is None:
+        return None, None
+    return (int(match[1]), int(match[2]), int(match[3])), match[4].lower()
+
+
+def _sizes(path: Path, shape: Any) -> tuple[int, int, int]:
+    if isinstance(shape, str):
+        shape = re.split(r"[x×,\s]+", shape.strip())
+    try:
+        sizes = tuple(int(s) for s in shape)
+    except (TypeError, ValueError):
+        raise VolumeReadError(
+            path, f"shape={shape!r} is not three whole numbers (x, y, z)"
+        ) from None
+    if len(sizes) != 3 or min(sizes) < 1:
+        raise VolumeReadError(path, f"shape={shape!r} must be three positive numbers (x, y, z)")
+    return sizes  # type: ignore[return-value]
+
+
+def _dtype(path: Path, dtype: Any, byte_order: str) -> np.dtype:
+    try:
+        voxel_type = np.dtype(dtype)
+    except TypeError:
+        raise VolumeReadError(path, f"dtype={dtype!r} is not a NumPy type name") from None
+    if voxel_type.kind not in "iuf":
+        raise VolumeReadError(path, f"dtype={dtype!r} is not an integer or float type")
+    order = _BYTE_ORDERS.get(str(byte_order).lower())
+    if order is None:
+        raise VolumeReadError(path, f"byte_order={byte_order!r} must be 'little' or 'big'")
+    return voxel_type.newbyteorder(order) if voxel_type.itemsize > 1 else voxel_type
+
+
+def _offset(path: Path, offset: Any) -> int:
+    try:
+        start = int(offset)
+    except (TypeError, ValueError):
+        raise VolumeReadError(path, f"offset={offset!r} is not a whole number of bytes") from None
+    if start < 0:
+        raise VolumeReadError(path, f"offset={start} must not be negative")
+    return start
+
+
+FORMAT = Format(
+    key="raw",
+    name="raw",
+    suffixes=(".raw",),
+    description="headerless raw voxels (options shape, dtype, spacing, offset, byte_order)",
+    read=read_raw,
+    options=("shape", "dtype", "spacing", "offset", "byte_order"),
+)

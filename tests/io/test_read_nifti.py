@@ -1,0 +1,72 @@
+"""NIfTI reader: axis order, zooms, scaling only when not identity, 4-D series, bad files."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from volvis.io import VolumeReadError, read_volume
+
+
+@pytest.mark.parametrize("name", ["v.nii", "v.nii.gz"])
+def test_axis_order_zooms_and_integer_type_are_kept(tmp_path, files, name):
+    data = files.ramp((4, 3, 5), "i2") - 20
+    volume = read_volume(files.nifti(tmp_path / name, data, zooms=(0.5, 1.5, 3.0)))
+    assert volume.shape_xyz == (5, 3, 4)
+    assert volume.data.dtype == np.int16
+    np.testing.assert_array_equal(volume.data, data)
+    assert volume.spacing == (0.5, 1.5, 3.0)
+    assert volume.metadata["format"] == "NIfTI"
+
+
+def test_whole_number_scaling_stays_int16(tmp_path, files):
+    data = files.ramp((4, 3, 5), "i2")
+    volume = read_volume(files.nifti(tmp_path / "s.nii", data, slope=2.0, inter=-100.0))
+    assert volume.data.dtype == np.int16
+    np.testing.assert_array_equal(volume.data, data * 2 - 100)
+
+
+def test_fractional_scaling_gives_float32(tmp_path, files):
+    data = files.ramp((4, 3, 5), "i2")
+    volume = read_volume(files.nifti(tmp_path / "f.nii", data, slope=0.5, inter=1.0))
+    assert volume.data.dtype == np.float32
+    np.testing.assert_allclose(volume.data, data * 0.5 + 1.0)
+
+
+def test_four_d_with_one_volume_is_squeezed(tmp_path, files):
+    data = files.ramp((4, 3, 5), "u1")
+    path = files.nifti(tmp_path / "one.nii", data[np.newaxis])
+    np.testing.assert_array_equal(read_volume(path).data, data)
+
+
+def test_four_d_series_needs_an_index(tmp_path, files):
+    series = np.stack([files.ramp((4, 3, 5), "u1"), files.ramp((4, 3, 5), "u1")[::-1]])
+    path = files.nifti(tmp_path / "series.nii", series)
+    with pytest.raises(VolumeReadError, match=r"holds 2 volumes.*index=0\.\.1"):
+        read_volume(path)
+    np.testing.assert_array_equal(read_volume(path, index=1).data, series[1])
+    with pytest.raises(VolumeReadError, match="index=2 is out of range"):
+        read_volume(path, index=2)
+
+
+def test_truncated_file(tmp_path, files):
+    path = files.nifti(tmp_path / "t.nii", files.ramp((8, 8, 8), "f4"))
+    path.write_bytes(path.read_bytes()[:-100])
+    with pytest.raises(VolumeReadError, match="truncated"):
+        read_volume(path)
+
+
+def test_truncated_gzip_file(tmp_path, files):
+    path = files.nifti(tmp_path / "t.nii.gz", files.ramp((16, 16, 16), "f4") * 1.5)
+    path.write_bytes(path.read_bytes()[:-200])
+    with pytest.raises(VolumeReadError, match="cannot read the NIfTI data: Compressed file ended"):
+        read_volume(path)
+
+
+def test_wrong_magic_is_refused(tmp_path, files):
+    path = files.nifti(tmp_path / "m.nii", files.ramp())
+    raw = bytearray(path.read_bytes())
+    raw[344:348] = b"xxxx"
+    path.write_bytes(bytes(raw))
+    with pytest.raises(VolumeReadError, match="not a NIfTI image"):
+        read_volume(path)
