@@ -34,8 +34,8 @@ def test_animate_writes_a_gif_turntable_with_n_frames(volvis, npy_volume, tmp_pa
     frames = _gif_frames(movie)
     assert len(frames) == 4
     assert frames[0].shape == (40, 48, 3)
-    # Frame i is the camera turned by i * 90 degrees about world y: the same as --azimuth (grey
-    # MIP frames fit the GIF palette exactly).
+    # Frame i is the camera turned by i * 90 degrees about world +y. The default (scan) view has
+    # world −y up, so that is --azimuth −90·i (grey MIP frames fit the GIF palette exactly).
     for index in (0, 1, 3):
         still = tmp_path / f"still{index}.png"
         assert (
@@ -47,7 +47,7 @@ def test_animate_writes_a_gif_turntable_with_n_frames(volvis, npy_volume, tmp_pa
                 "--size",
                 SIZE,
                 "--azimuth",
-                str(90 * index),
+                str(-90 * index),
                 "-o",
                 still,
             ).code

@@ -620,10 +620,11 @@ def _paint_blob(values, frame, centre, radius) -> None:
 def demo_volume(size: int = 160) -> Volume:
     """The built-in demo scan: a ceramic piggy bank with coins, metal and a sponge inside.
 
-    A ``size``³ uint8 volume, spacing (1, 1, 1), deterministic (noise seed 1994). The pig faces
-    +x (snout right in the default view), stands on four legs along −y, and its back with the
-    coin slot is at +y. Anatomy, by value (all boundaries soft, about 2 voxels wide; Gaussian
-    noise of σ ≈ 3 inside objects, air exactly 0):
+    A ``size``³ uint8 volume, spacing (1, 1, 1), deterministic (noise seed 1994). Like a scan,
+    its first image row (y = 0) is the top: the pig faces +x (snout right in the default view),
+    its back with the coin slot is at small y and it stands on four legs towards large y.
+    Anatomy, by value (all boundaries soft, about 2 voxels wide; Gaussian noise of σ ≈ 3
+    inside objects, air exactly 0):
 
     - 0: air, around the pig and inside its hollow body (about 90 % of the voxels).
     - about 45 (40–55): a soft, lumpy sponge floating in the cavity, densest in its core, with
@@ -656,7 +657,7 @@ def demo_volume(size: int = 160) -> Volume:
     data = np.empty(values.shape, dtype=np.uint8)
     np.rint(values, out=values)
     np.clip(values, 0.0, 255.0, out=values)
-    data[...] = values
+    data[...] = values[:, ::-1, :]  # built with y up; stored like a scan, first row on top
     return _volume("demo", data, {"size": size, "seed": _DEMO_SEED})
 
 

@@ -57,16 +57,23 @@ def quaternion_to_matrix(q: Quaternion) -> np.ndarray:
     )
 
 
+#: The default view: the volume as its slices are stored and shown by image viewers — x to the
+#: right, the first image row (y = 0) at the top — looking along +z from the first slice. It is
+#: the identity turned 180° about x.
+SCAN_VIEW: Quaternion = (0.0, 1.0, 0.0, 0.0)
+
+
 class Camera(Frozen):
     """Where the volume is seen from.
 
     The camera frame has x to the right, y up and looks along −z. ``rotation`` turns that frame
-    into world coordinates, so the identity looks down the world −z axis with world y up. The
-    volume's centre sits at the world origin; the image plane passes through it.
+    into world coordinates: the identity looks down the world −z axis with world +y up; the
+    default, :data:`SCAN_VIEW`, shows the slices as stored. The volume's centre sits at the
+    world origin; the image plane passes through it.
     """
 
     rotation: Quaternion = Field(
-        default=(1.0, 0.0, 0.0, 0.0),
+        default=SCAN_VIEW,
         description="camera-to-world rotation, unit quaternion (w, x, y, z)",
     )
     zoom: Annotated[float, Field(gt=0.0, le=1000.0)] = Field(
@@ -101,10 +108,18 @@ class Camera(Frozen):
 
     @classmethod
     def from_angles(
-        cls, azimuth_deg: float = 0.0, elevation_deg: float = 0.0, roll_deg: float = 0.0, **fields
+        cls,
+        azimuth_deg: float = 0.0,
+        elevation_deg: float = 0.0,
+        roll_deg: float = 0.0,
+        *,
+        start: Quaternion = SCAN_VIEW,
+        **fields,
     ) -> Camera:
-        """Camera turned by azimuth (about world y), elevation (about its right axis), roll."""
-        q: Quaternion = (1.0, 0.0, 0.0, 0.0)
+        """The ``start`` view (default: the scan view) turned by azimuth (about the screen's
+        vertical axis), then elevation (about its horizontal axis), then roll (about the view
+        direction), all in degrees."""
+        q: Quaternion = start
         q = quaternion_multiply(q, quaternion_from_axis_angle((0.0, 1.0, 0.0), azimuth_deg))
         q = quaternion_multiply(q, quaternion_from_axis_angle((1.0, 0.0, 0.0), -elevation_deg))
         q = quaternion_multiply(q, quaternion_from_axis_angle((0.0, 0.0, 1.0), roll_deg))

@@ -85,13 +85,18 @@ class Volume:
 
     @property
     def extent_xyz(self) -> tuple[float, float, float]:
-        """Physical size of the box spanned by the voxel centres, along (x, y, z)."""
-        return tuple((n - 1) * s for n, s in zip(self.shape_xyz, self.spacing, strict=True))  # type: ignore[return-value]
+        """Physical size of the box spanned by the voxel centres, along (x, y, z).
+
+        A single-voxel axis counts as one spacing thick: it is rendered as a slab of two
+        identical voxels (docs/rendering.md).
+        """
+        sizes = (max(n - 1, 1) * s for n, s in zip(self.shape_xyz, self.spacing, strict=True))
+        return tuple(sizes)  # type: ignore[return-value]
 
     @property
     def diagonal(self) -> float:
-        """Length of the box diagonal in physical units (at least one voxel spacing)."""
-        return max(float(np.linalg.norm(self.extent_xyz)), min(self.spacing))
+        """Length of the box diagonal in physical units."""
+        return float(np.linalg.norm(self.extent_xyz))
 
     @property
     def nbytes(self) -> int:

@@ -12,7 +12,7 @@ import numpy as np
 from volvis.model.volume import Volume
 
 _cache: weakref.WeakKeyDictionary[Volume, dict[str, Any]] = weakref.WeakKeyDictionary()
-_lock = threading.Lock()
+_lock = threading.RLock()  # derived values may be built from other derived values
 
 
 def derived(volume: Volume, key: str, compute: Callable[[], Any]) -> Any:

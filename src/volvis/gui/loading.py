@@ -1,0 +1,129 @@
+"""Jobs that open a volume, the demo or a scene: read, digest, gradients, histograms, defaults.
+
+They run on a :class:`~volvis.gui.tasks.Task` thread and return a :class:`Loaded`; nothing here
+touches the document or a widget, so a failed or cancelled load leaves the session as it was.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from volvis.gui.stats import VolumeStats, compute_stats
+from volvis.gui.tasks import Task
+from volvis.io import read_volume
+from volvis.io.phantoms import demo_volume, make_phantom
+from volvis.io.png import read_png_scene
+from volvis.io.scenes import load_scene
+from volvis.model.scene import Scene, VolumeReference
+from volvis.model.settings import RenderSettings
+from volvis.model.volume import Volume
+
+#: Suffixes that open as scenes rather than volumes (a PNG written by volvis carries its scene).
+SCENE_SUFFIXES = (".json", ".png")
+
+
+@dataclass(frozen=True, eq=False)
+class Loaded:
+    """A volume ready to show.
+
+    Attributes
+    ----------
+    volume, reference
+        The volume and where it came from.
+    settings
+        The settings to show it with: the scene's, or the defaults for the volume.
+    stats
+        Its histograms.
+    scene_path
+        The scene file it was opened from, if any.
+    warning
+        Something the user should know although the load succeeded (e.g. a changed volume).
+    """
+
+    volume: Volume
+    reference: VolumeReference
+    settings: RenderSettings
+    stats: VolumeStats
+    scene_path: str | None = None
+    warning: str | None = None
+
+
+def is_scene_path(path: str | os.PathLike[str]) -> bool:
+    """Whether ``path`` names a scene (JSON, or a PNG carrying one) rather than a volume."""
+    return Path(path).suffix.lower() in SCENE_SUFFIXES
+
+
+def _prepare(volume: Volume, task: Task) -> VolumeStats:
+    task.progress(None, "Computing the digest")
+    _ = volume.sha256
+    stats = compute_stats(volume, lambda fraction: task.progress(fraction, "Computing gradients"))
+    task.progress(1.0, "Ready")
+    return stats
+
+
+def load_volume(path: str | os.PathLike[str], task: Task) -> Loaded:
+    """Read the volume file or DICOM folder ``path`` and its defaults."""
+    text = f"Reading {Path(path).name}"
+    task.progress(None, text)
+    volume = read_volume(path, progress=lambda fraction: task.progress(fraction, text))
+    task.check()
+    stats = _prepare(volume, task)
+    reference = VolumeReference(path=os.fspath(path), sha256=volume.sha256)
+    return Loaded(volume, reference, RenderSettings.for_volume(volume), stats)
+
+
+def load_demo(task: Task) -> Loaded:
+    """Build the built-in demo volume and its defaults."""
+    task.progress(None, "Building the demo volume")
+    volume = demo_volume()
+    stats = _prepare(volume, task)
+    reference = VolumeReference(demo=True, sha256=volume.sha256)
+    return Loaded(volume, reference, RenderSettings.for_volume(volume), stats)
+
+
+def read_scene(path: str | os.PathLike[str]) -> Scene:
+    """The scene in a scene JSON file or a PNG that volvis wrote (errors name the file)."""
+    if Path(path).suffix.lower() == ".png":
+        return read_png_scene(path)
+    return load_scene(path)
+
+
+def scene_volume(
+    scene: Scene,
+    scene_path: str | os.PathLike[str],
+    progress: Callable[[float], None] | None = None,
+) -> Volume:
+    """Read the volume a scene refers to: a relative path as given, else beside the scene file."""
+    reference = scene.volume
+    if reference.demo:
+        return demo_volume(**reference.options)
+    if reference.phantom is not None:
+        return make_phantom(reference.phantom, **reference.options)
+    volume_path = Path(os.fspath(reference.path))
+    beside = Path(scene_path).parent / volume_path
+    if not volume_path.is_absolute() and not volume_path.exists() and beside.exists():
+        volume_path = beside
+    return read_volume(volume_path, progress=progress, **reference.options)
+
+
+def load_scene_file(path: str | os.PathLike[str], task: Task) -> Loaded:
+    """Read the scene file ``path`` and the volume it refers to."""
+    task.progress(None, f"Reading {Path(path).name}")
+    scene = read_scene(path)
+    text = f"Reading {scene.volume.describe()}"
+    task.progress(None, text)
+    volume = scene_volume(scene, path, lambda fraction: task.progress(fraction, text))
+    task.check()
+    stats = _prepare(volume, task)
+    warning = None
+    reference = scene.volume
+    if volume.sha256 != reference.sha256:
+        reference = reference.model_copy(update={"sha256": volume.sha256})
+        warning = (
+            f"{scene.volume.describe()} is not the volume the scene {path} was saved with "
+            "(its SHA-256 differs); the images may differ from the saved ones."
+        )
+    return Loaded(volume, reference, scene.settings, stats, os.fspath(path), warning)

@@ -1,0 +1,561 @@
+"""The main window: the render view, the docked panels, menus, status bar and file handling."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from PySide6.QtCore import QSettings, Qt, QTimer
+from PySide6.QtGui import QAction, QCloseEvent, QDragEnterEvent, QDropEvent, QKeySequence
+from PySide6.QtWidgets import (
+    QDialog,
+    QDockWidget,
+    QFileDialog,
+    QLabel,
+    QMainWindow,
+    QMenu,
+    QMessageBox,
+    QProgressBar,
+    QPushButton,
+    QTabWidget,
+)
+
+from volvis.document import Document
+from volvis.gui import loading
+from volvis.gui.export import ExportDialog, export_png, scene_at_size
+from volvis.gui.frames import IDLE_DELAY_MS, FrameScheduler
+from volvis.gui.loading import Loaded
+from volvis.gui.panels import RendererPanel, VolumeInfoPanel
+from volvis.gui.panels.renderer import MODE_LABELS
+from volvis.gui.render_view import RenderView
+from volvis.gui.render_worker import FrameRequest, RenderWorker
+from volvis.gui.tasks import Task, TaskRunner
+from volvis.gui.tf1d_editor import TF1DEditor
+from volvis.gui.tf2d_editor import TF2DEditor
+from volvis.interaction import STANDARD_VIEWS, reset, standard_view
+from volvis.io import supported_formats
+from volvis.io.scenes import save_scene
+from volvis.model.camera import Projection
+from volvis.model.settings import ImageSettings
+
+#: Entries kept in File ▸ Open recent.
+RECENT_LIMIT = 10
+#: Longest side of the image fitted to the view when a volume is opened, pixels.
+FIT_LIMIT_PX = 1024
+#: Scene files offered by the scene dialogs.
+SCENE_FILTER = "volvis scenes (*.json *.png);;Scene JSON (*.json);;PNG written by volvis (*.png)"
+
+
+def open_filter() -> str:
+    """The Open… dialog's filter: every supported format, then each one, then all files."""
+    rows, patterns = [], []
+    for info in supported_formats():
+        globs = " ".join(f"*{suffix}" for suffix in info.suffixes)
+        if globs:
+            rows.append(f"{info.name} ({globs})")
+            patterns.append(globs)
+    return ";;".join([f"All volumes ({' '.join(patterns)})", *rows, "All files (*)"])
+
+
+def problem_text(path: str, error: BaseException) -> str:
+    """The message of ``error``, starting with the file's name when it does not name it."""
+    text = str(error) or type(error).__name__
+    return text if path in text or Path(path).name in text else f"{path}: {text}"
+
+
+class MainWindow(QMainWindow):
+    """The volvis application window.
+
+    Parameters
+    ----------
+    preferences
+        Where window geometry, recent files and the idle delay persist (the user's volvis
+        settings unless given; tests pass a private file).
+    document
+        The session state (a new one unless given).
+    """
+
+    def __init__(
+        self, preferences: QSettings | None = None, document: Document | None = None
+    ) -> None:
+        super().__init__()
+        self.preferences = preferences if preferences is not None else QSettings("volvis", "volvis")
+        self.document = document if document is not None else Document()
+        self.worker = RenderWorker(parent=self)
+        self.scheduler = FrameScheduler(self.document, self.worker, parent=self)
+        self.tasks = TaskRunner(self)
+        self.view = RenderView(self.document, self)
+        self.setCentralWidget(self.view)
+        self.setAcceptDrops(True)
+        self.last_frame: Any = None
+        self._build_docks()
+        self._build_status_bar()
+        self._build_menus()
+        self._connect()
+        self._restore_preferences()
+        self._update_title()
+
+    # -- construction -----------------------------------------------------------------------
+
+    def _build_docks(self) -> None:
+        self.info_panel = VolumeInfoPanel(self.document)
+        self.renderer_panel = RendererPanel(self.document)
+        self.tf1d_editor = TF1DEditor(self.document)
+        self.tf2d_editor = TF2DEditor(self.document)
+        self.docks: dict[str, QDockWidget] = {}
+        previous = None
+        for title, widget in (
+            ("Volume", self.info_panel),
+            ("Renderer", self.renderer_panel),
+            ("Transfer function", self.tf1d_editor),
+            ("2-D transfer function", self.tf2d_editor),
+        ):
+            dock = QDockWidget(title, self)
+            dock.setObjectName(f"dock-{title}")
+            dock.setWidget(widget)
+            dock.setFeatures(
+                QDockWidget.DockWidgetFeature.DockWidgetMovable
+                | QDockWidget.DockWidgetFeature.DockWidgetFloatable
+            )
+            self.addDockWidget(Qt.DockWidgetArea.RightDockWidgetArea, dock)
+            if previous is not None:
+                self.tabifyDockWidget(previous, dock)
+            previous = dock
+            self.docks[title] = dock
+        self.setTabPosition(Qt.DockWidgetArea.RightDockWidgetArea, QTabWidget.TabPosition.North)
+        self.docks["Renderer"].raise_()
+
+    def _build_status_bar(self) -> None:
+        bar = self.statusBar()
+        self.mode_label = QLabel()
+        self.frame_label = QLabel("—")
+        self.resolution_label = QLabel("—")
+        self.dims_label = QLabel("no volume")
+        self.progress_bar = QProgressBar()
+        self.progress_bar.setFixedWidth(220)
+        self.task_label = QLabel()
+        self.progress_bar.setTextVisible(True)
+        self.cancel_button = QPushButton("Cancel")
+        self.cancel_button.clicked.connect(self.tasks.cancel)
+        for widget in (self.task_label, self.progress_bar, self.cancel_button):
+            widget.hide()
+            bar.addPermanentWidget(widget)
+        for label in (self.mode_label, self.frame_label, self.resolution_label, self.dims_label):
+            label.setStyleSheet("padding: 0 6px; border-left: 1px solid palette(mid);")
+            bar.addPermanentWidget(label)
+
+    def _action(
+        self,
+        menu: QMenu,
+        text: str,
+        slot: Callable[[], Any],
+        shortcut: QKeySequence | str | None = None,
+        tip: str = "",
+    ) -> QAction:
+        action = QAction(text, self)
+        if shortcut is not None:
+            action.setShortcut(QKeySequence(shortcut))
+        action.setStatusTip(tip)
+        action.triggered.connect(lambda _checked=False: slot())
+        menu.addAction(action)
+        return action
+
+    def _build_menus(self) -> None:
+        menus = self.menuBar()
+        file_menu = menus.addMenu("&File")
+        self._action(
+            file_menu,
+            "&Open…",
+            self.open_dialog,
+            QKeySequence.StandardKey.Open,
+            "Open a volume file",
+        )
+        self._action(file_menu, "Open &DICOM folder…", self.open_folder_dialog, "Ctrl+Shift+D")
+        self._action(
+            file_menu, "Open d&emo", self.open_demo, "Ctrl+Shift+E", "The built-in piggy bank"
+        )
+        self.recent_menu = file_menu.addMenu("Open &recent")
+        file_menu.addSeparator()
+        self._action(file_menu, "Open &scene…", self.open_scene_dialog, "Ctrl+Shift+O")
+        self.save_action = self._action(
+            file_menu, "&Save scene", self.save_scene, QKeySequence.StandardKey.Save
+        )
+        self.save_as_action = self._action(
+            file_menu, "Save scene &as…", self.save_scene_as, "Ctrl+Shift+S"
+        )
+        self.export_action = self._action(file_menu, "&Export image…", self.export_dialog, "Ctrl+E")
+        file_menu.addSeparator()
+        self._action(file_menu, "&Quit", self.close, QKeySequence.StandardKey.Quit)
+        edit_menu = menus.addMenu("&Edit")
+        self.undo_action = self._action(edit_menu, "&Undo", self.document.undo, "Ctrl+Z")
+        self.redo_action = self._action(edit_menu, "&Redo", self.document.redo, "Ctrl+Shift+Z")
+        view_menu = menus.addMenu("&View")
+        self._action(view_menu, "&Reset camera", self.reset_camera, "Ctrl+0")
+        for number, side in enumerate(STANDARD_VIEWS, start=1):
+            self._action(
+                view_menu,
+                f"View from {side.upper()}",
+                lambda side=side: self.look_from(side),
+                f"Ctrl+{number}",
+            )
+        view_menu.addSeparator()
+        self.perspective_action = self._action(
+            view_menu, "&Perspective projection", self.toggle_perspective, "Ctrl+P"
+        )
+        self.perspective_action.setCheckable(True)
+        view_menu.addSeparator()
+        for dock in self.docks.values():
+            view_menu.addAction(dock.toggleViewAction())
+        self._rebuild_recent_menu()
+        self._update_actions()
+
+    def _connect(self) -> None:
+        doc = self.document
+        doc.history_changed.connect(self._update_actions)
+        doc.modified_changed.connect(lambda _modified: self._update_title())
+        doc.scene_path_changed.connect(lambda _path: self._update_title())
+        doc.volume_changed.connect(self._on_volume)
+        doc.mode_changed.connect(
+            lambda mode: self.mode_label.setText(MODE_LABELS.get(mode, str(mode)))
+        )
+        doc.camera_changed.connect(
+            lambda camera: self.perspective_action.setChecked(
+                camera.projection is Projection.PERSPECTIVE
+            )
+        )
+        self.worker.frame_ready.connect(self._on_frame)
+        self.worker.frame_failed.connect(self._on_frame_failed)
+        self.worker.progressed.connect(self._on_render_progress)
+        self.tasks.started.connect(self._on_task_started)
+        self.tasks.progressed.connect(self._on_task_progress)
+        self.tasks.ended.connect(self._on_task_ended)
+        self.renderer_panel.fit_requested.connect(self.fit_image_to_view)
+        self.renderer_panel.idle_delay_changed.connect(self._set_idle_delay)
+        self.mode_label.setText(MODE_LABELS.get(doc.settings.mode, str(doc.settings.mode)))
+
+    def _restore_preferences(self) -> None:
+        geometry = self.preferences.value("geometry")
+        if geometry is not None:
+            self.restoreGeometry(geometry)
+        else:
+            self.resize(1280, 820)
+        state = self.preferences.value("window_state")
+        if state is not None:
+            self.restoreState(state)
+        delay = int(self.preferences.value("idle_delay_ms", IDLE_DELAY_MS))
+        self.scheduler.idle_delay_ms = delay
+        self.renderer_panel.set_idle_delay(delay)
+
+    # -- opening ----------------------------------------------------------------------------
+
+    def open_path(self, path: str | os.PathLike[str]) -> None:
+        """Open a volume file or DICOM folder, or a scene (``.json`` or a volvis PNG)."""
+        path = os.fspath(path)
+        if loading.is_scene_path(path):
+            self.open_scene(path)
+        else:
+            self.open_volume(path)
+
+    def open_volume(self, path: str | os.PathLike[str]) -> None:
+        """Read a volume in the background and show it with its default settings."""
+        path = os.fspath(path)
+        self._load(f"Opening {Path(path).name}", path, lambda task: loading.load_volume(path, task))
+
+    def open_scene(self, path: str | os.PathLike[str]) -> None:
+        """Read a scene and its volume in the background and show them."""
+        path = os.fspath(path)
+        self._load(
+            f"Opening scene {Path(path).name}",
+            path,
+            lambda task: loading.load_scene_file(path, task),
+        )
+
+    def open_demo(self) -> None:
+        """Show the built-in demo volume."""
+        self._load("Opening the demo", None, loading.load_demo)
+
+    def open_dialog(self) -> None:
+        """File ▸ Open…"""
+        path, _ = QFileDialog.getOpenFileName(
+            self, "Open volume", self._last_folder(), open_filter()
+        )
+        if path:
+            self.open_path(path)
+
+    def open_folder_dialog(self) -> None:
+        """File ▸ Open DICOM folder…"""
+        path = QFileDialog.getExistingDirectory(self, "Open DICOM folder", self._last_folder())
+        if path:
+            self.open_volume(path)
+
+    def open_scene_dialog(self) -> None:
+        """File ▸ Open scene…"""
+        path, _ = QFileDialog.getOpenFileName(self, "Open scene", self._last_folder(), SCENE_FILTER)
+        if path:
+            self.open_scene(path)
+
+    def _load(self, label: str, path: str | None, job: Callable[[Task], Loaded]) -> None:
+        self.tasks.run(
+            label,
+            job,
+            lambda loaded: self._on_loaded(loaded, path),
+            lambda error: self._on_load_failed(path, error),
+        )
+
+    def _on_loaded(self, loaded: Loaded, path: str | None) -> None:
+        settings = loaded.settings
+        if loaded.scene_path is None:
+            settings = settings.model_copy(update={"image": self._fitted_image(settings.image)})
+        self.document.open(loaded.volume, loaded.reference, settings, loaded.scene_path)
+        self.tf1d_editor.set_histogram(loaded.stats.counts)
+        self.tf2d_editor.set_stats(loaded.stats)
+        if path is not None:
+            self._remember(path)
+        if loaded.warning:
+            QMessageBox.warning(self, "Volume differs from the scene", loaded.warning)
+
+    def _on_load_failed(self, path: str | None, error: BaseException) -> None:
+        what = path if path is not None else "the demo volume"
+        text = problem_text(what, error)
+        kept = "" if self.document.volume is None else "\n\nThe current volume and scene are kept."
+        QMessageBox.critical(self, "Cannot open", text + kept)
+
+    def _fitted_image(self, image: ImageSettings) -> ImageSettings:
+        width, height = max(self.view.width(), 64), max(self.view.height(), 64)
+        scale = min(1.0, FIT_LIMIT_PX / max(width, height))
+        return image.model_copy(update={"width": int(width * scale), "height": int(height * scale)})
+
+    def fit_image_to_view(self) -> None:
+        """Render as many pixels as the view shows (within :data:`FIT_LIMIT_PX`)."""
+        self.document.update(image=self._fitted_image(self.document.settings.image))
+
+    # -- recent files -----------------------------------------------------------------------
+
+    def recent_files(self) -> list[str]:
+        """The recently opened files, newest first."""
+        value = self.preferences.value("recent_files", [])
+        if isinstance(value, str):
+            value = [value]
+        return [str(v) for v in value or []]
+
+    def _remember(self, path: str) -> None:
+        absolute = os.path.abspath(path)
+        recent = [absolute, *(p for p in self.recent_files() if p != absolute)][:RECENT_LIMIT]
+        self.preferences.setValue("recent_files", recent)
+        self._rebuild_recent_menu()
+
+    def _rebuild_recent_menu(self) -> None:
+        self.recent_menu.clear()
+        recent = self.recent_files()
+        for path in recent:
+            action = self.recent_menu.addAction(path)
+            action.triggered.connect(lambda _checked=False, p=path: self.open_path(p))
+        self.recent_menu.setEnabled(bool(recent))
+
+    def _last_folder(self) -> str:
+        recent = self.recent_files()
+        return str(Path(recent[0]).parent) if recent else str(Path.home())
+
+    # -- saving and exporting ---------------------------------------------------------------
+
+    def save_scene(self) -> bool:
+        """File ▸ Save scene: to the scene's file, or ask for one. Returns whether it was saved."""
+        if self.document.scene_path is None or not self.document.scene_path.lower().endswith(
+            ".json"
+        ):
+            return self.save_scene_as()
+        return self._write_scene(self.document.scene_path)
+
+    def save_scene_as(self) -> bool:
+        """File ▸ Save scene as…; returns whether it was saved."""
+        if self.document.scene is None:
+            return False
+        path, _ = QFileDialog.getSaveFileName(
+            self, "Save scene", self._last_folder(), "Scene JSON (*.json)"
+        )
+        if not path:
+            return False
+        if not path.lower().endswith(".json"):
+            path += ".json"
+        return self._write_scene(path)
+
+    def _write_scene(self, path: str) -> bool:
+        scene = self.document.scene
+        if scene is None:
+            return False
+        try:
+            save_scene(path, scene)
+        except OSError as error:
+            QMessageBox.critical(self, "Cannot save", f"{path}: {error.strerror or error}")
+            return False
+        self.document.mark_saved(path)
+        self._remember(path)
+        self.statusBar().showMessage(f"Saved {path}", 4000)
+        return True
+
+    def export_dialog(self) -> None:
+        """File ▸ Export image…: ask for a size and a file, then render and write the PNG."""
+        scene = self.document.scene
+        if scene is None:
+            return
+        dialog = ExportDialog(scene.settings.image.width, scene.settings.image.height, self)
+        if dialog.exec() != QDialog.DialogCode.Accepted:
+            return
+        path, _ = QFileDialog.getSaveFileName(
+            self, "Export image", self._last_folder(), "PNG image (*.png)"
+        )
+        if path:
+            self.export_image(
+                path if path.lower().endswith(".png") else path + ".png", *dialog.size_px()
+            )
+
+    def export_image(self, path: str, width: int, height: int) -> None:
+        """Render the scene at ``width × height`` in the background and write it to ``path``."""
+        volume, scene = self.document.volume, self.document.scene
+        if volume is None or scene is None:
+            return
+        sized = scene_at_size(scene, width, height)
+        self.tasks.run(
+            f"Exporting {Path(path).name}",
+            lambda task: export_png(volume, sized, path, task),
+            lambda written: self.statusBar().showMessage(f"Exported {written}", 5000),
+            lambda error: QMessageBox.critical(self, "Cannot export", problem_text(path, error)),
+        )
+
+    # -- view menu --------------------------------------------------------------------------
+
+    def reset_camera(self) -> None:
+        """View ▸ Reset camera."""
+        self.document.update(camera=reset(self.document.settings.camera))
+
+    def look_from(self, side: str) -> None:
+        """View ▸ View from ±X/±Y/±Z."""
+        self.document.update(camera=standard_view(self.document.settings.camera, side))
+
+    def toggle_perspective(self) -> None:
+        """View ▸ Perspective projection (on/off)."""
+        camera = self.document.settings.camera
+        projection = (
+            Projection.ORTHOGRAPHIC
+            if camera.projection is Projection.PERSPECTIVE
+            else Projection.PERSPECTIVE
+        )
+        self.document.update(camera=camera.model_copy(update={"projection": projection}))
+
+    # -- frames and tasks -------------------------------------------------------------------
+
+    def _on_frame(self, result: Any, request: FrameRequest) -> None:
+        if request.volume is not self.document.volume:
+            return
+        self.last_frame = result
+        interactive = result.interactive_factor > 1
+        self.view.show_frame(result.rgba8(), interactive)
+        self.frame_label.setText(f"{result.elapsed_s * 1000:.0f} ms")
+        image = request.settings.image
+        if interactive:
+            self.resolution_label.setText(
+                f"interactive 1/{result.interactive_factor} of {image.width}×{image.height}"
+            )
+        else:
+            self.resolution_label.setText(f"full {image.width}×{image.height}")
+
+    def _on_frame_failed(self, _request: FrameRequest, message: str) -> None:
+        self.statusBar().showMessage(f"Render failed: {message}", 8000)
+
+    def _on_render_progress(self, request: FrameRequest, fraction: float) -> None:
+        if fraction < 1.0:
+            image = request.settings.image
+            self.resolution_label.setText(f"full {image.width}×{image.height} · {fraction:.0%}")
+
+    def _on_task_started(self, label: str) -> None:
+        self.progress_bar.setRange(0, 0)
+        self.progress_bar.setFormat("")
+        self.task_label.setText(label)
+        for widget in (self.task_label, self.progress_bar, self.cancel_button):
+            widget.show()
+
+    def _on_task_progress(self, fraction: float | None, text: str) -> None:
+        if fraction is None:
+            self.progress_bar.setRange(0, 0)
+        else:
+            self.progress_bar.setRange(0, 1000)
+            self.progress_bar.setValue(int(fraction * 1000))
+        self.progress_bar.setFormat("%p%" if fraction is not None else "")
+        self.task_label.setText(text)
+
+    def _on_task_ended(self) -> None:
+        for widget in (self.task_label, self.progress_bar, self.cancel_button):
+            widget.hide()
+
+    def _on_volume(self, volume: Any) -> None:
+        nx, ny, nz = volume.shape_xyz
+        self.dims_label.setText(f"{nx}×{ny}×{nz} {volume.data.dtype}")
+        self._update_title()
+
+    # -- title, actions, quitting -----------------------------------------------------------
+
+    def _update_actions(self) -> None:
+        has_volume = self.document.volume is not None
+        self.undo_action.setEnabled(self.document.can_undo)
+        self.redo_action.setEnabled(self.document.can_redo)
+        for action in (self.save_action, self.save_as_action, self.export_action):
+            action.setEnabled(has_volume)
+
+    def _update_title(self) -> None:
+        reference = self.document.reference
+        name = (
+            "volvis"
+            if reference is None
+            else (Path(reference.path).name if reference.path else reference.describe())
+        )
+        scene = self.document.scene_path
+        suffix = f" — {Path(scene).name}" if scene else ""
+        self.setWindowTitle(f"{name}{suffix}[*] — volvis")
+        self.setWindowModified(self.document.modified)
+        self._update_actions()
+
+    def _set_idle_delay(self, delay_ms: int) -> None:
+        self.scheduler.idle_delay_ms = delay_ms
+        self.preferences.setValue("idle_delay_ms", int(delay_ms))
+
+    def confirm_discard(self) -> bool:
+        """Ask what to do with unsaved changes; True when it is fine to go on."""
+        if not self.document.modified:
+            return True
+        answer = QMessageBox.question(
+            self,
+            "Unsaved changes",
+            "The scene has changes that are not saved. Save them first?",
+            QMessageBox.StandardButton.Save
+            | QMessageBox.StandardButton.Discard
+            | QMessageBox.StandardButton.Cancel,
+            QMessageBox.StandardButton.Save,
+        )
+        if answer == QMessageBox.StandardButton.Save:
+            return self.save_scene()
+        return answer == QMessageBox.StandardButton.Discard
+
+    def closeEvent(self, event: QCloseEvent) -> None:
+        if not self.confirm_discard():
+            event.ignore()
+            return
+        self.preferences.setValue("geometry", self.saveGeometry())
+        self.preferences.setValue("window_state", self.saveState())
+        self.preferences.sync()
+        self.tasks.cancel()
+        self.worker.shutdown()
+        event.accept()
+
+    # -- drag and drop ----------------------------------------------------------------------
+
+    def dragEnterEvent(self, event: QDragEnterEvent) -> None:
+        if any(url.isLocalFile() for url in event.mimeData().urls()):
+            event.acceptProposedAction()
+
+    def dropEvent(self, event: QDropEvent) -> None:
+        paths = [url.toLocalFile() for url in event.mimeData().urls() if url.isLocalFile()]
+        if paths:
+            event.acceptProposedAction()
+            QTimer.singleShot(0, lambda: self.open_path(paths[0]))

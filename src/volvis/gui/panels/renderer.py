@@ -1,0 +1,282 @@
+"""The renderer panel: technique, sampling, image, shading, slicer, grey window, isosurface."""
+
+from __future__ import annotations
+
+from PySide6.QtCore import QSignalBlocker, Qt, Signal
+from PySide6.QtWidgets import (
+    QCheckBox,
+    QComboBox,
+    QFormLayout,
+    QGroupBox,
+    QHBoxLayout,
+    QLabel,
+    QPushButton,
+    QScrollArea,
+    QSlider,
+    QVBoxLayout,
+    QWidget,
+)
+
+from volvis.document import Document
+from volvis.gui.frames import IDLE_DELAY_MS
+from volvis.gui.widgets import (
+    ColourButton,
+    FieldBinding,
+    bind_check,
+    bind_colour,
+    bind_combo,
+    bind_spin,
+    float_spin,
+    int_spin,
+)
+from volvis.model.camera import Projection
+from volvis.model.settings import GreyWindow, RenderMode, SlicerSettings
+from volvis.model.volume import Volume
+
+#: What the mode box says for each technique.
+MODE_LABELS: dict[RenderMode, str] = {
+    RenderMode.SLICER: "Slicer",
+    RenderMode.MIP: "Maximum intensity projection (MIP)",
+    RenderMode.MINIP: "Minimum intensity projection",
+    RenderMode.AVERAGE: "Average (X-ray)",
+    RenderMode.COMPOSITE: "Compositing (1-D transfer function)",
+    RenderMode.TF2D: "2-D transfer function (Levoy)",
+    RenderMode.ISOSURFACE: "Isosurface",
+}
+#: Which groups of fields matter in which modes (the others are greyed out).
+GREY_MODES = {RenderMode.SLICER, RenderMode.MIP, RenderMode.MINIP, RenderMode.AVERAGE}
+SHADED_MODES = {RenderMode.COMPOSITE, RenderMode.TF2D, RenderMode.ISOSURFACE}
+#: Slider positions from the centre to either end of the slicer's offset range.
+SLIDER_STEPS = 1000
+#: Coalesce key of the slicer offset slider.
+OFFSET_KEY = "slicer.offset"
+
+
+class RendererPanel(QWidget):
+    """Every render setting, bound to the document."""
+
+    fit_requested = Signal()
+    """The user asked for the image size to match the view."""
+    idle_delay_changed = Signal(int)
+    """The user changed the idle delay before the full frame, milliseconds."""
+
+    def __init__(self, document: Document, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self._document = document
+        self._bindings: list[FieldBinding] = []
+        self._half_range = 1.0
+        self.groups: dict[str, QGroupBox] = {}
+        content = QWidget()
+        column = QVBoxLayout(content)
+        for title, build in (
+            ("Technique", self._technique),
+            ("Sampling", self._sampling),
+            ("Image", self._image),
+            ("Shading (Phong)", self._shading),
+            ("Slicer", self._slicer),
+            ("Grey window (slicer, MIP, MinIP, average)", self._window),
+            ("Isosurface", self._isosurface),
+        ):
+            group = QGroupBox(title)
+            form = QFormLayout(group)
+            build(form)
+            column.addWidget(group)
+            self.groups[title.split(" (")[0]] = group
+        column.addStretch(1)
+        scroll = QScrollArea()
+        scroll.setWidgetResizable(True)
+        scroll.setWidget(content)
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(0, 0, 0, 0)
+        layout.addWidget(scroll)
+        document.mode_changed.connect(self._on_mode)
+        document.slicer_changed.connect(self._on_slicer)
+        document.window_changed.connect(self._on_window)
+        document.volume_changed.connect(self._on_volume)
+        self._on_mode(document.settings.mode)
+        if document.volume is not None:
+            self._on_volume(document.volume)
+
+    def _bind(self, binding: FieldBinding) -> None:
+        self._bindings.append(binding)
+
+    # -- groups -----------------------------------------------------------------------------
+
+    def _technique(self, form: QFormLayout) -> None:
+        doc = self._document
+        self.mode_box = QComboBox()
+        for mode in RenderMode:
+            self.mode_box.addItem(MODE_LABELS.get(mode, mode.value), mode.value)
+        self._bind(bind_combo(doc, "mode", None, self.mode_box))
+        self.projection_box = QComboBox()
+        for projection in Projection:
+            self.projection_box.addItem(projection.value.capitalize(), projection.value)
+        self._bind(bind_combo(doc, "camera", "projection", self.projection_box))
+        self.fov_field = float_spin(2.0, 160.0, 1.0, 1, " °")
+        self._bind(bind_spin(doc, "camera", "fov_deg", self.fov_field))
+        form.addRow("Mode", self.mode_box)
+        form.addRow("Projection", self.projection_box)
+        form.addRow("Field of view", self.fov_field)
+
+    def _sampling(self, form: QFormLayout) -> None:
+        doc = self._document
+        self.step_field = float_spin(0.05, 16.0, 0.1, 2, " voxels")
+        self.termination_field = float_spin(0.01, 1.0, 0.01, 3)
+        self.termination_field.setToolTip("Stop a ray once its opacity reaches this (1 disables)")
+        self.factor_field = int_spin(1, 16)
+        self.factor_field.setToolTip(
+            "While you drag, every k-th pixel is cast and fills its k×k block"
+        )
+        self.idle_field = int_spin(0, 10_000, 100, " ms")
+        self.idle_field.setValue(IDLE_DELAY_MS)
+        self.idle_field.setToolTip("Time without input before the full-resolution frame")
+        self.idle_field.valueChanged.connect(self.idle_delay_changed)
+        self._bind(bind_spin(doc, "sampling", "step_voxels", self.step_field))
+        self._bind(bind_spin(doc, "sampling", "early_termination", self.termination_field))
+        self._bind(bind_spin(doc, "sampling", "interactive_factor", self.factor_field))
+        form.addRow("Step", self.step_field)
+        form.addRow("Early termination", self.termination_field)
+        form.addRow("Interactive factor k", self.factor_field)
+        form.addRow("Idle delay", self.idle_field)
+
+    def _image(self, form: QFormLayout) -> None:
+        doc = self._document
+        self.width_field = int_spin(1, 16384, 16, " px")
+        self.height_field = int_spin(1, 16384, 16, " px")
+        self._bind(bind_spin(doc, "image", "width", self.width_field))
+        self._bind(bind_spin(doc, "image", "height", self.height_field))
+        self.fit_button = QPushButton("Fit to view")
+        self.fit_button.setToolTip("Render exactly as many pixels as the view shows")
+        self.fit_button.clicked.connect(self.fit_requested)
+        self.background_button = ColourButton("Background colour")
+        self._bind(bind_colour(doc, "image", "background", self.background_button))
+        size = QHBoxLayout()
+        size.addWidget(self.width_field)
+        size.addWidget(QLabel("×"))
+        size.addWidget(self.height_field)
+        form.addRow("Size", size)
+        form.addRow("", self.fit_button)
+        form.addRow("Background", self.background_button)
+
+    def _shading(self, form: QFormLayout) -> None:
+        doc = self._document
+        self.shading_box = QCheckBox("Enabled")
+        self.two_sided_box = QCheckBox("Two-sided lighting")
+        self._bind(bind_check(doc, "shading", "enabled", self.shading_box))
+        self._bind(bind_check(doc, "shading", "two_sided", self.two_sided_box))
+        form.addRow(self.shading_box)
+        form.addRow(self.two_sided_box)
+        self.shading_fields = {
+            "ambient": float_spin(0.0, 10.0, 0.05, 3),
+            "light_intensity": float_spin(0.0, 10.0, 0.05, 3),
+            "diffuse": float_spin(0.0, 10.0, 0.05, 3),
+            "specular": float_spin(0.0, 10.0, 0.05, 3),
+            "shininess": float_spin(0.1, 1000.0, 1.0, 1),
+        }
+        labels = {
+            "ambient": "Ambient I_a",
+            "light_intensity": "Light I_d",
+            "diffuse": "Diffuse k_d",
+            "specular": "Specular k_s",
+            "shininess": "Shininess n",
+        }
+        for name, spin in self.shading_fields.items():
+            self._bind(bind_spin(doc, "shading", name, spin))
+            form.addRow(labels[name], spin)
+
+    def _slicer(self, form: QFormLayout) -> None:
+        doc = self._document
+        self.offset_slider = QSlider(Qt.Orientation.Horizontal)
+        self.offset_slider.setRange(-SLIDER_STEPS, SLIDER_STEPS)
+        self.offset_slider.valueChanged.connect(self._offset_moved)
+        self.offset_slider.sliderReleased.connect(doc.end_gesture)
+        self.offset_label = QLabel("0")
+        self.slicer_tf_box = QCheckBox("Colour through the 1-D transfer function")
+        self._bind(bind_check(doc, "slicer", "use_tf", self.slicer_tf_box))
+        row = QHBoxLayout()
+        row.addWidget(self.offset_slider, 1)
+        row.addWidget(self.offset_label)
+        form.addRow("Offset", row)
+        form.addRow(self.slicer_tf_box)
+
+    def _window(self, form: QFormLayout) -> None:
+        self.window_auto_box = QCheckBox("Automatic (0 or the minimum … the maximum)")
+        self.window_low_field = float_spin(-1e12, 1e12, 1.0, 3)
+        self.window_high_field = float_spin(-1e12, 1e12, 1.0, 3)
+        self.window_auto_box.toggled.connect(self._window_edited)
+        self.window_low_field.valueChanged.connect(self._window_edited)
+        self.window_high_field.valueChanged.connect(self._window_edited)
+        form.addRow(self.window_auto_box)
+        form.addRow("Black at", self.window_low_field)
+        form.addRow("White at", self.window_high_field)
+
+    def _isosurface(self, form: QFormLayout) -> None:
+        doc = self._document
+        self.iso_field = float_spin(-1e12, 1e12, 1.0, 3)
+        self.iso_colour_button = ColourButton("Colour of the isosurface")
+        self._bind(bind_spin(doc, "isosurface", "value", self.iso_field))
+        self._bind(bind_colour(doc, "isosurface", "color", self.iso_colour_button))
+        form.addRow("Iso value", self.iso_field)
+        form.addRow("Colour", self.iso_colour_button)
+
+    # -- custom bindings --------------------------------------------------------------------
+
+    def set_idle_delay(self, delay_ms: int) -> None:
+        """Show the idle delay (from the saved preferences) without emitting."""
+        with QSignalBlocker(self.idle_field):
+            self.idle_field.setValue(int(delay_ms))
+
+    def _on_volume(self, volume: Volume) -> None:
+        self._half_range = max(volume.diagonal / 2.0, 1e-9)
+        self._on_slicer(self._document.settings.slicer)
+        self._on_window(self._document.settings.window)
+
+    def _on_mode(self, mode: RenderMode) -> None:
+        self.groups["Shading"].setEnabled(mode in SHADED_MODES)
+        self.groups["Slicer"].setEnabled(mode is RenderMode.SLICER)
+        self.groups["Grey window"].setEnabled(mode in GREY_MODES)
+        self.groups["Isosurface"].setEnabled(mode is RenderMode.ISOSURFACE)
+        self.step_field.setEnabled(mode is not RenderMode.SLICER)
+
+    def _offset_moved(self, position: int) -> None:
+        offset = position / SLIDER_STEPS * self._half_range
+        slicer = self._document.settings.slicer
+        self._document.update(
+            slicer=SlicerSettings(offset=offset, use_tf=slicer.use_tf), coalesce=OFFSET_KEY
+        )
+        self.offset_label.setText(f"{offset:+.4g}")
+
+    def _on_slicer(self, slicer: SlicerSettings) -> None:
+        position = round(slicer.offset / self._half_range * SLIDER_STEPS)
+        with QSignalBlocker(self.offset_slider):
+            self.offset_slider.setValue(max(-SLIDER_STEPS, min(SLIDER_STEPS, position)))
+        self.offset_label.setText(f"{slicer.offset:+.4g}")
+
+    def _on_window(self, window: GreyWindow) -> None:
+        volume = self._document.volume
+        automatic = window.low is None and window.high is None
+        low, high = window.resolve(volume.value_range if volume is not None else (0.0, 1.0))
+        with (
+            QSignalBlocker(self.window_auto_box),
+            QSignalBlocker(self.window_low_field),
+            QSignalBlocker(self.window_high_field),
+        ):
+            self.window_auto_box.setChecked(automatic)
+            self.window_low_field.setValue(low)
+            self.window_high_field.setValue(high)
+        self.window_low_field.setEnabled(not automatic)
+        self.window_high_field.setEnabled(not automatic)
+
+    def _window_edited(self, *_args: object) -> None:
+        if self.window_auto_box.isChecked():
+            window = GreyWindow()
+        else:
+            low, high = self.window_low_field.value(), self.window_high_field.value()
+            if not low < high:
+                self._on_window(self._document.settings.window)
+                return
+            window = GreyWindow(low=low, high=high)
+        self._document.update(
+            window=window, coalesce=None if self.sender() is self.window_auto_box else "window"
+        )
+        self._on_window(self._document.settings.window)

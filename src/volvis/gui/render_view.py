@@ -1,0 +1,157 @@
+"""The render view: paints the latest frame and turns pointer gestures into camera edits."""
+
+from __future__ import annotations
+
+import numpy as np
+from PySide6.QtCore import QPointF, QRectF, QSize, Qt
+from PySide6.QtGui import QImage, QMouseEvent, QPainter, QPaintEvent, QWheelEvent
+from PySide6.QtWidgets import QSizePolicy, QWidget
+
+from volvis.document import Document
+from volvis.gui.widgets import to_qcolor
+from volvis.interaction import DragMode, Trackball, Viewport, reset, zoomed
+
+#: Coalesce keys of the view's gestures (one undo step each).
+DRAG_KEY = "camera.drag"
+WHEEL_KEY = "camera.wheel"
+
+
+def image_from_rgba(rgba: np.ndarray) -> QImage:
+    """A QImage that owns a copy of a uint8 ``(H, W, 4)`` RGBA array."""
+    pixels = np.ascontiguousarray(rgba, dtype=np.uint8)
+    height, width, _ = pixels.shape
+    return QImage(pixels.data, width, height, 4 * width, QImage.Format.Format_RGBA8888).copy()
+
+
+def fit_rect(image_width: int, image_height: int, area: QRectF) -> QRectF:
+    """The largest rectangle of the image's aspect ratio centred in ``area``."""
+    scale = min(area.width() / max(image_width, 1), area.height() / max(image_height, 1))
+    width, height = image_width * scale, image_height * scale
+    return QRectF(
+        area.left() + (area.width() - width) / 2.0,
+        area.top() + (area.height() - height) / 2.0,
+        width,
+        height,
+    )
+
+
+class RenderView(QWidget):
+    """Shows frames scaled to fit (aspect kept); left drag rotates, right/middle drag pans,
+    the wheel zooms and a double click resets the camera."""
+
+    def __init__(self, document: Document, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self._document = document
+        self._trackball = Trackball()
+        self._image: QImage | None = None
+        self._interactive_frame = False
+        self.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Expanding)
+        self.setMinimumSize(200, 200)
+        self.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
+        self.setCursor(Qt.CursorShape.OpenHandCursor)
+        document.volume_changed.connect(self._on_volume)
+        document.image_changed.connect(lambda _image: self.update())
+        if document.volume is not None:
+            self._on_volume(document.volume)
+
+    def sizeHint(self) -> QSize:
+        return QSize(720, 640)
+
+    @property
+    def image(self) -> QImage | None:
+        """The frame shown last (None before the first)."""
+        return self._image
+
+    def show_frame(self, rgba: np.ndarray, interactive: bool = False) -> None:
+        """Show a uint8 ``(H, W, 4)`` frame."""
+        self._image = image_from_rgba(rgba)
+        self._interactive_frame = interactive
+        self.update()
+
+    def clear(self) -> None:
+        """Show no frame."""
+        self._image = None
+        self.update()
+
+    def image_rect(self) -> QRectF:
+        """Where the frame is drawn, in widget pixels."""
+        if self._image is not None:
+            width, height = self._image.width(), self._image.height()
+        else:
+            image = self._document.settings.image
+            width, height = image.width, image.height
+        return fit_rect(width, height, QRectF(self.rect()))
+
+    def viewport(self) -> Viewport:
+        """The drawn frame's rectangle for the trackball."""
+        rect = self.image_rect()
+        return Viewport(rect.left(), rect.top(), rect.width(), rect.height())
+
+    # -- painting ---------------------------------------------------------------------------
+
+    def paintEvent(self, _event: QPaintEvent) -> None:
+        painter = QPainter(self)
+        painter.fillRect(self.rect(), to_qcolor(self._document.settings.image.background))
+        if self._image is None:
+            painter.setPen(Qt.GlobalColor.gray)
+            text = "Loading…" if self._document.volume is None else "Rendering…"
+            painter.drawText(self.rect(), Qt.AlignmentFlag.AlignCenter, text)
+            return
+        painter.setRenderHint(
+            QPainter.RenderHint.SmoothPixmapTransform, not self._interactive_frame
+        )
+        painter.drawImage(self.image_rect(), self._image)
+        painter.end()
+
+    # -- pointer ----------------------------------------------------------------------------
+
+    def _on_volume(self, volume) -> None:
+        self._trackball = Trackball(volume.diagonal)
+
+    def mousePressEvent(self, event: QMouseEvent) -> None:
+        if self._document.volume is None:
+            return
+        button = event.button()
+        if button == Qt.MouseButton.LeftButton:
+            mode = DragMode.ROTATE
+        elif button in (Qt.MouseButton.RightButton, Qt.MouseButton.MiddleButton):
+            mode = DragMode.PAN
+        else:
+            return
+        position = event.position()
+        self._trackball.press(
+            position.x(), position.y(), self._document.settings.camera, self.viewport(), mode
+        )
+        self.setCursor(Qt.CursorShape.ClosedHandCursor)
+        event.accept()
+
+    def mouseMoveEvent(self, event: QMouseEvent) -> None:
+        if not self._trackball.active:
+            return
+        position: QPointF = event.position()
+        camera = self._trackball.drag(position.x(), position.y())
+        self._document.update(camera=camera, coalesce=DRAG_KEY)
+        event.accept()
+
+    def mouseReleaseEvent(self, event: QMouseEvent) -> None:
+        if self._trackball.active:
+            self._trackball.release()
+            self._document.end_gesture()
+            self.setCursor(Qt.CursorShape.OpenHandCursor)
+            event.accept()
+
+    def mouseDoubleClickEvent(self, event: QMouseEvent) -> None:
+        if self._document.volume is not None and event.button() == Qt.MouseButton.LeftButton:
+            self._trackball.release()
+            self._document.update(camera=reset(self._document.settings.camera))
+            event.accept()
+
+    def wheelEvent(self, event: QWheelEvent) -> None:
+        if self._document.volume is None:
+            return
+        steps = event.angleDelta().y() / 120.0
+        if steps:
+            self._document.update(
+                camera=zoomed(self._document.settings.camera, steps), coalesce=WHEEL_KEY
+            )
+        event.accept()

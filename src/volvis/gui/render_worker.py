@@ -1,0 +1,138 @@
+"""Rendering off the UI thread: a worker that renders the latest requested snapshot.
+
+A new request replaces the pending one and cancels the frame in flight through the renderer's
+``cancel`` callback, so the newest scene always wins. One exception keeps a drag fluid: an
+interactive frame in flight is left to finish when the new request is interactive too (it is
+a few milliseconds from done, and cancelling every frame of a fast drag would show none).
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from PySide6.QtCore import QObject, Signal
+
+from volvis.model.settings import RenderSettings
+from volvis.model.volume import Volume
+from volvis.render import RenderCancelled, render
+
+RenderFunction = Callable[..., Any]
+
+
+@dataclass(frozen=True, eq=False)
+class FrameRequest:
+    """One frame to render: the snapshot and whether it is a fast interactive frame."""
+
+    serial: int
+    volume: Volume
+    settings: RenderSettings
+    interactive: bool
+
+
+class RenderWorker(QObject):
+    """Renders requests one at a time on its own thread; results arrive as Qt signals.
+
+    Parameters
+    ----------
+    render_function
+        ``render(volume, settings, *, progress, cancel, interactive) -> RenderResult``;
+        :func:`volvis.render.render` unless given.
+    """
+
+    frame_ready = Signal(object, object)
+    """A frame finished: ``(RenderResult, FrameRequest)``."""
+    frame_failed = Signal(object, str)
+    """A frame could not be rendered: ``(FrameRequest, message)``."""
+    progressed = Signal(object, float)
+    """Progress of a full frame: ``(FrameRequest, fraction)``."""
+
+    def __init__(
+        self, render_function: RenderFunction = render, parent: QObject | None = None
+    ) -> None:
+        super().__init__(parent)
+        self._render = render_function
+        self._condition = threading.Condition()
+        self._pending: FrameRequest | None = None
+        self._running: FrameRequest | None = None
+        self._cancelled_through = 0
+        self._serial = 0
+        self._stopping = False
+        self._thread = threading.Thread(target=self._loop, name="volvis-render", daemon=True)
+        self._thread.start()
+
+    @property
+    def idle(self) -> bool:
+        """Whether nothing is rendering or waiting to render."""
+        with self._condition:
+            return self._pending is None and self._running is None
+
+    def request(
+        self, volume: Volume, settings: RenderSettings, interactive: bool = False
+    ) -> FrameRequest:
+        """Render this snapshot next; cancels the frame in flight (see the module docstring)."""
+        with self._condition:
+            self._serial += 1
+            request = FrameRequest(self._serial, volume, settings, interactive)
+            running = self._running
+            if running is not None and not (running.interactive and interactive):
+                self._cancelled_through = running.serial
+            self._pending = request
+            self._condition.notify()
+        return request
+
+    def cancel(self) -> None:
+        """Drop the pending request and cancel the frame in flight."""
+        with self._condition:
+            self._pending = None
+            self._cancelled_through = self._serial
+
+    def shutdown(self, timeout_s: float = 5.0) -> None:
+        """Stop the worker thread (cancelling any frame) and wait for it."""
+        with self._condition:
+            self._stopping = True
+            self._pending = None
+            self._cancelled_through = self._serial
+            self._condition.notify()
+        self._thread.join(timeout_s)
+
+    def _is_cancelled(self, request: FrameRequest) -> bool:
+        return self._stopping or request.serial <= self._cancelled_through
+
+    def _next(self) -> FrameRequest | None:
+        with self._condition:
+            self._running = None
+            while self._pending is None and not self._stopping:
+                self._condition.wait()
+            if self._stopping:
+                return None
+            request, self._pending = self._pending, None
+            self._running = request
+            return request
+
+    def _loop(self) -> None:
+        while (request := self._next()) is not None:
+            self._render_one(request)
+
+    def _render_one(self, request: FrameRequest) -> None:
+        def progress(fraction: float) -> None:
+            if not request.interactive:
+                self.progressed.emit(request, float(fraction))
+
+        try:
+            result = self._render(
+                request.volume,
+                request.settings,
+                progress=progress,
+                cancel=lambda: self._is_cancelled(request),
+                interactive=request.interactive,
+            )
+        except RenderCancelled:
+            return
+        except Exception as error:
+            self.frame_failed.emit(request, f"{type(error).__name__}: {error}")
+            return
+        if not self._is_cancelled(request):
+            self.frame_ready.emit(result, request)

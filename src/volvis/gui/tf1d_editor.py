@@ -1,0 +1,508 @@
+"""The 1-D transfer-function editor: opacity curve over the value histogram, colours, presets.
+
+Mouse: a click on empty space adds a control point (with the colour the function has there)
+and drags it; a drag moves a point (the end points only up and down); a right click or Delete
+removes a point (the end points stay); a double click picks a point's colour.
+"""
+
+from __future__ import annotations
+
+import bisect
+from collections.abc import Callable
+
+import numpy as np
+from PySide6.QtCore import QPointF, QRectF, QSignalBlocker, QSize, Qt, Signal
+from PySide6.QtGui import QColor, QKeyEvent, QMouseEvent, QPainter, QPainterPath, QPaintEvent, QPen
+from PySide6.QtWidgets import (
+    QCheckBox,
+    QComboBox,
+    QFormLayout,
+    QHBoxLayout,
+    QPushButton,
+    QSizePolicy,
+    QVBoxLayout,
+    QWidget,
+)
+
+from volvis.document import Document
+from volvis.gui.plot import Axis, ColourBar, format_value, plot_area, value_range_with
+from volvis.gui.widgets import ColourButton, ask_colour, float_spin, to_qcolor
+from volvis.model.transfer import ControlPoint, TransferFunction1D
+from volvis.model.volume import Volume
+from volvis.report.auto_tf import auto_tf1d
+
+#: Pixels within which a click hits a control point.
+HIT_RADIUS_PX = 7.0
+#: Coalesce keys: one undo step per drag and per run of edits of one field.
+DRAG_KEY = "tf1d.drag"
+FIELD_KEY = "tf1d.field"
+
+
+def histogram_heights(counts: np.ndarray, log_scale: bool) -> np.ndarray:
+    """Bar heights in [0, 1]; the linear scale lets one dominant bin (air) run off the top."""
+    counts = np.asarray(counts, dtype=np.float64)
+    if counts.size == 0 or counts.max() <= 0:
+        return np.zeros_like(counts)
+    if log_scale:
+        return np.log1p(counts) / np.log1p(counts.max())
+    reference = np.partition(counts, -2)[-2] if counts.size > 1 else counts.max()
+    return np.clip(counts / max(reference, 1.0), 0.0, 1.0)
+
+
+def with_point(function: TransferFunction1D, index: int, **fields: float) -> TransferFunction1D:
+    """``function`` with control point ``index`` changed (fields of :class:`ControlPoint`)."""
+    points = list(function.points)
+    points[index] = ControlPoint.model_validate({**dict(points[index]), **fields})
+    return TransferFunction1D(points=tuple(points))
+
+
+def moved_value(function: TransferFunction1D, index: int, value: float, ends_fixed: bool) -> float:
+    """Where point ``index`` may go when asked to ``value``: between its neighbours."""
+    points = function.points
+    if ends_fixed and index in (0, len(points) - 1):
+        return points[index].value
+    low = points[index - 1].value if index > 0 else -np.inf
+    high = points[index + 1].value if index < len(points) - 1 else np.inf
+    return float(min(max(value, low), high))
+
+
+def inserted(
+    function: TransferFunction1D, value: float, opacity: float
+) -> tuple[TransferFunction1D, int]:
+    """``function`` with a point at ``value`` (its colour there, ``opacity``) and its index."""
+    r, g, b, _ = function.evaluate(np.array([value]))[0]
+    point = ControlPoint(value=value, r=float(r), g=float(g), b=float(b), a=opacity)
+    index = bisect.bisect_right([p.value for p in function.points], value)
+    points = (*function.points[:index], point, *function.points[index:])
+    return TransferFunction1D(points=points), index
+
+
+def removed(function: TransferFunction1D, index: int) -> TransferFunction1D:
+    """``function`` without interior point ``index`` (end points are kept)."""
+    if index <= 0 or index >= len(function.points) - 1:
+        return function
+    return TransferFunction1D(points=function.points[:index] + function.points[index + 1 :])
+
+
+# -- presets ---------------------------------------------------------------------------------
+
+#: Colours of the CT presets.
+SKIN = (0.93, 0.7, 0.58)
+BONE = (0.96, 0.92, 0.82)
+#: CT presets as (HU, (r, g, b), opacity) rows.
+CT_PRESETS: dict[str, tuple[tuple[float, tuple[float, float, float], float], ...]] = {
+    "CT: skin": (
+        (-700.0, SKIN, 0.0),
+        (-400.0, SKIN, 0.3),
+        (150.0, SKIN, 0.3),
+        (400.0, BONE, 0.8),
+        (1200.0, (1.0, 1.0, 1.0), 0.9),
+    ),
+    "CT: bone": (
+        (150.0, BONE, 0.0),
+        (400.0, BONE, 0.5),
+        (1000.0, (1.0, 1.0, 1.0), 0.9),
+    ),
+}
+
+
+def looks_like_ct(volume: Volume) -> bool:
+    """Whether the values look like Hounsfield units (air near −1000, bone well above 0)."""
+    low, high = volume.value_range
+    return low <= -500.0 and high >= 300.0
+
+
+def from_rows(rows, low: float, high: float) -> TransferFunction1D:
+    """A function of ``(value, colour, opacity)`` rows, cut to and closed at ``[low, high]``."""
+    curve = TransferFunction1D(
+        points=tuple(ControlPoint(value=v, r=c[0], g=c[1], b=c[2], a=a) for v, c, a in rows)
+    )
+    inner = tuple(p for p in curve.points if low < p.value < high)
+    ends = [
+        ControlPoint(value=v, **dict(zip("rgba", curve.evaluate(np.array([v]))[0], strict=True)))
+        for v in (low, high)
+    ]
+    return TransferFunction1D(points=(ends[0], *inner, ends[1]))
+
+
+def presets_for(volume: Volume) -> dict[str, Callable[[], TransferFunction1D]]:
+    """The presets that suit ``volume``: name → function building the transfer function."""
+    low, high = volume.value_range
+    presets: dict[str, Callable[[], TransferFunction1D]] = {
+        "Grey ramp": lambda: TransferFunction1D.ramp(low, max(high, low + 1e-6)),
+        "Automatic (from the histogram)": lambda: auto_tf1d(volume),
+    }
+    if looks_like_ct(volume):
+        for name, rows in CT_PRESETS.items():
+            presets[name] = lambda rows=rows: from_rows(rows, low, high)
+    return presets
+
+
+# -- the canvas ------------------------------------------------------------------------------
+
+
+class TF1DCanvas(QWidget):
+    """The opacity curve over the histogram; edits go straight to the document."""
+
+    selection_changed = Signal(int)
+    """The selected control point's index (−1: none)."""
+
+    def __init__(self, document: Document, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self._document = document
+        self._function = document.settings.tf1d
+        self._counts: np.ndarray | None = None
+        self._log_scale = True
+        self._volume_range = (0.0, 255.0)
+        self._selected = -1
+        self._dragging = -1
+        self.setMinimumSize(240, 150)
+        self.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Expanding)
+        self.setFocusPolicy(Qt.FocusPolicy.ClickFocus)
+        document.tf1d_changed.connect(self.set_function)
+        document.volume_changed.connect(self._on_volume)
+        if document.volume is not None:
+            self._on_volume(document.volume)
+
+    def sizeHint(self) -> QSize:
+        return QSize(360, 220)
+
+    # -- state ------------------------------------------------------------------------------
+
+    @property
+    def function(self) -> TransferFunction1D:
+        """The transfer function shown."""
+        return self._function
+
+    @property
+    def selected(self) -> int:
+        """Index of the selected control point (−1: none)."""
+        return self._selected
+
+    @property
+    def log_scale(self) -> bool:
+        """Whether the histogram is drawn on a log scale."""
+        return self._log_scale
+
+    def set_function(self, function: TransferFunction1D) -> None:
+        """Show ``function`` (from the document); the selection is kept where possible."""
+        self._function = function
+        if self._selected >= len(function.points):
+            self.select(len(function.points) - 1)
+        self.update()
+
+    def set_histogram(self, counts: np.ndarray | None) -> None:
+        """Draw these value-histogram counts (bins spanning the volume's value range)."""
+        self._counts = None if counts is None else np.asarray(counts)
+        self.update()
+
+    def set_log_scale(self, log_scale: bool) -> None:
+        """Draw the histogram on a log (True) or linear scale."""
+        self._log_scale = bool(log_scale)
+        self.update()
+
+    def select(self, index: int) -> None:
+        """Select control point ``index`` (−1: none)."""
+        index = index if 0 <= index < len(self._function.points) else -1
+        if index != self._selected:
+            self._selected = index
+            self.selection_changed.emit(index)
+            self.update()
+
+    def value_range(self) -> tuple[float, float]:
+        """The values the horizontal axis spans: the volume's range and every control point."""
+        return value_range_with(*self._volume_range, [p.value for p in self._function.points])
+
+    def _on_volume(self, volume: Volume) -> None:
+        self._volume_range = volume.value_range
+        self._counts = None
+        self.select(-1)
+        self.update()
+
+    # -- geometry ---------------------------------------------------------------------------
+
+    def axes(self) -> tuple[Axis, Axis]:
+        """The value axis (x) and the opacity axis (y) in widget pixels."""
+        rect = plot_area(self.width(), self.height())
+        low, high = self.value_range()
+        return Axis(low, high, rect.left(), rect.right()), Axis(0.0, 1.0, rect.bottom(), rect.top())
+
+    def point_position(self, index: int) -> QPointF:
+        """Widget position of control point ``index``."""
+        x_axis, y_axis = self.axes()
+        point = self._function.points[index]
+        return QPointF(x_axis.to_px(point.value), y_axis.to_px(point.a))
+
+    def point_at(self, position: QPointF) -> int:
+        """Index of the control point under ``position`` (the nearest within reach), or −1."""
+        best, best_distance = -1, HIT_RADIUS_PX
+        for index in range(len(self._function.points)):
+            delta = self.point_position(index) - position
+            distance = float(np.hypot(delta.x(), delta.y()))
+            if distance <= best_distance:
+                best, best_distance = index, distance
+        return best
+
+    # -- editing ----------------------------------------------------------------------------
+
+    def _commit(self, function: TransferFunction1D, coalesce: str | None) -> None:
+        self._function = function
+        self._document.update(tf1d=function, coalesce=coalesce)
+        self.update()
+
+    def remove_selected(self) -> None:
+        """Remove the selected point unless it is an end point."""
+        index = self._selected
+        if 0 < index < len(self._function.points) - 1:
+            self._selected = -1
+            self._commit(removed(self._function, index), None)
+            self.selection_changed.emit(-1)
+
+    def choose_colour(self, index: int) -> None:
+        """Let the user pick the colour of point ``index``."""
+        point = self._function.points[index]
+        colour = ask_colour(self, (point.r, point.g, point.b), "Colour of the control point")
+        if colour is not None:
+            r, g, b = colour
+            self._commit(with_point(self._function, index, r=r, g=g, b=b), None)
+
+    def mousePressEvent(self, event: QMouseEvent) -> None:
+        position = event.position()
+        index = self.point_at(position)
+        if event.button() == Qt.MouseButton.RightButton:
+            if index >= 0:
+                self.select(index)
+                self.remove_selected()
+            return
+        if event.button() != Qt.MouseButton.LeftButton:
+            return
+        if index < 0:
+            if not plot_area(self.width(), self.height()).adjusted(-3, -3, 3, 3).contains(position):
+                return
+            x_axis, y_axis = self.axes()
+            function, index = inserted(
+                self._function, x_axis.to_value(position.x()), y_axis.to_value(position.y())
+            )
+            self._selected = index
+            self._commit(function, DRAG_KEY)
+            self.selection_changed.emit(index)
+        else:
+            self.select(index)
+        self._dragging = index
+
+    def mouseMoveEvent(self, event: QMouseEvent) -> None:
+        if self._dragging < 0:
+            return
+        x_axis, y_axis = self.axes()
+        value = moved_value(
+            self._function, self._dragging, x_axis.to_value(event.position().x()), True
+        )
+        opacity = y_axis.to_value(event.position().y())
+        function = with_point(self._function, self._dragging, value=value, a=opacity)
+        if function != self._function:
+            self._commit(function, DRAG_KEY)
+
+    def mouseReleaseEvent(self, _event: QMouseEvent) -> None:
+        if self._dragging >= 0:
+            self._dragging = -1
+            self._document.end_gesture()
+
+    def mouseDoubleClickEvent(self, event: QMouseEvent) -> None:
+        index = self.point_at(event.position())
+        if index >= 0 and event.button() == Qt.MouseButton.LeftButton:
+            self._dragging = -1
+            self._document.end_gesture()
+            self.select(index)
+            self.choose_colour(index)
+
+    def keyPressEvent(self, event: QKeyEvent) -> None:
+        if event.key() in (Qt.Key.Key_Delete, Qt.Key.Key_Backspace):
+            self.remove_selected()
+        else:
+            super().keyPressEvent(event)
+
+    # -- painting ---------------------------------------------------------------------------
+
+    def paintEvent(self, _event: QPaintEvent) -> None:
+        painter = QPainter(self)
+        painter.setRenderHint(QPainter.RenderHint.Antialiasing)
+        rect = plot_area(self.width(), self.height())
+        painter.fillRect(rect, QColor(34, 34, 38))
+        self._paint_histogram(painter, rect)
+        self._paint_curve(painter)
+        painter.setPen(QColor(150, 150, 150))
+        painter.setBrush(Qt.BrushStyle.NoBrush)
+        painter.drawRect(rect)
+        low, high = self.value_range()
+        painter.drawText(
+            QRectF(rect.left(), rect.bottom() + 3, rect.width(), 16),
+            Qt.AlignmentFlag.AlignLeft,
+            format_value(low),
+        )
+        painter.drawText(
+            QRectF(rect.left(), rect.bottom() + 3, rect.width(), 16),
+            Qt.AlignmentFlag.AlignRight,
+            format_value(high),
+        )
+        scale = "log" if self._log_scale else "linear"
+        painter.drawText(
+            QRectF(rect.left(), rect.bottom() + 3, rect.width(), 16),
+            Qt.AlignmentFlag.AlignHCenter,
+            f"value (histogram: {scale})",
+        )
+        painter.end()
+
+    def _paint_histogram(self, painter: QPainter, rect: QRectF) -> None:
+        if self._counts is None or self._counts.size == 0:
+            return
+        heights = histogram_heights(self._counts, self._log_scale)
+        x_axis, _ = self.axes()
+        low, high = self._volume_range
+        if high <= low:
+            low, high = low - 0.5, high + 0.5
+        edges = np.linspace(low, high, heights.size + 1)
+        outline = QPainterPath(QPointF(x_axis.to_px(edges[0]), rect.bottom()))
+        for height, left, right in zip(heights, edges[:-1], edges[1:], strict=True):
+            top = rect.bottom() - height * rect.height()
+            outline.lineTo(x_axis.to_px(left), top)
+            outline.lineTo(x_axis.to_px(right), top)
+        outline.lineTo(x_axis.to_px(edges[-1]), rect.bottom())
+        outline.closeSubpath()
+        painter.fillPath(outline, QColor(95, 95, 112))
+
+    def _paint_curve(self, painter: QPainter) -> None:
+        positions = [self.point_position(i) for i in range(len(self._function.points))]
+        path = QPainterPath(positions[0])
+        for position in positions[1:]:
+            path.lineTo(position)
+        painter.setPen(QPen(QColor(240, 240, 240), 1.6))
+        painter.drawPath(path)
+        for index, (point, position) in enumerate(
+            zip(self._function.points, positions, strict=True)
+        ):
+            selected = index == self._selected
+            painter.setPen(
+                QPen(
+                    QColor(255, 200, 0) if selected else QColor(20, 20, 20),
+                    2.5 if selected else 1.2,
+                )
+            )
+            painter.setBrush(to_qcolor((point.r, point.g, point.b)))
+            radius = 6.0 if selected else 4.5
+            painter.drawEllipse(position, radius, radius)
+
+
+# -- the editor ------------------------------------------------------------------------------
+
+
+class TF1DEditor(QWidget):
+    """The canvas, its colour bar, fields for the selected point, presets and reset."""
+
+    def __init__(self, document: Document, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self._document = document
+        self._presets: dict[str, Callable[[], TransferFunction1D]] = {}
+        self.canvas = TF1DCanvas(document, self)
+        self.colour_bar = ColourBar(self)
+        self.value_field = float_spin(-1e12, 1e12, 1.0, 3)
+        self.opacity_field = float_spin(0.0, 1.0, 0.02, 3)
+        self.colour_button = ColourButton("Colour of the control point")
+        self.remove_button = QPushButton("Remove point")
+        self.log_box = QCheckBox("Log histogram")
+        self.log_box.setChecked(True)
+        self.preset_box = QComboBox()
+        self.reset_button = QPushButton("Reset")
+        self._layout()
+        self.canvas.selection_changed.connect(self._show_selection)
+        self.value_field.valueChanged.connect(lambda v: self._edit_selected(value=v))
+        self.opacity_field.valueChanged.connect(lambda a: self._edit_selected(a=a))
+        self.colour_button.colour_chosen.connect(self._colour_selected)
+        self.remove_button.clicked.connect(self.canvas.remove_selected)
+        self.log_box.toggled.connect(self.canvas.set_log_scale)
+        self.preset_box.activated.connect(self._apply_preset)
+        self.reset_button.clicked.connect(self.reset)
+        document.tf1d_changed.connect(self._on_function)
+        document.volume_changed.connect(self._on_volume)
+        if document.volume is not None:
+            self._on_volume(document.volume)
+        self._on_function(document.settings.tf1d)
+
+    def _layout(self) -> None:
+        self.preset_box.setToolTip("Replace the transfer function by a preset")
+        self.reset_button.setToolTip("The grey ramp over the volume's value range")
+        fields = QFormLayout()
+        fields.addRow("Value", self.value_field)
+        fields.addRow("Opacity", self.opacity_field)
+        colour_row = QHBoxLayout()
+        colour_row.addWidget(self.colour_button, 1)
+        colour_row.addWidget(self.remove_button)
+        fields.addRow("Colour", colour_row)
+        tools = QHBoxLayout()
+        tools.addWidget(self.log_box)
+        tools.addStretch(1)
+        tools.addWidget(self.preset_box)
+        tools.addWidget(self.reset_button)
+        layout = QVBoxLayout(self)
+        layout.addWidget(self.canvas, 1)
+        layout.addWidget(self.colour_bar)
+        layout.addLayout(fields)
+        layout.addLayout(tools)
+
+    def set_histogram(self, counts: np.ndarray | None) -> None:
+        """Draw the volume's value histogram behind the curve."""
+        self.canvas.set_histogram(counts)
+
+    def reset(self) -> None:
+        """Back to the grey ramp over the volume's value range."""
+        volume = self._document.volume
+        if volume is not None:
+            self._document.update(tf1d=presets_for(volume)["Grey ramp"]())
+
+    def _on_volume(self, volume: Volume) -> None:
+        self._presets = presets_for(volume)
+        with QSignalBlocker(self.preset_box):
+            self.preset_box.clear()
+            self.preset_box.addItem("Presets…")
+            self.preset_box.addItems(list(self._presets))
+
+    def _apply_preset(self, index: int) -> None:
+        name = self.preset_box.itemText(index)
+        if name in self._presets:
+            self._document.update(tf1d=self._presets[name]())
+        with QSignalBlocker(self.preset_box):
+            self.preset_box.setCurrentIndex(0)
+
+    def _on_function(self, function: TransferFunction1D) -> None:
+        self.colour_bar.set_function(function, self.canvas.value_range())
+        self._show_selection(self.canvas.selected)
+
+    def _show_selection(self, index: int) -> None:
+        points = self._document.settings.tf1d.points
+        has_point = 0 <= index < len(points)
+        for widget in (self.value_field, self.opacity_field, self.colour_button):
+            widget.setEnabled(has_point)
+        self.remove_button.setEnabled(0 < index < len(points) - 1)
+        if not has_point:
+            return
+        point = points[index]
+        with QSignalBlocker(self.value_field), QSignalBlocker(self.opacity_field):
+            self.value_field.setValue(point.value)
+            self.opacity_field.setValue(point.a)
+        self.colour_button.set_colour((point.r, point.g, point.b))
+
+    def _edit_selected(self, **fields: float) -> None:
+        index = self.canvas.selected
+        function = self._document.settings.tf1d
+        if not 0 <= index < len(function.points):
+            return
+        if "value" in fields:
+            fields["value"] = moved_value(function, index, fields["value"], ends_fixed=False)
+        self._document.update(tf1d=with_point(function, index, **fields), coalesce=FIELD_KEY)
+        self._show_selection(index)
+
+    def _colour_selected(self, colour: tuple[float, float, float]) -> None:
+        index = self.canvas.selected
+        function = self._document.settings.tf1d
+        if 0 <= index < len(function.points):
+            r, g, b = colour
+            self._document.update(tf1d=with_point(function, index, r=r, g=g, b=b))

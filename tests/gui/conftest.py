@@ -1,0 +1,47 @@
+"""GUI test fixtures: offscreen Qt, small volumes, a document, a private preferences file."""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+
+import numpy as np
+import pytest
+
+from volvis.document import Document
+from volvis.io.phantoms import nested_shells
+from volvis.model import RenderSettings, Volume
+from volvis.model.scene import VolumeReference
+from volvis.model.settings import ImageSettings
+
+
+@pytest.fixture(scope="session")
+def small_volume() -> Volume:
+    """A 24³ volume of nested shells: several materials, real gradients."""
+    return nested_shells(24)
+
+
+@pytest.fixture
+def doc(small_volume: Volume) -> Document:
+    """A document showing the small volume at 48×40 pixels."""
+    document = Document()
+    settings = RenderSettings.for_volume(small_volume, image=ImageSettings(width=48, height=40))
+    document.open(small_volume, VolumeReference(demo=True, sha256=small_volume.sha256), settings)
+    return document
+
+
+@pytest.fixture
+def volume_file(tmp_path, small_volume: Volume) -> str:
+    """The small volume saved as a NumPy file."""
+    path = tmp_path / "shells.npy"
+    np.save(path, np.asarray(small_volume.data))
+    return str(path)
+
+
+@pytest.fixture
+def preferences(tmp_path):
+    """A QSettings file of the test's own, so no test touches the user's volvis settings."""
+    from PySide6.QtCore import QSettings
+
+    return QSettings(str(tmp_path / "volvis.ini"), QSettings.Format.IniFormat)

@@ -1,0 +1,48 @@
+"""A render function the tests control: it can block until released and records cancels."""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from volvis.render import RenderCancelled
+
+
+@dataclass
+class FakeResult:
+    """What the worker hands on: the settings, the block size and a blank image."""
+
+    settings: object
+    interactive_factor: int
+    elapsed_s: float = 0.001
+
+    def rgba8(self) -> np.ndarray:
+        image = self.settings.image
+        return np.full((image.height, image.width, 4), 255, np.uint8)
+
+
+class ControlledRender:
+    """Renders instantly, or (with ``hold``) waits until ``release`` is set or it is cancelled."""
+
+    def __init__(self, hold: bool = False) -> None:
+        self.hold = hold
+        self.started = threading.Event()
+        self.release = threading.Event()
+        self.calls: list[tuple[object, bool]] = []
+        self.cancelled: list[object] = []
+
+    def __call__(self, volume, settings, *, progress=None, cancel=None, interactive=False):
+        self.calls.append((settings, interactive))
+        self.started.set()
+        while self.hold and not self.release.is_set():
+            if cancel is not None and cancel():
+                self.cancelled.append(settings)
+                raise RenderCancelled("cancelled")
+            time.sleep(0.001)
+        if progress is not None:
+            progress(1.0)
+        k = settings.sampling.interactive_factor if interactive else 1
+        return FakeResult(settings, k)

@@ -1,0 +1,55 @@
+"""The engine's contract beyond pixels: registry, result fields, progress and cancellation."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+from tests.render.helpers import blob_volume, settings_for
+
+from volvis.model import RenderMode
+
+
+def test_every_mode_has_a_registered_kernel(engine):
+    assert set(engine.registry.KERNELS) == set(RenderMode)
+
+
+def test_result_carries_image_rgba8_samples_and_factor(engine):
+    volume = blob_volume()
+    settings = settings_for(volume, mode=RenderMode.MIP)
+    result = engine.render(volume, settings)
+    assert result.image.dtype == np.float32
+    assert result.image.shape == (24, 32, 3)
+    assert result.image.min() >= 0.0 and result.image.max() <= 1.0
+    rgba = result.rgba8()
+    assert rgba.dtype == np.uint8 and rgba.shape == (24, 32, 4)
+    np.testing.assert_array_equal(rgba[..., :3], np.round(result.image * 255.0).astype(np.uint8))
+    assert np.all(rgba[..., 3] == 255)
+    assert result.samples > 0 and result.elapsed_s >= 0.0
+    assert result.interactive_factor == 1
+    quick = engine.render(volume, settings, interactive=True)
+    assert quick.interactive_factor == settings.sampling.interactive_factor
+    assert quick.samples < result.samples
+
+
+def test_progress_rises_to_one(engine):
+    volume = blob_volume()
+    fractions: list[float] = []
+    engine.render(volume, settings_for(volume), progress=fractions.append)
+    assert fractions, "progress was never reported"
+    assert all(b > a for a, b in itertools.pairwise(fractions))
+    assert fractions[0] > 0.0 and fractions[-1] == pytest.approx(1.0)
+
+
+def test_cancel_raises_render_cancelled(engine):
+    volume = blob_volume()
+    polls: list[int] = []
+
+    def cancel() -> bool:
+        polls.append(1)
+        return len(polls) >= 2
+
+    with pytest.raises(engine.RenderCancelled):
+        engine.render(volume, settings_for(volume), cancel=cancel)
+    assert len(polls) == 2, "render must stop at the first poll that says cancel"

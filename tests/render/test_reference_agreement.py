@@ -1,0 +1,243 @@
+"""The engine agrees with the float64 reference renderer within one 8-bit level per channel.
+
+Every mode, with shading (one- and two-sided), perspective, rotated and panned cameras,
+anisotropic spacing, several dtypes, step sizes, early termination and interactive frames.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pytest
+from tests.render.helpers import (
+    ONE_LEVEL,
+    blob_volume,
+    engine_image,
+    random_volume,
+    settings_for,
+)
+from tests.render.reference import reference_render
+
+from volvis.model import (
+    Camera,
+    ControlPoint,
+    GreyWindow,
+    ImageSettings,
+    IsoSurface,
+    Projection,
+    RenderMode,
+    Sampling,
+    Shading,
+    SlicerSettings,
+    TransferFunction1D,
+    TransferFunction2D,
+    TriangleWidget,
+    Volume,
+)
+
+#: Turned so that no ray is axis-aligned.
+TURNED = Camera.from_angles(azimuth_deg=35.0, elevation_deg=25.0, roll_deg=10.0, zoom=1.8)
+PERSPECTIVE = TURNED.model_copy(update={"projection": Projection.PERSPECTIVE, "fov_deg": 35.0})
+ANISOTROPIC = (1.0, 1.5, 2.5)
+
+
+@dataclass(frozen=True)
+class Case:
+    """One agreement case: a phantom and section overrides of ``RenderSettings.for_volume``."""
+
+    mode: RenderMode
+    dtype: str = "uint8"
+    spacing: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    sections: dict = field(default_factory=dict)
+    interactive: bool = False
+    inverted: bool = False
+
+    def volume(self) -> Volume:
+        """The blob phantom of this case."""
+        return blob_volume(self.dtype, self.spacing, inverted=self.inverted)
+
+
+def glass_tf(volume: Volume) -> TransferFunction1D:
+    """Semi-transparent colour ramp over the volume's range (so many samples contribute)."""
+    low, high = volume.value_range
+    span = high - low
+    return TransferFunction1D(
+        points=(
+            ControlPoint(value=low + 0.15 * span, r=0.1, g=0.2, b=0.9, a=0.0),
+            ControlPoint(value=low + 0.45 * span, r=0.9, g=0.5, b=0.1, a=0.15),
+            ControlPoint(value=low + 0.9 * span, r=1.0, g=1.0, b=0.8, a=0.6),
+        )
+    )
+
+
+def two_widgets(volume: Volume) -> TransferFunction2D:
+    """Two triangle widgets: a broad template-like one and a narrow one with a g_min cut."""
+    low, high = volume.value_range
+    g_max = volume.max_gradient
+    span = high - low
+    return TransferFunction2D(
+        widgets=(
+            TriangleWidget.template(high, g_max, intensity=low + 0.5 * span, radius=0.25 * span),
+            TriangleWidget(
+                intensity=low + 0.85 * span,
+                radius=0.2 * span,
+                opacity=0.6,
+                color=(0.9, 0.3, 0.2),
+                g_base=0.05 * g_max,
+                g_min=0.15 * g_max,
+                g_max=0.8 * g_max,
+            ),
+        )
+    )
+
+
+SHADED = Shading(enabled=True)
+TWO_SIDED = Shading(enabled=True, two_sided=True, shininess=30.0)
+CASES = {
+    "slicer": Case(RenderMode.SLICER, sections={"camera": TURNED}),
+    "slicer-offset-tf-perspective": Case(
+        RenderMode.SLICER,
+        sections={
+            "camera": PERSPECTIVE,
+            "slicer": SlicerSettings(offset=2.5, use_tf=True),
+            "image": ImageSettings(width=32, height=24, background=(0.1, 0.2, 0.3)),
+        },
+    ),
+    "slicer-int16-window": Case(
+        RenderMode.SLICER,
+        "int16",
+        sections={"camera": TURNED, "window": GreyWindow(low=-500.0, high=2500.0)},
+    ),
+    "mip": Case(RenderMode.MIP, sections={"camera": TURNED}),
+    "mip-perspective-anisotropic": Case(
+        RenderMode.MIP, spacing=ANISOTROPIC, sections={"camera": PERSPECTIVE}
+    ),
+    "mip-float32-step-1.7": Case(
+        RenderMode.MIP,
+        "float32",
+        sections={"camera": TURNED, "sampling": Sampling(step_voxels=1.7)},
+    ),
+    "minip": Case(RenderMode.MINIP, sections={"camera": TURNED}, inverted=True),
+    "minip-int16-perspective": Case(
+        RenderMode.MINIP, "int16", sections={"camera": PERSPECTIVE}, inverted=True
+    ),
+    "average": Case(RenderMode.AVERAGE, sections={"camera": TURNED}),
+    "average-anisotropic-panned": Case(
+        RenderMode.AVERAGE,
+        spacing=ANISOTROPIC,
+        sections={"camera": TURNED.model_copy(update={"pan": (3.0, -2.0), "zoom": 2.0})},
+    ),
+    "composite": Case(RenderMode.COMPOSITE, sections={"camera": TURNED}),
+    "composite-glass-no-termination": Case(
+        RenderMode.COMPOSITE,
+        sections={"camera": TURNED, "sampling": Sampling(early_termination=1.0), "tf1d": "glass"},
+    ),
+    "composite-shaded": Case(RenderMode.COMPOSITE, sections={"camera": TURNED, "shading": SHADED}),
+    "composite-shaded-two-sided-perspective": Case(
+        RenderMode.COMPOSITE,
+        sections={"camera": PERSPECTIVE, "shading": TWO_SIDED, "tf1d": "glass"},
+    ),
+    "composite-shaded-anisotropic-int16": Case(
+        RenderMode.COMPOSITE,
+        "int16",
+        ANISOTROPIC,
+        sections={"camera": TURNED, "shading": SHADED, "tf1d": "glass"},
+    ),
+    "composite-float32-step-0.5-background": Case(
+        RenderMode.COMPOSITE,
+        "float32",
+        sections={
+            "camera": TURNED,
+            "sampling": Sampling(step_voxels=0.5),
+            "tf1d": "glass",
+            "image": ImageSettings(width=32, height=24, background=(0.3, 0.3, 0.5)),
+        },
+    ),
+    "tf2d": Case(RenderMode.TF2D, sections={"camera": TURNED}),
+    "tf2d-two-widgets-shaded": Case(
+        RenderMode.TF2D, sections={"camera": TURNED, "shading": SHADED, "tf2d": "two"}
+    ),
+    "tf2d-two-widgets-anisotropic-perspective-float32": Case(
+        RenderMode.TF2D,
+        "float32",
+        ANISOTROPIC,
+        sections={"camera": PERSPECTIVE, "shading": TWO_SIDED, "tf2d": "two"},
+    ),
+    "isosurface": Case(RenderMode.ISOSURFACE, sections={"camera": TURNED}),
+    "isosurface-perspective-anisotropic-int16": Case(
+        RenderMode.ISOSURFACE,
+        "int16",
+        ANISOTROPIC,
+        sections={"camera": PERSPECTIVE, "isosurface": "low"},
+    ),
+    "isosurface-two-sided-step-0.6": Case(
+        RenderMode.ISOSURFACE,
+        "float32",
+        sections={
+            "camera": TURNED,
+            "shading": TWO_SIDED,
+            "sampling": Sampling(step_voxels=0.6),
+            "isosurface": "low",
+        },
+    ),
+    "interactive-composite-shaded": Case(
+        RenderMode.COMPOSITE, sections={"camera": TURNED, "shading": SHADED}, interactive=True
+    ),
+    "interactive-mip-k4": Case(
+        RenderMode.MIP,
+        sections={"camera": TURNED, "sampling": Sampling(interactive_factor=4)},
+        interactive=True,
+    ),
+}
+
+
+def resolve_sections(volume: Volume, sections: dict) -> dict:
+    """Replace the named TF / iso placeholders by sections built for ``volume``."""
+    named = {
+        "glass": lambda: glass_tf(volume),
+        "two": lambda: two_widgets(volume),
+        "low": lambda: IsoSurface(value=float(np.mean(volume.value_range) * 0.6)),
+    }
+    return {
+        key: named[value]() if isinstance(value, str) else value for key, value in sections.items()
+    }
+
+
+def describe_disagreement(error: np.ndarray, image: np.ndarray, expected: np.ndarray) -> str:
+    """Where and how badly two images disagree, for the assertion message."""
+    row, col, channel = np.unravel_index(np.argmax(error), error.shape)
+    beyond = np.count_nonzero(error.max(axis=2) > ONE_LEVEL)
+    return (
+        f"max error {error.max():.5f} ({error.max() * 255:.2f} levels) at row {row}, col {col}, "
+        f"channel {channel}: engine {image[row, col, channel]:.5f}, "
+        f"reference {expected[row, col, channel]:.5f}; {beyond} pixels beyond 1/255"
+    )
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_engine_agrees_with_reference(engine, name):
+    case = CASES[name]
+    volume = case.volume()
+    settings = settings_for(volume, mode=case.mode, **resolve_sections(volume, case.sections))
+    expected = reference_render(volume, settings, interactive=case.interactive)
+    image = engine_image(volume, settings, interactive=case.interactive)
+    assert image.shape == expected.shape
+    assert np.ptp(expected) > 0.1, "the case must show structure"
+    error = np.abs(image - expected)
+    assert error.max() <= ONE_LEVEL + 1e-6, describe_disagreement(error, image, expected)
+
+
+def test_every_mode_has_an_agreement_case():
+    assert {case.mode for case in CASES.values()} == set(RenderMode)
+
+
+@pytest.mark.parametrize("mode", [RenderMode.MIP, RenderMode.COMPOSITE, RenderMode.TF2D])
+def test_engine_agrees_on_a_single_slice_seen_obliquely(engine, mode):
+    volume = random_volume((1, 20, 24))
+    settings = settings_for(volume, mode=mode, camera=TURNED)
+    expected = reference_render(volume, settings)
+    image = engine_image(volume, settings)
+    assert np.ptp(expected) > 0.1, "the case must show structure"
+    error = np.abs(image - expected)
+    assert error.max() <= ONE_LEVEL + 1e-6, describe_disagreement(error, image, expected)
