@@ -7,7 +7,15 @@ import numpy as np
 
 from volvis.model.settings import RenderSettings
 from volvis.model.volume import Volume
-from volvis.render.blocks import BLOCK_SHIFT, block_ranges, empty_blocks_1d, empty_blocks_2d
+from volvis.render.blocks import (
+    BLOCK_SHIFT,
+    PROJECTION_LEVELS,
+    block_ranges,
+    empty_blocks_1d,
+    empty_blocks_2d,
+    leap_distances,
+    projection_leaps,
+)
 from volvis.render.derived import derived, kernel_data, kernel_gradient
 from volvis.render.kernels.common import shade_vector
 from volvis.render.lut import bake_1d, widget_rows
@@ -50,18 +58,30 @@ def _shade(volume: Volume, settings: RenderSettings) -> np.ndarray:
     return shade_vector(settings.shading, volume.value_range, volume.spacing)
 
 
+def _projection_arguments(volume: Volume, settings: RenderSettings, sign: float) -> tuple:
+    """MIP (sign 1) or MinIP (sign −1, on negated values): step, window, background, the
+    blocks' bound on ``sign · value``, its leap maps, their thresholds, block shift."""
+    low, high = value_blocks(volume)
+    bounds = high if sign > 0 else -low
+    vmin, vmax = sorted(sign * np.asarray(volume.value_range))
+    leaps = derived(
+        volume, f"projection_leaps{sign:+.0f}", lambda: projection_leaps(bounds, vmin, vmax)
+    )
+    level_scale = PROJECTION_LEVELS / (vmax - vmin) if vmax > vmin else 0.0
+    return (
+        step_world(volume, settings), *_window(volume, settings), _background(settings),
+        bounds, leaps, vmin, level_scale, BLOCK_SHIFT,
+    )  # fmt: skip
+
+
 def maximum_arguments(volume: Volume, settings: RenderSettings) -> tuple:
-    """MIP: step, window, background, block maxima, block shift."""
-    _low, high = value_blocks(volume)
-    window = _window(volume, settings)
-    return (step_world(volume, settings), *window, _background(settings), high, BLOCK_SHIFT)
+    """MIP: see ``_projection_arguments``."""
+    return _projection_arguments(volume, settings, 1.0)
 
 
 def minimum_arguments(volume: Volume, settings: RenderSettings) -> tuple:
-    """MinIP: step, window, background, block minima, block shift."""
-    low, _high = value_blocks(volume)
-    window = _window(volume, settings)
-    return (step_world(volume, settings), *window, _background(settings), low, BLOCK_SHIFT)
+    """MinIP: see ``_projection_arguments``."""
+    return _projection_arguments(volume, settings, -1.0)
 
 
 def mean_arguments(volume: Volume, settings: RenderSettings) -> tuple:
@@ -92,13 +112,14 @@ def _composite(use_2d: bool):
             empty = empty_blocks_2d(low, high, *magnitude_blocks(volume), widgets)
         else:
             empty = empty_blocks_1d(low, high, table)
+        leaps = leap_distances(empty.astype(bool))
         needs_gradient = use_2d or settings.shading.enabled
         termination = settings.sampling.early_termination
         return (
             kernel_gradient(volume) if needs_gradient else _NO_GRADIENT,
             step_world(volume, settings), step_voxels, use_2d, table.rgba, table.low, table.scale,
             widgets, settings.shading.enabled, _shade(volume, settings),
-            termination if termination < 1.0 else np.inf, _background(settings), empty, BLOCK_SHIFT,
+            termination if termination < 1.0 else np.inf, _background(settings), leaps, BLOCK_SHIFT,
         )  # fmt: skip
 
     return arguments
@@ -109,10 +130,11 @@ tf2d_arguments = _composite(use_2d=True)
 
 
 def isosurface_arguments(volume: Volume, settings: RenderSettings) -> tuple:
-    """Isosurface: gradient, step, iso value and colour, shading, background, block maxima."""
+    """Isosurface: gradient, step, iso value and colour, shading, background, leap map."""
     _low, high = value_blocks(volume)
+    leaps = leap_distances(high < settings.isosurface.value)
     colour = np.asarray(settings.isosurface.color, dtype=np.float64)
     return (
         kernel_gradient(volume), step_world(volume, settings), settings.isosurface.value, colour,
-        _shade(volume, settings), _background(settings), high, BLOCK_SHIFT,
+        _shade(volume, settings), _background(settings), leaps, BLOCK_SHIFT,
     )  # fmt: skip

@@ -5,6 +5,8 @@ a side; for each block the smallest and largest voxel value (and gradient magnit
 voxels its cells touch — its own plus the one-voxel rim that trilinear interpolation reads — is
 stored. Against a transfer function a block is *empty* when no value in its range can be
 visible; rays jump over empty blocks, and MIP rays over blocks that cannot raise their maximum.
+A leap-distance map says, per skippable block, how far the skippable region around it reaches
+(Chebyshev distance on the block grid), so rays cross large empty regions in one step.
 """
 
 from __future__ import annotations
@@ -75,3 +77,46 @@ def empty_blocks_2d(
             & (g_low <= g_max)
         )
     return (~reachable).astype(np.uint8)
+
+
+#: Largest leap distance stored (blocks); leaps are capped there.
+MAX_LEAP = 31
+#: Number of value thresholds of the MIP leap maps.
+PROJECTION_LEVELS = 16
+
+
+def _dilate(reached: np.ndarray) -> np.ndarray:
+    """``reached`` grown by one block in every direction (a 3×3×3 cube)."""
+    grown = reached.copy()
+    for axis in range(3):
+        step = grown.copy()
+        head = [slice(None)] * 3
+        tail = [slice(None)] * 3
+        head[axis], tail[axis] = slice(1, None), slice(None, -1)
+        step[tuple(head)] |= grown[tuple(tail)]
+        step[tuple(tail)] |= grown[tuple(head)]
+        grown = step
+    return grown
+
+
+def leap_distances(skippable: np.ndarray) -> np.ndarray:
+    """uint8 map: 0 where a block must be sampled, else d ≥ 1 such that every block within
+    Chebyshev distance d − 1 of it is skippable too (capped at ``MAX_LEAP``)."""
+    distance = np.zeros(skippable.shape, dtype=np.uint8)
+    reached = ~skippable
+    if not reached.any():
+        distance[...] = MAX_LEAP
+        return distance
+    for d in range(1, MAX_LEAP + 1):
+        distance[~reached] = d
+        if reached.all():
+            break
+        reached = _dilate(reached)
+    return distance
+
+
+def projection_leaps(block_values: np.ndarray, low: float, high: float) -> np.ndarray:
+    """uint8 ``(PROJECTION_LEVELS, *grid)``: leap distances of blocks whose value is at most the
+    threshold ``low + level · (high − low) / PROJECTION_LEVELS`` (for MIP; MinIP negates)."""
+    thresholds = low + np.arange(PROJECTION_LEVELS) * ((high - low) / PROJECTION_LEVELS)
+    return np.stack([leap_distances(block_values <= t) for t in thresholds])

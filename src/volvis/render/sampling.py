@@ -6,8 +6,10 @@ clipped to the box of voxel centres by the slab test in index space; samples sit
 eight neighbours (specification §2.1.1). Empty-space skipping walks a ray block by block
 (blocks of ``2**shift`` cells, a 3-D DDA in the manner of Amanatides & Woo): a block that cannot
 change the ray's result is passed over whole, the samples of the others are taken in a tight
-loop. The blocks' value ranges include the rim voxels their cells touch, so a sample on a
-block face is covered either way.
+loop; where a whole cube of blocks around the ray can be skipped (a Chebyshev distance map on
+the block grid says how large), the ray leaps to the cube's far side in one step. The blocks'
+value ranges include the rim voxels their cells touch, so a sample on a block face is covered
+either way.
 """
 
 from __future__ import annotations
@@ -160,11 +162,11 @@ def _axis_walk(origin, direction, position, n, shift):  # pragma: no cover - com
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
-def walk_start(ox, oy, oz, ix, iy, iz, t_in, nx, ny, nz, shift):  # pragma: no cover - compiled
-    """Start a block walk (3-D DDA over blocks of ``2**shift`` cells) at the ray's entry."""
-    bx, tx, dtx, sx = _axis_walk(ox, ix, ox + t_in * ix, nx, shift)
-    by, ty, dty, sy = _axis_walk(oy, iy, oy + t_in * iy, ny, shift)
-    bz, tz, dtz, sz = _axis_walk(oz, iz, oz + t_in * iz, nz, shift)
+def walk_start(ox, oy, oz, ix, iy, iz, t, nx, ny, nz, shift):  # pragma: no cover - compiled
+    """Start a block walk (3-D DDA over blocks of ``2**shift`` cells) at ray parameter t."""
+    bx, tx, dtx, sx = _axis_walk(ox, ix, ox + t * ix, nx, shift)
+    by, ty, dty, sy = _axis_walk(oy, iy, oy + t * iy, ny, shift)
+    bz, tz, dtz, sz = _axis_walk(oz, iz, oz + t * iz, nz, shift)
     return bx, by, bz, tx, ty, tz, dtx, dty, dtz, sx, sy, sz
 
 
@@ -199,3 +201,27 @@ def walk_block(walk, blocks_shape):  # pragma: no cover - compiled
 def samples_before(t_exit, t_in, step, n):  # pragma: no cover - compiled
     """Number of samples ``t_in + k·step`` before ``t_exit`` (a sample on it belongs beyond)."""
     return min(int(math.ceil((t_exit - t_in) / step - 1e-9)), n)
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def _cube_exit(origin, direction, block, distance, size):  # pragma: no cover - compiled
+    if direction > EPSILON:
+        return ((block + distance) * size - origin) / direction
+    if direction < -EPSILON:
+        return ((block - distance + 1) * size - origin) / direction
+    return math.inf
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def leap(bx, by, bz, distance, ox, oy, oz, ix, iy, iz, t_in, step, n, shift):  # pragma: no cover
+    """First sample beyond the cube of blocks within ``distance − 1`` of block (bx, by, bz).
+
+    The caller knows every block of that cube can be skipped (see ``blocks.leap_distances``).
+    """
+    size = float(1 << shift)
+    t_exit = min(
+        _cube_exit(ox, ix, bx, distance, size),
+        _cube_exit(oy, iy, by, distance, size),
+        _cube_exit(oz, iz, bz, distance, size),
+    )
+    return samples_before(t_exit, t_in, step, n)

@@ -21,6 +21,7 @@ from volvis.render.kernels.common import phong
 from volvis.render.sampling import (
     FASTMATH,
     cell,
+    leap,
     sample_count,
     samples_before,
     trilinear_cell,
@@ -87,9 +88,10 @@ def march_composite(
     data, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params
 ):  # pragma: no cover
     """params: gradient, step, step_voxels, use 2-D TF, table, table low, table scale, widgets,
-    use shading, shading vector, termination, background, empty-block mask, block shift."""
+    use shading, shading vector, termination, background, leap map of empty blocks, block
+    shift."""
     (grad, step, step_voxels, use_2d, table, table_low, table_scale, widgets,
-     use_shading, shade, termination, background, empty, shift) = params  # fmt: skip
+     use_shading, shade, termination, background, leaps, shift) = params  # fmt: skip
     nz, ny, nx = data.shape
     n = sample_count(t_in, t_out, step)
     acc_r = 0.0
@@ -102,10 +104,17 @@ def march_composite(
     walk = walk_start(ox, oy, oz, ix, iy, iz, t_in, nx, ny, nz, shift)
     s = 0
     while s < n and acc_a < termination:
-        bz, by, bx, t_exit = walk_block(walk, empty.shape)
+        bz, by, bx, t_exit = walk_block(walk, leaps.shape)
+        distance = leaps[bz, by, bx]
+        if distance > 1:
+            s_leap = leap(bx, by, bz, distance, ox, oy, oz, ix, iy, iz, t_in, step, n, shift)
+            if s_leap > s:
+                s = s_leap
+                walk = walk_start(ox, oy, oz, ix, iy, iz, t_in + s * step, nx, ny, nz, shift)
+                continue
         s_end = samples_before(t_exit, t_in, step, n)
         walk = walk_next(walk)
-        if s_end <= s or empty[bz, by, bx]:
+        if s_end <= s or distance > 0:
             s = max(s, s_end)
             continue
         for k in range(s, s_end):

@@ -16,6 +16,7 @@ from volvis.render.kernels.common import phong
 from volvis.render.sampling import (
     FASTMATH,
     cell,
+    leap,
     sample_count,
     samples_before,
     trilinear,
@@ -31,9 +32,9 @@ from volvis.render.sampling import (
 def march_isosurface(
     data, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params
 ):  # pragma: no cover
-    """params: gradient, step, iso value, colour, shading vector, background, block maxima,
-    block shift."""
-    grad, step, iso_value, colour, shade, background, block_max, shift = params
+    """params: gradient, step, iso value, colour, shading vector, background, leap map of the
+    blocks whose largest value is below the iso value, block shift."""
+    grad, step, iso_value, colour, shade, background, leaps, shift = params
     nz, ny, nx = data.shape
     n = sample_count(t_in, t_out, step)
     taken = 0
@@ -42,10 +43,17 @@ def march_isosurface(
     walk = walk_start(ox, oy, oz, ix, iy, iz, t_in, nx, ny, nz, shift)
     s = 0
     while s < n:
-        bz, by, bx, t_exit = walk_block(walk, block_max.shape)
+        bz, by, bx, t_exit = walk_block(walk, leaps.shape)
+        distance = leaps[bz, by, bx]
+        if distance > 1:
+            s_leap = leap(bx, by, bz, distance, ox, oy, oz, ix, iy, iz, t_in, step, n, shift)
+            if s_leap > s:
+                s = s_leap
+                walk = walk_start(ox, oy, oz, ix, iy, iz, t_in + s * step, nx, ny, nz, shift)
+                continue
         s_end = samples_before(t_exit, t_in, step, n)
         walk = walk_next(walk)
-        if s_end <= s or block_max[bz, by, bx] < iso_value:
+        if s_end <= s or distance > 0:
             s = max(s, s_end)
             continue
         for k in range(s, s_end):

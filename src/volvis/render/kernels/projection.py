@@ -18,6 +18,7 @@ from volvis.render.kernels.common import grey
 from volvis.render.sampling import (
     FASTMATH,
     cell,
+    leap,
     sample_count,
     samples_before,
     trilinear_cell,
@@ -28,25 +29,53 @@ from volvis.render.sampling import (
 
 
 @numba.njit(cache=True, fastmath=FASTMATH)
-def _extreme(
-    data, ox, oy, oz, ix, iy, iz, t_in, t_out, step, blocks, shift, sign
-):  # pragma: no cover
-    """Largest of ``sign * value`` along the ray, passing over blocks whose bound cannot beat it."""
+def _extreme(data, ox, oy, oz, ix, iy, iz, t_in, t_out, params, sign):  # pragma: no cover
+    """Largest of ``sign * value`` along the ray, passing over blocks whose bound cannot beat it.
+
+    Where a block can be passed over, the leap map of the highest threshold below the ray's best
+    value so far says how far around it every block can be passed over too.
+    """
+    step, low, scale, background, blocks, leaps, level_low, level_scale, shift = params
     nz, ny, nx = data.shape
     n = sample_count(t_in, t_out, step)
     best = -math.inf
     taken = 0
     if n == 0:
         return best, n, taken
+    levels = leaps.shape[0]
     walk = walk_start(ox, oy, oz, ix, iy, iz, t_in, nx, ny, nz, shift)
     s = 0
     while s < n:
         bz, by, bx, t_exit = walk_block(walk, blocks.shape)
+        if blocks[bz, by, bx] <= best:
+            level = min(int((best - level_low) * level_scale), levels - 1)
+            if level >= 0 and leaps[level, bz, by, bx] > 1:
+                s_leap = leap(
+                    bx,
+                    by,
+                    bz,
+                    leaps[level, bz, by, bx],
+                    ox,
+                    oy,
+                    oz,
+                    ix,
+                    iy,
+                    iz,
+                    t_in,
+                    step,
+                    n,
+                    shift,
+                )
+                if s_leap > s:
+                    s = s_leap
+                    walk = walk_start(ox, oy, oz, ix, iy, iz, t_in + s * step, nx, ny, nz, shift)
+                    continue
+            s = max(s, samples_before(t_exit, t_in, step, n))
+            walk = walk_next(walk)
+            continue
         s_end = samples_before(t_exit, t_in, step, n)
         walk = walk_next(walk)
-        if s_end <= s:
-            continue
-        if sign * blocks[bz, by, bx] > best:
+        if s_end > s:
             taken += s_end - s
             for k in range(s, s_end):
                 t = t_in + k * step
@@ -54,7 +83,7 @@ def _extreme(
                 y0, b = cell(oy + t * iy, ny)
                 z0, c = cell(oz + t * iz, nz)
                 best = max(best, sign * trilinear_cell(data, x0, y0, z0, a, b, c))
-        s = s_end
+            s = s_end
     return sign * best, n, taken
 
 
@@ -62,29 +91,27 @@ def _extreme(
 def march_maximum(
     data, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params
 ):  # pragma: no cover
-    """MIP. params: step, window low, window scale, background, block maxima, block shift."""
-    step, low, scale, background, block_max, shift = params
-    value, n, taken = _extreme(
-        data, ox, oy, oz, ix, iy, iz, t_in, t_out, step, block_max, shift, 1.0
-    )
-    if n == 0:
-        return background[0], background[1], background[2], 0
-    level = grey(value, low, scale)
-    return level, level, level, taken
+    """MIP. params: step, window low, window scale, background, block maxima, leap maps per
+    threshold, lowest threshold, thresholds per value unit, block shift."""
+    value, n, taken = _extreme(data, ox, oy, oz, ix, iy, iz, t_in, t_out, params, 1.0)
+    return _grey_or_background(value, n, taken, params)
 
 
 @numba.njit(cache=True, fastmath=FASTMATH)
 def march_minimum(
     data, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params
 ):  # pragma: no cover
-    """MinIP. params: step, window low, window scale, background, block minima, block shift."""
-    step, low, scale, background, block_min, shift = params
-    value, n, taken = _extreme(
-        data, ox, oy, oz, ix, iy, iz, t_in, t_out, step, block_min, shift, -1.0
-    )
+    """MinIP. params as for MIP with negated block minima and thresholds (−value is maximised)."""
+    value, n, taken = _extreme(data, ox, oy, oz, ix, iy, iz, t_in, t_out, params, -1.0)
+    return _grey_or_background(value, n, taken, params)
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def _grey_or_background(value, n, taken, params):  # pragma: no cover - compiled
+    background = params[3]
     if n == 0:
         return background[0], background[1], background[2], 0
-    level = grey(value, low, scale)
+    level = grey(value, params[1], params[2])
     return level, level, level, taken
 
 
