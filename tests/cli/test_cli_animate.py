@@ -14,22 +14,14 @@ def _gif_frames(path) -> list[np.ndarray]:
         return [np.asarray(frame.convert("RGB")) for frame in ImageSequence.Iterator(image)]
 
 
+def _mip(volvis, command: str, volume, *options):
+    """Run ``command`` (animate or render) on ``volume`` in MIP mode at the test size."""
+    return volvis(command, volume, "--mode", "mip", "--size", SIZE, *options)
+
+
 def test_animate_writes_a_gif_turntable_with_n_frames(volvis, npy_volume, tmp_path):
     movie = tmp_path / "spin.gif"
-    result = volvis(
-        "animate",
-        npy_volume,
-        "--mode",
-        "mip",
-        "--size",
-        SIZE,
-        "--frames",
-        "4",
-        "--axis",
-        "y",
-        "-o",
-        movie,
-    )
+    result = _mip(volvis, "animate", npy_volume, "--frames", "4", "--axis", "y", "-o", movie)
     assert result.code == 0, result.err
     frames = _gif_frames(movie)
     assert len(frames) == 4
@@ -38,21 +30,8 @@ def test_animate_writes_a_gif_turntable_with_n_frames(volvis, npy_volume, tmp_pa
     # world −y up, so that is --azimuth −90·i (grey MIP frames fit the GIF palette exactly).
     for index in (0, 1, 3):
         still = tmp_path / f"still{index}.png"
-        assert (
-            volvis(
-                "render",
-                npy_volume,
-                "--mode",
-                "mip",
-                "--size",
-                SIZE,
-                "--azimuth",
-                str(-90 * index),
-                "-o",
-                still,
-            ).code
-            == 0
-        )
+        rendered = _mip(volvis, "render", npy_volume, "--azimuth", str(-90 * index), "-o", still)
+        assert rendered.code == 0
         np.testing.assert_array_equal(frames[index], read_png(still)[0][..., :3])
 
 
@@ -90,17 +69,6 @@ def test_ctrl_c_during_a_movie_leaves_no_file(volvis, npy_volume, tmp_path, monk
     monkeypatch.setattr(engine, "render", interrupted_render)
     folder = tmp_path / "out"
     folder.mkdir()
-    result = volvis(
-        "animate",
-        npy_volume,
-        "--mode",
-        "mip",
-        "--size",
-        SIZE,
-        "--frames",
-        "5",
-        "-o",
-        folder / "spin.gif",
-    )
+    result = _mip(volvis, "animate", npy_volume, "--frames", "5", "-o", folder / "spin.gif")
     assert result.code == 130
     assert list(folder.iterdir()) == []

@@ -35,6 +35,11 @@ def at_point(canvas, index: int) -> QPoint:
     return canvas.point_position(index).toPoint()
 
 
+def opacity_curve(*points: tuple[float, float]) -> TransferFunction1D:
+    """A white function through these ``(value, opacity)`` points."""
+    return TransferFunction1D(points=tuple(ControlPoint(value=v, a=a) for v, a in points))
+
+
 def record(signal) -> list:
     calls: list = []
     signal.connect(lambda *args: calls.append(args))
@@ -59,15 +64,7 @@ def test_a_click_adds_a_point_with_the_local_colour_and_selects_it(qtbot, editor
 
 def test_dragging_a_point_moves_it_in_one_undo_step(qtbot, editor, doc):
     canvas = editor.canvas
-    doc.update(
-        tf1d=TransferFunction1D(
-            points=(
-                ControlPoint(value=0, a=0),
-                ControlPoint(value=120, a=0.5),
-                ControlPoint(value=250, a=1),
-            )
-        )
-    )
+    doc.update(tf1d=opacity_curve((0, 0), (120, 0.5), (250, 1)))
     start = doc.settings.tf1d
     qtbot.mousePress(canvas, Qt.MouseButton.LeftButton, pos=at_point(canvas, 1))
     for value in (130, 150, 160):
@@ -81,16 +78,7 @@ def test_dragging_a_point_moves_it_in_one_undo_step(qtbot, editor, doc):
 
 def test_a_point_cannot_pass_its_neighbours(qtbot, editor, doc):
     canvas = editor.canvas
-    doc.update(
-        tf1d=TransferFunction1D(
-            points=(
-                ControlPoint(value=0, a=0),
-                ControlPoint(value=100, a=0.5),
-                ControlPoint(value=150, a=0.5),
-                ControlPoint(value=250, a=1),
-            )
-        )
-    )
+    doc.update(tf1d=opacity_curve((0, 0), (100, 0.5), (150, 0.5), (250, 1)))
     qtbot.mousePress(canvas, Qt.MouseButton.LeftButton, pos=at_point(canvas, 1))
     qtbot.mouseMove(canvas, pixel(canvas, 200, 0.5))
     qtbot.mouseRelease(canvas, Qt.MouseButton.LeftButton, pos=pixel(canvas, 200, 0.5))

@@ -9,8 +9,8 @@ from collections.abc import Iterator
 import numpy as np
 
 from volvis.cli.common import (
-    HelpFormatter,
-    add_source_arguments,
+    add_command,
+    add_scene_source_arguments,
     add_view_arguments,
     check_output,
     ensure_gradient,
@@ -34,23 +34,15 @@ AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``animate`` subcommand."""
-    parser = subparsers.add_parser(
+    parser = add_command(
+        subparsers,
         "animate",
         help="render a turntable movie (.mp4 or .gif)",
         description="Render N frames with the camera turned about a world axis through the "
         "volume centre and write them as an MP4 (H.264) or an animated GIF.",
         epilog=ANIMATE_EXAMPLES,
-        formatter_class=HelpFormatter,
     )
-    add_source_arguments(parser, required=False)
-    parser.add_argument(
-        "--scene", metavar="FILE", help="scene JSON with the first frame's settings"
-    )
-    parser.add_argument(
-        "--force",
-        action="store_true",
-        help="with --scene alone: warn instead of failing on a digest mismatch",
-    )
+    add_scene_source_arguments(parser, "scene JSON with the first frame's settings")
     parser.add_argument(
         "--frames", type=_positive, default=36, metavar="N", help="number of frames (default 36)"
     )

@@ -9,7 +9,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
-import os
 import sys
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
@@ -45,6 +44,26 @@ class HelpFormatter(argparse.HelpFormatter):
         if "\n" in text:
             return "".join(indent + line for line in text.splitlines(keepends=True))
         return super()._fill_text(text, width, indent)
+
+
+def add_command(
+    subparsers: argparse._SubParsersAction, name: str, *, help: str, description: str, epilog: str
+) -> argparse.ArgumentParser:
+    """Add the subcommand ``name``; ``epilog`` (its examples) is shown as written."""
+    return subparsers.add_parser(
+        name, help=help, description=description, epilog=epilog, formatter_class=HelpFormatter
+    )
+
+
+def add_scene_source_arguments(parser: argparse.ArgumentParser, scene_help: str) -> None:
+    """What :func:`scene_and_volume` reads: an optional source, --scene FILE and --force."""
+    add_source_arguments(parser, required=False)
+    parser.add_argument("--scene", metavar="FILE", help=scene_help)
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="with --scene alone: warn instead of failing on a digest mismatch",
+    )
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -353,51 +372,26 @@ def load_source(args: argparse.Namespace) -> Source:
     return Source(volume, _reference(volume, path=args.path, options=options))
 
 
-def _candidates(path: str, relative_to: Path | None) -> list[Path]:
-    """Where a scene's volume path may be: as given, then beside the scene's file."""
-    given = Path(path)
-    found = [given]
-    if relative_to is not None and not given.is_absolute():
-        found.append(relative_to / given)
-    return found
-
-
-def load_reference(
-    reference: VolumeReference, *, what: str, relative_to: Path | None, force: bool
-) -> Volume:
-    """Load the volume a scene names and check its digest.
+def load_reference(reference: VolumeReference, *, scene_path: str, force: bool) -> Volume:
+    """Load the volume a scene names (see :func:`volvis.io.references.open_reference`).
 
     Parameters
     ----------
     reference
         The scene's volume reference.
-    what
-        The file the scene came from, for messages.
-    relative_to
-        Folder a relative volume path may also be found in (the scene file's folder).
+    scene_path
+        The file the scene came from: named in messages; a relative volume path is also looked
+        for beside it.
     force
         Turn a digest mismatch into a warning.
     """
-    if reference.demo:
-        from volvis.io.phantoms import demo_volume
+    from volvis.io.references import open_reference
 
-        volume = demo_volume(**reference.options) if reference.options else demo_volume()
-    elif reference.phantom is not None:
-        volume = build_phantom(reference.phantom, dict(reference.options))
-    else:
-        assert reference.path is not None
-        candidates = _candidates(reference.path, relative_to)
-        existing = [c for c in candidates if c.exists()]
-        if not existing:
-            looked = " or ".join(str(c) for c in candidates)
-            raise CliError(
-                f"{what} needs the volume {reference.path} (sha256 {reference.sha256}), "
-                f"which is missing (looked for {looked})"
-            )
-        volume = read_path(os.fspath(existing[0]), dict(reference.options))
+    with progress_bar(f"reading {reference.describe()}") as update:
+        volume = open_reference(reference, scene_path, progress=update)
     if volume.sha256 != reference.sha256:
         message = (
-            f"{reference.describe()} has sha256 {volume.sha256}, but {what} was made from "
+            f"{reference.describe()} has sha256 {volume.sha256}, but {scene_path} was made from "
             f"the volume with sha256 {reference.sha256}"
         )
         if not force:
@@ -418,12 +412,7 @@ def scene_and_volume(args: argparse.Namespace) -> tuple[Source, RenderSettings]:
     if has_source(args):
         source = load_source(args)
     elif scene is not None:
-        volume = load_reference(
-            scene.volume,
-            what=str(args.scene),
-            relative_to=Path(args.scene).parent,
-            force=args.force,
-        )
+        volume = load_reference(scene.volume, scene_path=str(args.scene), force=args.force)
         source = Source(volume, scene.volume.model_copy(update={"sha256": volume.sha256}))
     else:
         raise CliError("give a volume (PATH, --demo or --phantom NAME) or --scene FILE")

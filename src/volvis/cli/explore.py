@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from volvis.cli.common import (
-    HelpFormatter,
+    add_command,
     add_source_arguments,
     add_view_arguments,
     apply_assignments,
@@ -30,13 +30,13 @@ functions drawn on them, and the specification's Table 4.1 with measured frame t
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``explore`` subcommand."""
-    parser = subparsers.add_parser(
+    parser = add_command(
+        subparsers,
         "explore",
         help="write an HTML report of every technique on a volume, with measured timings",
         description="Explore a volume the way the specification does (§3): render every "
         "technique from automatic transfer functions, time it, and write one HTML page.",
         epilog=EXPLORE_EXAMPLES,
-        formatter_class=HelpFormatter,
     )
     add_source_arguments(parser)
     add_view_arguments(parser, with_mode=False)

@@ -6,7 +6,7 @@ import argparse
 import os
 import sys
 
-from volvis.cli.common import CliError, HelpFormatter
+from volvis.cli.common import CliError, add_command
 
 GUI_EXAMPLES = """\
 examples:
@@ -21,12 +21,12 @@ _GUI_MODULES = ("PySide6", "shiboken6", "volvis.gui")
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``gui`` subcommand."""
-    parser = subparsers.add_parser(
+    parser = add_command(
+        subparsers,
         "gui",
         help="open the desktop app (the default when no command is given)",
         description="Open the interactive desktop app, optionally with a volume or a scene.",
         epilog=GUI_EXAMPLES,
-        formatter_class=HelpFormatter,
     )
     parser.add_argument(
         "path", nargs="?", metavar="PATH", help="volume file or DICOM folder to open"

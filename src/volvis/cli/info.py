@@ -6,7 +6,7 @@ import argparse
 import json
 from typing import Any
 
-from volvis.cli.common import HelpFormatter, add_source_arguments, load_source
+from volvis.cli.common import add_command, add_source_arguments, load_source
 from volvis.report.facts import volume_facts
 
 INFO_EXAMPLES = """\
@@ -20,12 +20,12 @@ examples:
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``info`` subcommand."""
-    parser = subparsers.add_parser(
+    parser = add_command(
+        subparsers,
         "info",
         help="show a volume's format, dims, type, spacing, value range, size and digest",
         description="Read a volume and describe it.",
         epilog=INFO_EXAMPLES,
-        formatter_class=HelpFormatter,
     )
     add_source_arguments(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON object instead")

@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 import numpy as np
 
 from volvis.cli.common import (
-    HelpFormatter,
-    add_source_arguments,
+    add_command,
+    add_scene_source_arguments,
     add_view_arguments,
     check_output,
     load_reference,
@@ -45,34 +44,26 @@ The volume is looked for at the path stored in the scene, then beside IMG.png.
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``render`` and ``rerender`` subcommands."""
-    parser = subparsers.add_parser(
+    parser = add_command(
+        subparsers,
         "render",
         help="render one image to a PNG that carries its scene",
         description="Render a volume to a PNG. Settings start from the scene file (--scene) or "
         "the volume's defaults, then the view options apply.",
         epilog=RENDER_EXAMPLES,
-        formatter_class=HelpFormatter,
     )
-    add_source_arguments(parser, required=False)
-    parser.add_argument(
-        "--scene", metavar="FILE", help="scene JSON to start from (see `volvis defaults`)"
-    )
-    parser.add_argument(
-        "--force",
-        action="store_true",
-        help="with --scene alone: warn instead of failing on a digest mismatch",
-    )
+    add_scene_source_arguments(parser, "scene JSON to start from (see `volvis defaults`)")
     add_view_arguments(parser)
     parser.add_argument("-o", "--output", required=True, metavar="OUT.png", help="image to write")
     parser.set_defaults(handler=run_render)
 
-    parser = subparsers.add_parser(
+    parser = add_command(
+        subparsers,
         "rerender",
         help="render the scene embedded in a volvis PNG again, bit for bit",
         description="Read the scene embedded in IMG.png, load its volume (checking its SHA-256) "
         "and render the same image again.",
         epilog=RERENDER_EXAMPLES,
-        formatter_class=HelpFormatter,
     )
     parser.add_argument("image", metavar="IMG.png", help="a PNG written by volvis")
     parser.add_argument("-o", "--output", required=True, metavar="OUT.png", help="image to write")
@@ -96,9 +87,7 @@ def run_rerender(args: argparse.Namespace) -> int:
     """Render the embedded scene of a PNG again and say whether the pixels are the same."""
     check_output(args.output, (".png",))
     scene = read_png_scene(args.image)
-    volume = load_reference(
-        scene.volume, what=args.image, relative_to=Path(args.image).parent, force=args.force
-    )
+    volume = load_reference(scene.volume, scene_path=args.image, force=args.force)
     pixels = render_frame(volume, scene.settings).rgba8()
     written = scene.model_copy(
         update={"volume": scene.volume.model_copy(update={"sha256": volume.sha256})}

@@ -7,7 +7,7 @@ import json
 from pathlib import Path
 
 from volvis.cli.common import (
-    HelpFormatter,
+    add_command,
     add_source_arguments,
     add_view_arguments,
     apply_assignments,
@@ -46,38 +46,38 @@ examples:
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``scene``, ``defaults`` and ``schema`` subcommands."""
-    parser = subparsers.add_parser(
+    parser = add_command(
+        subparsers,
         "scene",
         help="print the scene embedded in a PNG (or a scene file, migrated)",
         description="Print the scene of a PNG written by volvis, or of a scene JSON file of any "
         "schema version, as current-version JSON.",
         epilog=SCENE_EXAMPLES,
-        formatter_class=HelpFormatter,
     )
     parser.add_argument("file", metavar="IMG.png|SCENE.json", help="a volvis PNG or scene file")
     parser.add_argument("-o", "--output", metavar="FILE.json", help="write the scene here instead")
     parser.set_defaults(handler=run_scene)
 
-    parser = subparsers.add_parser(
+    parser = add_command(
+        subparsers,
         "defaults",
         help="print the default scene for a volume (a starting point to edit)",
         description="Print the scene volvis would render a volume with by default. Without a "
         "volume, the built-in demo volume is used.",
         epilog=DEFAULTS_EXAMPLES,
-        formatter_class=HelpFormatter,
     )
     add_source_arguments(parser, required=False)
     add_view_arguments(parser)
     parser.add_argument("-o", "--output", metavar="FILE.json", help="write the scene here instead")
     parser.set_defaults(handler=run_defaults)
 
-    parser = subparsers.add_parser(
+    parser = add_command(
+        subparsers,
         "schema",
         help="print the JSON Schema of scene files",
         description="Print the JSON Schema (draft 2020-12) that scene files of the current "
         "schema version follow; editors can use it to check and complete scene files.",
         epilog=SCHEMA_EXAMPLES,
-        formatter_class=HelpFormatter,
     )
     parser.add_argument("-o", "--output", metavar="FILE.json", help="write the schema here instead")
     parser.set_defaults(handler=run_schema)

@@ -7,15 +7,15 @@ touches the document or a widget, so a failed or cancelled load leaves the sessi
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 from volvis.gui.stats import VolumeStats, compute_stats
 from volvis.gui.tasks import Task
 from volvis.io import read_volume
-from volvis.io.phantoms import demo_volume, make_phantom
+from volvis.io.phantoms import demo_volume
 from volvis.io.png import read_png_scene
+from volvis.io.references import open_reference
 from volvis.io.scenes import load_scene
 from volvis.model.scene import Scene, VolumeReference
 from volvis.model.settings import RenderSettings
@@ -91,31 +91,13 @@ def read_scene(path: str | os.PathLike[str]) -> Scene:
     return load_scene(path)
 
 
-def scene_volume(
-    scene: Scene,
-    scene_path: str | os.PathLike[str],
-    progress: Callable[[float], None] | None = None,
-) -> Volume:
-    """Read the volume a scene refers to: a relative path as given, else beside the scene file."""
-    reference = scene.volume
-    if reference.demo:
-        return demo_volume(**reference.options)
-    if reference.phantom is not None:
-        return make_phantom(reference.phantom, **reference.options)
-    volume_path = Path(os.fspath(reference.path))
-    beside = Path(scene_path).parent / volume_path
-    if not volume_path.is_absolute() and not volume_path.exists() and beside.exists():
-        volume_path = beside
-    return read_volume(volume_path, progress=progress, **reference.options)
-
-
 def load_scene_file(path: str | os.PathLike[str], task: Task) -> Loaded:
     """Read the scene file ``path`` and the volume it refers to."""
     task.progress(None, f"Reading {Path(path).name}")
     scene = read_scene(path)
     text = f"Reading {scene.volume.describe()}"
     task.progress(None, text)
-    volume = scene_volume(scene, path, lambda fraction: task.progress(fraction, text))
+    volume = open_reference(scene.volume, path, progress=lambda f: task.progress(f, text))
     task.check()
     stats = _prepare(volume, task)
     warning = None

@@ -11,28 +11,26 @@ import bisect
 from collections.abc import Callable
 
 import numpy as np
-from PySide6.QtCore import QPointF, QRectF, QSignalBlocker, QSize, Qt, Signal
-from PySide6.QtGui import QColor, QKeyEvent, QMouseEvent, QPainter, QPainterPath, QPaintEvent, QPen
+from PySide6.QtCore import QPointF, QRectF, QSignalBlocker, QSize, Qt
+from PySide6.QtGui import QColor, QMouseEvent, QPainter, QPainterPath, QPaintEvent, QPen
 from PySide6.QtWidgets import (
     QCheckBox,
     QComboBox,
     QFormLayout,
     QHBoxLayout,
     QPushButton,
-    QSizePolicy,
     QVBoxLayout,
     QWidget,
 )
 
 from volvis.document import Document
-from volvis.gui.plot import Axis, ColourBar, format_value, plot_area, value_range_with
+from volvis.gui.plot import Axis, ColourBar, plot_area, value_range_with
+from volvis.gui.tf_canvas import HIT_RADIUS_PX, TFCanvas, TFEditor
 from volvis.gui.widgets import ColourButton, ask_colour, float_spin, to_qcolor
 from volvis.model.transfer import ControlPoint, TransferFunction1D
 from volvis.model.volume import Volume
 from volvis.report.auto_tf import auto_tf1d
 
-#: Pixels within which a click hits a control point.
-HIT_RADIUS_PX = 7.0
 #: Coalesce keys: one undo step per drag and per run of edits of one field.
 DRAG_KEY = "tf1d.drag"
 FIELD_KEY = "tf1d.field"
@@ -141,55 +139,27 @@ def presets_for(volume: Volume) -> dict[str, Callable[[], TransferFunction1D]]:
 # -- the canvas ------------------------------------------------------------------------------
 
 
-class TF1DCanvas(QWidget):
+class TF1DCanvas(TFCanvas):
     """The opacity curve over the histogram; edits go straight to the document."""
 
-    selection_changed = Signal(int)
-    """The selected control point's index (−1: none)."""
+    SECTION = "tf1d"
+    ITEMS = "points"
+    MINIMUM_SIZE = QSize(240, 150)
+    SIZE_HINT = QSize(360, 220)
 
     def __init__(self, document: Document, parent: QWidget | None = None) -> None:
-        super().__init__(parent)
-        self._document = document
-        self._function = document.settings.tf1d
+        super().__init__(document, parent)
         self._counts: np.ndarray | None = None
         self._log_scale = True
-        self._volume_range = (0.0, 255.0)
-        self._selected = -1
-        self._dragging = -1
-        self.setMinimumSize(240, 150)
-        self.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Expanding)
-        self.setFocusPolicy(Qt.FocusPolicy.ClickFocus)
-        document.tf1d_changed.connect(self.set_function)
-        document.volume_changed.connect(self._on_volume)
-        if document.volume is not None:
-            self._on_volume(document.volume)
-
-    def sizeHint(self) -> QSize:
-        return QSize(360, 220)
+        self._drag: int | None = None
+        self._follow_document()
 
     # -- state ------------------------------------------------------------------------------
-
-    @property
-    def function(self) -> TransferFunction1D:
-        """The transfer function shown."""
-        return self._function
-
-    @property
-    def selected(self) -> int:
-        """Index of the selected control point (−1: none)."""
-        return self._selected
 
     @property
     def log_scale(self) -> bool:
         """Whether the histogram is drawn on a log scale."""
         return self._log_scale
-
-    def set_function(self, function: TransferFunction1D) -> None:
-        """Show ``function`` (from the document); the selection is kept where possible."""
-        self._function = function
-        if self._selected >= len(function.points):
-            self.select(len(function.points) - 1)
-        self.update()
 
     def set_histogram(self, counts: np.ndarray | None) -> None:
         """Draw these value-histogram counts (bins spanning the volume's value range)."""
@@ -200,14 +170,6 @@ class TF1DCanvas(QWidget):
         """Draw the histogram on a log (True) or linear scale."""
         self._log_scale = bool(log_scale)
         self.update()
-
-    def select(self, index: int) -> None:
-        """Select control point ``index`` (−1: none)."""
-        index = index if 0 <= index < len(self._function.points) else -1
-        if index != self._selected:
-            self._selected = index
-            self.selection_changed.emit(index)
-            self.update()
 
     def value_range(self) -> tuple[float, float]:
         """The values the horizontal axis spans: the volume's range and every control point."""
@@ -244,11 +206,6 @@ class TF1DCanvas(QWidget):
         return best
 
     # -- editing ----------------------------------------------------------------------------
-
-    def _commit(self, function: TransferFunction1D, coalesce: str | None) -> None:
-        self._function = function
-        self._document.update(tf1d=function, coalesce=coalesce)
-        self.update()
 
     def remove_selected(self) -> None:
         """Remove the selected point unless it is an end point."""
@@ -288,38 +245,24 @@ class TF1DCanvas(QWidget):
             self.selection_changed.emit(index)
         else:
             self.select(index)
-        self._dragging = index
+        self._drag = index
 
     def mouseMoveEvent(self, event: QMouseEvent) -> None:
-        if self._dragging < 0:
+        if self._drag is None:
             return
         x_axis, y_axis = self.axes()
-        value = moved_value(
-            self._function, self._dragging, x_axis.to_value(event.position().x()), True
-        )
+        value = moved_value(self._function, self._drag, x_axis.to_value(event.position().x()), True)
         opacity = y_axis.to_value(event.position().y())
-        function = with_point(self._function, self._dragging, value=value, a=opacity)
+        function = with_point(self._function, self._drag, value=value, a=opacity)
         if function != self._function:
             self._commit(function, DRAG_KEY)
-
-    def mouseReleaseEvent(self, _event: QMouseEvent) -> None:
-        if self._dragging >= 0:
-            self._dragging = -1
-            self._document.end_gesture()
 
     def mouseDoubleClickEvent(self, event: QMouseEvent) -> None:
         index = self.point_at(event.position())
         if index >= 0 and event.button() == Qt.MouseButton.LeftButton:
-            self._dragging = -1
-            self._document.end_gesture()
+            self._end_drag()
             self.select(index)
             self.choose_colour(index)
-
-    def keyPressEvent(self, event: QKeyEvent) -> None:
-        if event.key() in (Qt.Key.Key_Delete, Qt.Key.Key_Backspace):
-            self.remove_selected()
-        else:
-            super().keyPressEvent(event)
 
     # -- painting ---------------------------------------------------------------------------
 
@@ -330,26 +273,8 @@ class TF1DCanvas(QWidget):
         painter.fillRect(rect, QColor(34, 34, 38))
         self._paint_histogram(painter, rect)
         self._paint_curve(painter)
-        painter.setPen(QColor(150, 150, 150))
-        painter.setBrush(Qt.BrushStyle.NoBrush)
-        painter.drawRect(rect)
-        low, high = self.value_range()
-        painter.drawText(
-            QRectF(rect.left(), rect.bottom() + 3, rect.width(), 16),
-            Qt.AlignmentFlag.AlignLeft,
-            format_value(low),
-        )
-        painter.drawText(
-            QRectF(rect.left(), rect.bottom() + 3, rect.width(), 16),
-            Qt.AlignmentFlag.AlignRight,
-            format_value(high),
-        )
         scale = "log" if self._log_scale else "linear"
-        painter.drawText(
-            QRectF(rect.left(), rect.bottom() + 3, rect.width(), 16),
-            Qt.AlignmentFlag.AlignHCenter,
-            f"value (histogram: {scale})",
-        )
+        self._paint_frame(painter, rect, self.axes()[0], f"value (histogram: {scale})")
         painter.end()
 
     def _paint_histogram(self, painter: QPainter, rect: QRectF) -> None:
@@ -395,14 +320,14 @@ class TF1DCanvas(QWidget):
 # -- the editor ------------------------------------------------------------------------------
 
 
-class TF1DEditor(QWidget):
+class TF1DEditor(TFEditor):
     """The canvas, its colour bar, fields for the selected point, presets and reset."""
 
+    canvas: TF1DCanvas
+
     def __init__(self, document: Document, parent: QWidget | None = None) -> None:
-        super().__init__(parent)
-        self._document = document
+        super().__init__(document, TF1DCanvas(document), parent)
         self._presets: dict[str, Callable[[], TransferFunction1D]] = {}
-        self.canvas = TF1DCanvas(document, self)
         self.colour_bar = ColourBar(self)
         self.value_field = float_spin(-1e12, 1e12, 1.0, 3)
         self.opacity_field = float_spin(0.0, 1.0, 0.02, 3)
@@ -413,7 +338,6 @@ class TF1DEditor(QWidget):
         self.preset_box = QComboBox()
         self.reset_button = QPushButton("Reset")
         self._layout()
-        self.canvas.selection_changed.connect(self._show_selection)
         self.value_field.valueChanged.connect(lambda v: self._edit_selected(value=v))
         self.opacity_field.valueChanged.connect(lambda a: self._edit_selected(a=a))
         self.colour_button.colour_chosen.connect(self._colour_selected)
@@ -421,11 +345,10 @@ class TF1DEditor(QWidget):
         self.log_box.toggled.connect(self.canvas.set_log_scale)
         self.preset_box.activated.connect(self._apply_preset)
         self.reset_button.clicked.connect(self.reset)
-        document.tf1d_changed.connect(self._on_function)
         document.volume_changed.connect(self._on_volume)
         if document.volume is not None:
             self._on_volume(document.volume)
-        self._on_function(document.settings.tf1d)
+        self._follow_document()
 
     def _layout(self) -> None:
         self.preset_box.setToolTip("Replace the transfer function by a preset")
@@ -456,7 +379,7 @@ class TF1DEditor(QWidget):
         """Back to the grey ramp over the volume's value range."""
         volume = self._document.volume
         if volume is not None:
-            self._document.update(tf1d=presets_for(volume)["Grey ramp"]())
+            self._update(presets_for(volume)["Grey ramp"]())
 
     def _on_volume(self, volume: Volume) -> None:
         self._presets = presets_for(volume)
@@ -468,7 +391,7 @@ class TF1DEditor(QWidget):
     def _apply_preset(self, index: int) -> None:
         name = self.preset_box.itemText(index)
         if name in self._presets:
-            self._document.update(tf1d=self._presets[name]())
+            self._update(self._presets[name]())
         with QSignalBlocker(self.preset_box):
             self.preset_box.setCurrentIndex(0)
 
@@ -491,18 +414,18 @@ class TF1DEditor(QWidget):
         self.colour_button.set_colour((point.r, point.g, point.b))
 
     def _edit_selected(self, **fields: float) -> None:
-        index = self.canvas.selected
-        function = self._document.settings.tf1d
-        if not 0 <= index < len(function.points):
+        selection = self._selection()
+        if selection is None:
             return
+        index, function = selection
         if "value" in fields:
             fields["value"] = moved_value(function, index, fields["value"], ends_fixed=False)
-        self._document.update(tf1d=with_point(function, index, **fields), coalesce=FIELD_KEY)
+        self._update(with_point(function, index, **fields), FIELD_KEY)
         self._show_selection(index)
 
     def _colour_selected(self, colour: tuple[float, float, float]) -> None:
-        index = self.canvas.selected
-        function = self._document.settings.tf1d
-        if 0 <= index < len(function.points):
+        selection = self._selection()
+        if selection is not None:
+            index, function = selection
             r, g, b = colour
-            self._document.update(tf1d=with_point(function, index, r=r, g=g, b=b))
+            self._update(with_point(function, index, r=r, g=g, b=b))

@@ -12,12 +12,11 @@ from dataclasses import dataclass
 from enum import StrEnum
 
 import numpy as np
-from PySide6.QtCore import QPointF, QRectF, QSignalBlocker, QSize, Qt, Signal
+from PySide6.QtCore import QPointF, QRectF, QSignalBlocker, QSize, Qt
 from PySide6.QtGui import (
     QBrush,
     QColor,
     QImage,
-    QKeyEvent,
     QMouseEvent,
     QPainter,
     QPaintEvent,
@@ -29,7 +28,6 @@ from PySide6.QtWidgets import (
     QFormLayout,
     QHBoxLayout,
     QPushButton,
-    QSizePolicy,
     QVBoxLayout,
     QWidget,
 )
@@ -37,13 +35,12 @@ from PySide6.QtWidgets import (
 from volvis.document import Document
 from volvis.gui.plot import Axis, format_value, plot_area, value_range_with
 from volvis.gui.stats import VolumeStats
+from volvis.gui.tf_canvas import HIT_RADIUS_PX, TFCanvas, TFEditor
 from volvis.gui.widgets import ColourButton, float_spin, to_qcolor
 from volvis.model.transfer import TransferFunction2D, TriangleWidget
 from volvis.model.volume import Volume
 from volvis.report.auto_tf import auto_tf2d
 
-#: Pixels within which a click hits a handle.
-HIT_RADIUS_PX = 7.0
 #: Horizontal distance of the gradient rail from the triangle's top corner, pixels.
 RAIL_OFFSET_PX = 16.0
 #: Coalesce keys: one undo step per drag and per run of edits of one field.
@@ -124,62 +121,25 @@ def histogram_image(counts: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(np.rint(grey).astype(np.uint8)[::-1])
 
 
-class TF2DCanvas(QWidget):
+class TF2DCanvas(TFCanvas):
     """The histogram with the triangle widgets; edits go straight to the document."""
 
-    selection_changed = Signal(int)
-    """The selected widget's index (−1: none)."""
+    SECTION = "tf2d"
+    ITEMS = "widgets"
+    ALWAYS_SELECTED = True
+    MINIMUM_SIZE = QSize(240, 180)
+    SIZE_HINT = QSize(360, 260)
 
     def __init__(self, document: Document, parent: QWidget | None = None) -> None:
-        super().__init__(parent)
-        self._document = document
-        self._function = document.settings.tf2d
+        super().__init__(document, parent)
         self._stats: VolumeStats | None = None
         self._image: QImage | None = None
         self._image_pixels: np.ndarray | None = None
-        self._volume_range = (0.0, 255.0)
         self._gradient_max = 1.0
-        self._selected = 0 if self._function.widgets else -1
         self._drag: Drag | None = None
-        self.setMinimumSize(240, 180)
-        self.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Expanding)
-        self.setFocusPolicy(Qt.FocusPolicy.ClickFocus)
-        document.tf2d_changed.connect(self.set_function)
-        document.volume_changed.connect(self._on_volume)
-        if document.volume is not None:
-            self._on_volume(document.volume)
-
-    def sizeHint(self) -> QSize:
-        return QSize(360, 260)
+        self._follow_document()
 
     # -- state ------------------------------------------------------------------------------
-
-    @property
-    def function(self) -> TransferFunction2D:
-        """The 2-D transfer function shown."""
-        return self._function
-
-    @property
-    def selected(self) -> int:
-        """Index of the selected widget (−1: none)."""
-        return self._selected
-
-    def select(self, index: int) -> None:
-        """Select widget ``index`` (−1: none)."""
-        index = index if 0 <= index < len(self._function.widgets) else -1
-        if index != self._selected:
-            self._selected = index
-            self.selection_changed.emit(index)
-            self.update()
-
-    def set_function(self, function: TransferFunction2D) -> None:
-        """Show ``function`` (from the document); the selection is kept where possible."""
-        self._function = function
-        count = len(function.widgets)
-        if self._selected >= count or (self._selected < 0 and count):
-            self._selected = -1
-            self.select(count - 1)
-        self.update()
 
     def set_stats(self, stats: VolumeStats | None) -> None:
         """Draw this volume's 2-D histogram."""
@@ -286,11 +246,6 @@ class TF2DCanvas(QWidget):
             return adjusted(widget, "radius", abs(value - widget.intensity), value_step)
         return adjusted(widget, str(drag.handle), gradient, gradient_step)
 
-    def _commit(self, function: TransferFunction2D, coalesce: str | None) -> None:
-        self._function = function
-        self._document.update(tf2d=function, coalesce=coalesce)
-        self.update()
-
     def remove_selected(self) -> None:
         """Remove the selected widget."""
         index = self._selected
@@ -323,17 +278,6 @@ class TF2DCanvas(QWidget):
         if widget != self._function.widgets[self._drag.index]:
             self._commit(replaced(self._function, self._drag.index, widget), DRAG_KEY)
 
-    def mouseReleaseEvent(self, _event: QMouseEvent) -> None:
-        if self._drag is not None:
-            self._drag = None
-            self._document.end_gesture()
-
-    def keyPressEvent(self, event: QKeyEvent) -> None:
-        if event.key() in (Qt.Key.Key_Delete, Qt.Key.Key_Backspace):
-            self.remove_selected()
-        else:
-            super().keyPressEvent(event)
-
     # -- painting ---------------------------------------------------------------------------
 
     def paintEvent(self, _event: QPaintEvent) -> None:
@@ -356,17 +300,11 @@ class TF2DCanvas(QWidget):
         if self._selected >= 0:
             self._paint_widget(painter, self._function.widgets[self._selected], selected=True)
         painter.setClipping(False)
-        self._paint_frame(painter, rect, x_axis, y_axis)
+        self._paint_axes(painter, rect, x_axis, y_axis)
         painter.end()
 
-    def _paint_frame(self, painter: QPainter, rect: QRectF, x_axis: Axis, y_axis: Axis) -> None:
-        painter.setPen(QColor(150, 150, 150))
-        painter.setBrush(Qt.BrushStyle.NoBrush)
-        painter.drawRect(rect)
-        labels = QRectF(rect.left(), rect.bottom() + 3, rect.width(), 16)
-        painter.drawText(labels, Qt.AlignmentFlag.AlignLeft, format_value(x_axis.low))
-        painter.drawText(labels, Qt.AlignmentFlag.AlignRight, format_value(x_axis.high))
-        painter.drawText(labels, Qt.AlignmentFlag.AlignHCenter, "value →   (|∇f| ↑, log counts)")
+    def _paint_axes(self, painter: QPainter, rect: QRectF, x_axis: Axis, y_axis: Axis) -> None:
+        self._paint_frame(painter, rect, x_axis, "value →   (|∇f| ↑, log counts)")
         painter.drawText(
             QRectF(rect.left() + 4, rect.top() + 2, rect.width(), 16),
             Qt.AlignmentFlag.AlignLeft,
@@ -416,15 +354,15 @@ class TF2DCanvas(QWidget):
                 painter.drawText(QPointF(x, baseline), " = ".join(names))
 
 
-class TF2DEditor(QWidget):
+class TF2DEditor(TFEditor):
     """The canvas, the widget list with add/remove, and fields for the selected widget."""
 
     FIELDS = ("intensity", "radius", "opacity", "g_base", "g_min", "g_max")
 
+    canvas: TF2DCanvas
+
     def __init__(self, document: Document, parent: QWidget | None = None) -> None:
-        super().__init__(parent)
-        self._document = document
-        self.canvas = TF2DCanvas(document, self)
+        super().__init__(document, TF2DCanvas(document), parent)
         self.widget_box = QComboBox()
         self.add_button = QPushButton("Add")
         self.remove_button = QPushButton("Remove")
@@ -440,7 +378,6 @@ class TF2DEditor(QWidget):
             "g_max": float_spin(1e-6, 1e12, 0.5, 3),
         }
         self._layout()
-        self.canvas.selection_changed.connect(self._show_selection)
         self.widget_box.activated.connect(self.canvas.select)
         self.add_button.clicked.connect(self.add_widget)
         self.remove_button.clicked.connect(self.canvas.remove_selected)
@@ -449,8 +386,7 @@ class TF2DEditor(QWidget):
         self.colour_button.colour_chosen.connect(lambda colour: self._edit("color", colour))
         for name, spin in self.fields.items():
             spin.valueChanged.connect(lambda value, name=name: self._edit(name, value))
-        document.tf2d_changed.connect(self._on_function)
-        self._on_function(document.settings.tf2d)
+        self._follow_document()
 
     def _layout(self) -> None:
         self.auto_button.setToolTip("Triangle widgets on the boundaries found in the histograms")
@@ -495,21 +431,21 @@ class TF2DEditor(QWidget):
         """Add a template widget and select it."""
         template = self._template()
         if template is not None:
-            widgets = (*self._document.settings.tf2d.widgets, template)
-            self._document.update(tf2d=TransferFunction2D(widgets=widgets))
+            widgets = (*self._current().widgets, template)
+            self._update(TransferFunction2D(widgets=widgets))
             self.canvas.select(len(widgets) - 1)
 
     def reset(self) -> None:
         """Back to the single template widget."""
         template = self._template()
         if template is not None:
-            self._document.update(tf2d=TransferFunction2D(widgets=(template,)))
+            self._update(TransferFunction2D(widgets=(template,)))
 
     def automatic(self) -> None:
         """Widgets on the material boundaries the histograms show."""
         volume = self._document.volume
         if volume is not None:
-            self._document.update(tf2d=auto_tf2d(volume))
+            self._update(auto_tf2d(volume))
 
     def _on_function(self, function: TransferFunction2D) -> None:
         with QSignalBlocker(self.widget_box):
@@ -536,11 +472,10 @@ class TF2DEditor(QWidget):
         self.colour_button.set_colour(selected.color)
 
     def _edit(self, field: str, value) -> None:
-        index = self.canvas.selected
-        function = self._document.settings.tf2d
-        if not 0 <= index < len(function.widgets):
+        selection = self._selection()
+        if selection is None:
             return
+        index, function = selection
         widget = adjusted(function.widgets[index], field, value)
-        coalesce = None if field == "color" else FIELD_KEY
-        self._document.update(tf2d=replaced(function, index, widget), coalesce=coalesce)
+        self._update(replaced(function, index, widget), None if field == "color" else FIELD_KEY)
         self._show_selection(index)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from enum import Enum
-from typing import Any
+from typing import Any, TypeVar
 
 from pydantic import ValidationError
 from PySide6.QtCore import QSignalBlocker, Signal
@@ -14,6 +14,7 @@ from PySide6.QtWidgets import QColorDialog, QDoubleSpinBox, QPushButton, QSpinBo
 from volvis.document import Document
 
 Colour = tuple[float, float, float]
+SpinBox = TypeVar("SpinBox", QDoubleSpinBox, QSpinBox)
 
 
 def to_qcolor(colour: Colour, alpha: float = 1.0) -> QColor:
@@ -75,12 +76,8 @@ def float_spin(
     parent: QWidget | None = None,
 ) -> QDoubleSpinBox:
     """A double spin box with the given range, step and decimals, tracking keyboard input."""
-    spin = QDoubleSpinBox(parent)
-    spin.setRange(minimum, maximum)
-    spin.setSingleStep(step)
+    spin = _set_up(QDoubleSpinBox(parent), minimum, maximum, step, suffix)
     spin.setDecimals(decimals)
-    spin.setKeyboardTracking(False)
-    spin.setSuffix(suffix)
     return spin
 
 
@@ -88,7 +85,11 @@ def int_spin(
     minimum: int, maximum: int, step: int = 1, suffix: str = "", parent: QWidget | None = None
 ) -> QSpinBox:
     """An integer spin box with the given range and step, tracking keyboard input."""
-    spin = QSpinBox(parent)
+    return _set_up(QSpinBox(parent), minimum, maximum, step, suffix)
+
+
+def _set_up(spin: SpinBox, minimum: float, maximum: float, step: float, suffix: str) -> SpinBox:
+    """``spin`` with its range, step and suffix set; it reports values only when editing ends."""
     spin.setRange(minimum, maximum)
     spin.setSingleStep(step)
     spin.setKeyboardTracking(False)

@@ -20,6 +20,8 @@ Progress = Callable[[float], None] | None
 
 #: Bytes read per call while filling a large array, so progress can be reported.
 CHUNK_BYTES = 16 * 2**20
+#: A text header (AVS field, MetaImage, NRRD) must end within this many bytes of the start.
+HEADER_LIMIT_BYTES = 2**20
 
 _INT16 = np.iinfo(np.int16)
 
@@ -145,6 +147,18 @@ def data_file(header_path: Path, name: str, what: str = "data file") -> Path:
     return candidate
 
 
+def read_start(path: Path, limit: int, *, empty_ok: bool = False) -> bytes:
+    """The first ``limit`` bytes of a file; unreadable (or empty, unless ``empty_ok``): an error."""
+    try:
+        with open(path, "rb") as stream:
+            head = stream.read(limit)
+    except OSError as exc:
+        raise VolumeReadError(path, f"cannot read the file: {exc.strerror or exc}") from exc
+    if not head and not empty_ok:
+        raise VolumeReadError(path, "the file is empty")
+    return head
+
+
 def file_size(path: Path) -> int:
     """Size of a file in bytes, as a VolumeReadError when it cannot be read."""
     try:
@@ -206,6 +220,34 @@ def read_into(
     return out
 
 
+def read_block(
+    path: Path,
+    start: int,
+    dtype: np.dtype,
+    shape: Sequence[int],
+    progress: Progress = None,
+    *,
+    exact: bool = True,
+    what: str | None = None,
+) -> np.ndarray:
+    """Read the array of ``shape`` stored at byte ``start`` after checking the file holds it.
+
+    Parameters
+    ----------
+    exact
+        Whether bytes after the array are a size mismatch too (False where a trailer may follow).
+    what
+        Description of the data for messages; default dims (x first) and type, ``"4×3×2 uint8"``.
+    """
+    needed = math.prod(int(s) for s in shape) * dtype.itemsize
+    if what is None:
+        what = f"{format_dims(tuple(shape)[::-1])} {dtype.name}"
+    check_data_size(path, file_size(path) - start, needed, what, exact=exact)
+    with open(path, "rb") as stream:
+        stream.seek(start)
+        return read_into(path, stream, dtype, shape, progress)
+
+
 def rescale_dtype(slope: float, intercept: float, low: float, high: float) -> np.dtype | None:
     """Type of ``value * slope + intercept`` for stored values in [low, high]; None if identity.
 
@@ -249,7 +291,23 @@ def parse_triple(path: Path, value: Any, option: str, *, positive: bool) -> tupl
     return numbers
 
 
-def spacing_option(path: Path, value: Any, default: Sequence[float]) -> list[float]:
+def finite_numbers(path: Path, label: str, text: str, count: int) -> list[float]:
+    """The first ``count`` whitespace-separated numbers of a header value ``text``.
+
+    ``label`` shows the setting in messages as its header writes it, e.g. ``"min_ext='0 0'"``.
+    """
+    try:
+        values = [float(v) for v in text.split()]
+    except ValueError:
+        raise VolumeReadError(path, f"{label} is not a list of numbers") from None
+    if len(values) < count or not all(math.isfinite(v) for v in values[:count]):
+        raise VolumeReadError(path, f"{label} needs {count} finite numbers")
+    return values[:count]
+
+
+def spacing_option(
+    path: Path, value: Any, default: Sequence[float] = (1.0, 1.0, 1.0)
+) -> list[float]:
     """The ``spacing=(x, y, z)`` option when given (not None), else ``default``."""
     if value is None:
         return list(default)

@@ -18,14 +18,16 @@ from typing import Any
 import numpy as np
 
 from volvis.io.common import (
+    HEADER_LIMIT_BYTES,
     Decoded,
     Progress,
-    check_data_size,
     check_memory,
     data_file,
     file_size,
+    finite_numbers,
     format_dims,
-    read_into,
+    read_block,
+    read_start,
     shape_zyx,
 )
 from volvis.io.errors import VolumeReadError, VolumeReadWarning
@@ -33,8 +35,6 @@ from volvis.io.registry import Format
 
 MAGIC = b"# AVS"
 SEPARATOR = b"\x0c\x0c"
-#: The header (up to the form feeds) must lie within this many bytes.
-HEADER_LIMIT = 2**20
 
 #: ``data=`` names and their dtypes. ``short`` is read unsigned, as VolVis does, unless
 #: ``min_val`` is negative; the ``xdr_`` variants are big-endian.
@@ -107,20 +107,16 @@ def read_fld(path: Path, progress: Progress = None) -> Decoded:
 
 def read_header(path: Path) -> FieldHeader:
     """Read and parse the header text of an AVS field file."""
-    try:
-        with open(path, "rb") as stream:
-            head = stream.read(HEADER_LIMIT)
-    except OSError as exc:
-        raise VolumeReadError(path, f"cannot read the file: {exc.strerror or exc}") from exc
-    if not head:
-        raise VolumeReadError(path, "the file is empty")
+    head = read_start(path, HEADER_LIMIT_BYTES)
     if not head.startswith(MAGIC):
         raise VolumeReadError(
             path, f"not an AVS field file: it must start with '# AVS', found {head[:16]!r}"
         )
     end = head.find(SEPARATOR)
-    if end < 0 and len(head) == HEADER_LIMIT:
-        raise VolumeReadError(path, f"no end of header (^L^L) in the first {HEADER_LIMIT:,} bytes")
+    if end < 0 and len(head) == HEADER_LIMIT_BYTES:
+        raise VolumeReadError(
+            path, f"no end of header (^L^L) in the first {HEADER_LIMIT_BYTES:,} bytes"
+        )
     text = head if end < 0 else head[:end]
     header = parse_header_text(path, text.decode("latin-1"))
     header.data_offset = None if end < 0 else end + len(SEPARATOR)
@@ -179,15 +175,7 @@ def _int(path: Path, fields: dict[str, str], key: str, default: int | None = Non
 
 def _floats(path: Path, fields: dict[str, str], key: str, count: int) -> list[float] | None:
     raw = fields.get(key)
-    if raw is None:
-        return None
-    try:
-        values = [float(v) for v in raw.split()]
-    except ValueError:
-        raise VolumeReadError(path, f"{key}={raw[:60]!r} is not a list of numbers") from None
-    if len(values) < count or not all(math.isfinite(v) for v in values[:count]):
-        raise VolumeReadError(path, f"{key}={raw[:60]!r} needs {count} finite numbers")
-    return values[:count]
+    return None if raw is None else finite_numbers(path, f"{key}={raw[:60]!r}", raw, count)
 
 
 def _check_field_kind(path: Path, fields: dict[str, str]) -> None:
@@ -254,12 +242,7 @@ def _geometry(
 def _read_inline(
     path: Path, offset: int, dtype: np.dtype, shape: tuple[int, int, int], progress: Progress
 ) -> np.ndarray:
-    needed = math.prod(shape) * dtype.itemsize
-    what = f"{format_dims(shape[::-1])} {dtype.name}"
-    check_data_size(path, file_size(path) - offset, needed, what, exact=False)
-    with open(path, "rb") as stream:
-        stream.seek(offset)
-        return read_into(path, stream, dtype, shape, progress)
+    return read_block(path, offset, dtype, shape, progress, exact=False)
 
 
 def _read_external(
@@ -292,10 +275,7 @@ def _read_external(
     span = (count - 1) * stride + 1
     start = skip + offset * dtype.itemsize
     what = f"{format_dims(shape[::-1])} {dtype.name} (stride {stride})"
-    check_data_size(source, file_size(source) - start, span * dtype.itemsize, what, exact=False)
-    with open(source, "rb") as stream:
-        stream.seek(start)
-        values = read_into(source, stream, dtype, (span,), progress)
+    values = read_block(source, start, dtype, (span,), progress, exact=False, what=what)
     return np.ascontiguousarray(values[::stride]).reshape(shape)
 
 

@@ -18,23 +18,23 @@ from typing import Any
 import numpy as np
 
 from volvis.io.common import (
+    HEADER_LIMIT_BYTES,
     Decoded,
     Progress,
     check_data_size,
     check_memory,
     data_file,
     file_size,
-    format_dims,
+    finite_numbers,
     grid_shape,
     pick_per_axis,
-    read_into,
+    read_block,
+    read_start,
     report,
     shape_zyx,
 )
 from volvis.io.errors import VolumeReadError, VolumeReadWarning
 from volvis.io.registry import Format
-
-HEADER_LIMIT = 2**20
 
 _TYPES = {
     "MET_CHAR": "i1",
@@ -86,10 +86,7 @@ def read_metaimage(path: Path, progress: Progress = None) -> Decoded:
 
 def _header(path: Path) -> tuple[dict[str, tuple[str, str]], int]:
     """``KEY -> (Key, value)`` up to ElementDataFile, and the byte offset just after it."""
-    with open(path, "rb") as stream:
-        head = stream.read(HEADER_LIMIT)
-    if not head:
-        raise VolumeReadError(path, "the file is empty")
+    head = read_start(path, HEADER_LIMIT_BYTES)
     fields: dict[str, tuple[str, str]] = {}
     offset = 0
     while offset < len(head):
@@ -145,13 +142,7 @@ def _floats(
     for key in keys:
         if key.upper() in fields:
             value = fields[key.upper()][1]
-            try:
-                numbers = [float(v) for v in value.split()]
-            except ValueError:
-                raise VolumeReadError(path, f"{key} = {value[:60]!r} is not numbers") from None
-            if len(numbers) < count or not all(math.isfinite(n) for n in numbers[:count]):
-                raise VolumeReadError(path, f"{key} = {value[:60]!r} needs {count} numbers")
-            return numbers[:count]
+            return finite_numbers(path, f"{key} = {value[:60]!r}", value, count)
     return [default] * count
 
 
@@ -230,18 +221,11 @@ def _read_binary(
     if header_size < -1:
         raise VolumeReadError(path, f"HeaderSize = {header_size} is out of range")
     region = file_size(source) - base
-    skip = max(header_size, 0)
     needed = math.prod(shape) * dtype.itemsize
-    _channels(path, fields, region - skip, needed)
-    what = f"{format_dims(shape[::-1])} {dtype.name}"
-    if header_size == -1:  # the data is the last `needed` bytes of the file
-        check_data_size(source, region, needed, what, exact=False)
-        skip = region - needed
-    else:
-        check_data_size(source, region - skip, needed, what)
-    with open(source, "rb") as stream:
-        stream.seek(base + skip)
-        return read_into(source, stream, dtype, shape, progress)
+    _channels(path, fields, region - max(header_size, 0), needed)
+    # HeaderSize = -1: the data is the last `needed` bytes of the file.
+    skip = max(region - needed, 0) if header_size == -1 else header_size
+    return read_block(source, base + skip, dtype, shape, progress, exact=header_size != -1)
 
 
 def _inflate(

@@ -54,7 +54,7 @@ def read_numpy(
         metadata["array"] = name
     return Decoded(
         data=data.reshape(shape),
-        spacing=spacing_option(path, spacing, (1.0, 1.0, 1.0)),
+        spacing=spacing_option(path, spacing),
         metadata=metadata,
     )
 

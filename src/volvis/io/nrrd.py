@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from volvis.io.common import (
+    HEADER_LIMIT_BYTES,
     Decoded,
     Progress,
     check_data_size,
@@ -29,8 +30,6 @@ from volvis.io.errors import VolumeReadError
 from volvis.io.registry import Format
 
 MAGIC = b"NRRD000"
-#: The header text must lie within this many bytes.
-HEADER_LIMIT = 2**20
 
 _TYPE_NAMES = {
     "i1": ("signed char", "int8", "int8_t"),
@@ -97,10 +96,11 @@ def _header_lines(path: Path) -> tuple[list[str], int, list[str]]:
         lines.append(magic.decode("latin-1").strip())
         listing = False
         while True:
-            raw = stream.readline(HEADER_LIMIT)
-            if stream.tell() > HEADER_LIMIT:
+            raw = stream.readline(HEADER_LIMIT_BYTES)
+            if stream.tell() > HEADER_LIMIT_BYTES:
                 raise VolumeReadError(
-                    path, f"no end of header (a blank line) in the first {HEADER_LIMIT:,} bytes"
+                    path,
+                    f"no end of header (a blank line) in the first {HEADER_LIMIT_BYTES:,} bytes",
                 )
             text = raw.decode("latin-1").rstrip()
             if not text:

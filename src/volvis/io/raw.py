@@ -7,7 +7,6 @@ before the data), ``byte_order="little" | "big"`` (little by default). The file 
 
 from __future__ import annotations
 
-import math
 import re
 from pathlib import Path
 from typing import Any
@@ -17,11 +16,8 @@ import numpy as np
 from volvis.io.common import (
     Decoded,
     Progress,
-    check_data_size,
     check_memory,
-    file_size,
-    format_dims,
-    read_into,
+    read_block,
     spacing_option,
 )
 from volvis.io.errors import VolumeReadError
@@ -58,15 +54,10 @@ def read_raw(
     start = _offset(path, offset)
     grid = (sizes[2], sizes[1], sizes[0])
     check_memory(path, grid, voxel_type)
-    needed = math.prod(sizes) * voxel_type.itemsize
-    what = f"{format_dims(sizes)} {voxel_type.name}"
-    check_data_size(path, file_size(path) - start, needed, what)
-    with open(path, "rb") as stream:
-        stream.seek(start)
-        data = read_into(path, stream, voxel_type, grid, progress)
+    data = read_block(path, start, voxel_type, grid, progress)
     return Decoded(
         data=data,
-        spacing=spacing_option(path, spacing, (1.0, 1.0, 1.0)),
+        spacing=spacing_option(path, spacing),
         metadata={"raw_dtype": voxel_type.str, "offset": start},
     )
 

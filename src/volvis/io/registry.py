@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NamedTuple
 
-from volvis.io.common import Decoded
+from volvis.io.common import Decoded, read_start
 from volvis.io.errors import VolumeReadError
 
 #: Bytes of a file's start handed to the magic tests (decompressed first when gzip).
@@ -109,11 +109,7 @@ def detect(path: Path) -> Format:
 
 def read_head(path: Path) -> bytes:
     """The first :data:`HEAD_BYTES` of a file, decompressed when it is gzip."""
-    try:
-        with open(path, "rb") as stream:
-            head = stream.read(HEAD_BYTES)
-    except OSError as exc:
-        raise VolumeReadError(path, f"cannot read the file: {exc.strerror or exc}") from exc
+    head = read_start(path, HEAD_BYTES, empty_ok=True)
     if head.startswith(_GZIP_MAGIC):
         try:
             return zlib.decompressobj(zlib.MAX_WBITS | 16).decompress(head, HEAD_BYTES)

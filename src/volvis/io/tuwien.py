@@ -51,7 +51,7 @@ def read_tuwien(path: Path, progress: Progress = None, *, spacing: Any = None) -
             )
         check_memory(path, grid, VOXEL_TYPE)
         data = read_into(path, stream, VOXEL_TYPE, grid, progress)
-    return Decoded(data=data, spacing=spacing_option(path, spacing, (1.0, 1.0, 1.0)))
+    return Decoded(data=data, spacing=spacing_option(path, spacing))
 
 
 FORMAT = Format(

@@ -104,6 +104,29 @@ class _Frame:
         low, high = self.y_range
         return self.bottom - (value - low) / (high - low) * (self.bottom - self.top)
 
+    def area(self, name: str, **attributes: object) -> str:
+        """An SVG element ``name`` covering the plot area."""
+        return element(
+            name,
+            x=self.left,
+            y=self.top,
+            width=self.right - self.left,
+            height=self.bottom - self.top,
+            **attributes,
+        )
+
+    def side_title(self, text: str, x: float, angle_deg: int) -> str:
+        """An axis title at ``x`` halfway down the plot, turned by ``angle_deg`` (±90)."""
+        middle_y = (self.top + self.bottom) / 2
+        return element(
+            "text",
+            text,
+            x=x,
+            y=middle_y,
+            text_anchor="middle",
+            transform=f"rotate({angle_deg} {x} {middle_y:.1f})",
+        )
+
     def points(self, data: Sequence[Point]) -> str:
         """An SVG ``points`` list of data coordinates, clipped to the plot area."""
         pixels = clip_polygon([(self.x(v), self.y(g)) for v, g in data], self.box)
@@ -111,17 +134,7 @@ class _Frame:
 
     def axes(self, x_title: str, y_title: str, y_ticks: Sequence[float] | None = None) -> list[str]:
         """SVG elements of the frame, the ticks and the axis titles."""
-        parts = [
-            element(
-                "rect",
-                x=self.left,
-                y=self.top,
-                width=self.right - self.left,
-                height=self.bottom - self.top,
-                fill="none",
-                stroke="#888",
-            )
-        ]
+        parts = [self.area("rect", fill="none", stroke="#888")]
         for tick in nice_ticks(*self.x_range):
             x = self.x(tick)
             parts.append(
@@ -134,18 +147,9 @@ class _Frame:
             y = self.y(tick)
             parts.append(element("line", x1=self.left - 4, y1=y, x2=self.left, y2=y, stroke="#888"))
             parts.append(element("text", _label(tick), x=self.left - 6, y=y + 4, text_anchor="end"))
-        middle_x, middle_y = (self.left + self.right) / 2, (self.top + self.bottom) / 2
+        middle_x = (self.left + self.right) / 2
         parts.append(element("text", x_title, x=middle_x, y=self.height - 6, text_anchor="middle"))
-        parts.append(
-            element(
-                "text",
-                y_title,
-                x=12,
-                y=middle_y,
-                text_anchor="middle",
-                transform=f"rotate(-90 12 {middle_y:.1f})",
-            )
-        )
+        parts.append(self.side_title(y_title, 12, -90))
         return parts
 
     def svg(self, parts: list[str], title: str) -> str:
@@ -247,18 +251,7 @@ def _tf1d_curve(frame: _Frame, tf1d: TransferFunction1D, top: float) -> list[str
         y = frame.y(opacity * top)
         parts.append(element("line", x1=frame.right, y1=y, x2=frame.right + 4, y2=y, stroke="#222"))
         parts.append(element("text", _label(opacity), x=frame.right + 6, y=y + 4))
-    middle_y = (frame.top + frame.bottom) / 2
-    x = frame.width - 8
-    parts.append(
-        element(
-            "text",
-            "TF opacity",
-            x=x,
-            y=middle_y,
-            text_anchor="middle",
-            transform=f"rotate(90 {x} {middle_y:.1f})",
-        )
-    )
+    parts.append(frame.side_title("TF opacity", frame.width - 8, 90))
     return parts
 
 
@@ -303,12 +296,8 @@ def joint_histogram_svg(
     frame = _Frame(width, height, value_range, (0.0, float(joint.gradient_edges[-1])))
     uri = png_data_uri(density_image(joint.counts))
     parts = [
-        element(
+        frame.area(
             "image",
-            x=frame.left,
-            y=frame.top,
-            width=frame.right - frame.left,
-            height=frame.bottom - frame.top,
             preserveAspectRatio="none",
             style="image-rendering:pixelated",
             href=uri,
