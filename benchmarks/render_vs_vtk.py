@@ -496,10 +496,15 @@ def gradient_timing(path: Path) -> dict:
 
 
 def interactive_timing(dataset: Dataset, size_px: int, frames: int) -> dict:
-    """Median full and interactive (k = 3) frame seconds of shaded compositing, interleaved."""
+    """Median full and interactive (k = 3) frame seconds of shaded compositing.
+
+    ``interactive_s`` interleaves them (full frame, then the interactive frame of the same view);
+    ``drag_s`` is the median of interactive frames rendered one after another while the camera
+    turns, as while the user drags.
+    """
     base = settings_for(dataset, MODES[2], size_px)
     base = base.model_copy(update={"sampling": Sampling(step_voxels=1.0, interactive_factor=3)})
-    full, fast = [], []
+    full, fast, drag = [], [], []
     for frame in range(-1, frames):
         settings = turned(base, frame)
         full_s, _, _ = volvis_frame(dataset.volume, settings)
@@ -507,8 +512,20 @@ def interactive_timing(dataset: Dataset, size_px: int, frames: int) -> dict:
         if frame >= 0:
             full.append(full_s)
             fast.append(fast_s)
+    for frame in range(-1, 2 * frames):
+        drag_s, _, _ = volvis_frame(dataset.volume, turned(base, frame), interactive=True)
+        if frame >= 0:
+            drag.append(drag_s)
     full_s, fast_s = statistics.median(full), statistics.median(fast)
-    return {"k": 3, "full_s": full_s, "interactive_s": fast_s, "fraction": fast_s / full_s}
+    drag_s = statistics.median(drag)
+    return {
+        "k": 3,
+        "full_s": full_s,
+        "interactive_s": fast_s,
+        "fraction": fast_s / full_s,
+        "drag_s": drag_s,
+        "drag_fraction": drag_s / full_s,
+    }
 
 
 FIRST_RENDER_SCRIPT = textwrap.dedent(
@@ -627,7 +644,8 @@ def extra_lines(report: dict) -> str:
         i = report["interactive"]
         lines.append(
             f"interactive k={i['k']} frame (pig8, composite+shading): {i['interactive_s']:.3f} s "
-            f"vs full {i['full_s']:.3f} s = {i['fraction']:.3f} of the full frame"
+            f"vs full {i['full_s']:.3f} s = {i['fraction']:.3f} of the full frame; in a drag "
+            f"(interactive frames in a row) {i['drag_s']:.3f} s = {i['drag_fraction']:.3f}"
         )
     if "first_render" in report:
         f = report["first_render"]

@@ -64,12 +64,16 @@ def empty_blocks_1d(low: np.ndarray, high: np.ndarray, table: Table1D) -> np.nda
 def empty_blocks_2d(
     low: np.ndarray, high: np.ndarray, g_low: np.ndarray, g_high: np.ndarray, widgets: np.ndarray
 ) -> np.ndarray:
-    """uint8 mask of blocks that no triangle widget (rows of ``lut.widget_rows``) can reach."""
+    """uint8 mask of blocks that no triangle widget (rows of ``lut.widget_rows``) can reach.
+
+    A widget reaches values within ``r · (g − g_base)`` of its intensity at gradient magnitude
+    g, so over a block it reaches at most as far as at the block's largest accepted magnitude.
+    """
     reachable = np.zeros(low.shape, dtype=bool)
     for fv, r, opacity, _r, _g, _b, g_base, g_min, g_max in widgets:
         if opacity <= 0:
             continue
-        half_width = r * (g_max - g_base)
+        half_width = r * (np.minimum(g_high, g_max) - g_base)
         reachable |= (
             (high >= fv - half_width)
             & (low <= fv + half_width)

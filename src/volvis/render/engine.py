@@ -6,6 +6,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from volvis.model.settings import RenderSettings
@@ -15,7 +16,9 @@ from volvis.render.rays import ray_parameters
 from volvis.render.registry import KERNELS
 
 #: A frame is cast in about this many bands of rows; cancel() and progress() run in between.
-_BANDS = 24
+_BANDS = 12
+#: Bands of an interactive frame: it is fast, and each band costs a start of the threads.
+_INTERACTIVE_BANDS = 4
 
 
 class RenderCancelled(Exception):
@@ -54,8 +57,8 @@ class RenderResult:
         return out
 
 
-def _bands(rows: int) -> list[tuple[int, int]]:
-    bounds = np.unique(np.linspace(0, rows, min(_BANDS, rows) + 1).astype(int))
+def _bands(rows: int, count: int) -> list[tuple[int, int]]:
+    bounds = np.unique(np.linspace(0, rows, min(count, rows) + 1).astype(int))
     return list(zip(bounds[:-1].tolist(), bounds[1:].tolist(), strict=True))
 
 
@@ -98,10 +101,11 @@ def render(
     image = np.empty((height, width, 3), dtype=np.float32)
     block_rows = -(-height // k)
     counts = np.zeros(block_rows, dtype=np.int64)
-    for row_start, row_stop in _bands(block_rows):
+    threads = numba.get_num_threads()
+    for row_start, row_stop in _bands(block_rows, _BANDS if k == 1 else _INTERACTIVE_BANDS):
         if cancel is not None and cancel():
             raise RenderCancelled("render cancelled")
-        entry.kernel(image, counts, row_start, row_stop, k, rays, data, params)
+        entry.kernel(image, counts, row_start, row_stop, k, rays, data, params, threads)
         if progress is not None:
             progress(row_stop / block_rows)
     return RenderResult(

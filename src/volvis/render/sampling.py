@@ -27,40 +27,84 @@ FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
-def setup_ray(row, col, rp, nx, ny, nz):  # pragma: no cover - compiled
-    """Index-space origin and direction of the pixel's ray and its [t_in, t_out] inside the box."""
+def parallel_rays(rp):  # pragma: no cover - compiled
+    """Whether every ray has the same direction (orthographic: no change per row or column)."""
+    return (
+        rp[12] == 0.0
+        and rp[13] == 0.0
+        and rp[14] == 0.0
+        and rp[15] == 0.0
+        and rp[16] == 0.0
+        and rp[17] == 0.0
+    )
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def ray_direction(row, col, rp):  # pragma: no cover - compiled
+    """Unit world direction (dx, dy, dz), index-space direction (ix, iy, iz) of the pixel's ray
+    and the slab test's reciprocals of the latter (0 where an axis is parallel)."""
     dx = rp[9] + col * rp[12] + row * rp[15]
     dy = rp[10] + col * rp[13] + row * rp[16]
     dz = rp[11] + col * rp[14] + row * rp[17]
-    norm = math.sqrt(dx * dx + dy * dy + dz * dz)
-    dx /= norm
-    dy /= norm
-    dz /= norm
-    ox = (rp[0] + col * rp[3] + row * rp[6]) * rp[18] + rp[21]
-    oy = (rp[1] + col * rp[4] + row * rp[7]) * rp[19] + rp[22]
-    oz = (rp[2] + col * rp[5] + row * rp[8]) * rp[20] + rp[23]
+    inv_norm = 1.0 / math.sqrt(dx * dx + dy * dy + dz * dz)
+    dx *= inv_norm
+    dy *= inv_norm
+    dz *= inv_norm
     ix = dx * rp[18]
     iy = dy * rp[19]
     iz = dz * rp[20]
+    return dx, dy, dz, ix, iy, iz, _slab_inverse(ix), _slab_inverse(iy), _slab_inverse(iz)
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def setup_ray(row, col, rp, nx, ny, nz, parallel, direction):  # pragma: no cover - compiled
+    """Index-space origin and direction of the pixel's ray and its [t_in, t_out] inside the box.
+
+    When the rays are ``parallel`` (see ``parallel_rays``), ``direction`` is every ray's
+    ``ray_direction``, worked out once by the caller.
+    """
+    if parallel:
+        dx, dy, dz, ix, iy, iz, jx, jy, jz = direction
+    else:
+        dx, dy, dz, ix, iy, iz, jx, jy, jz = ray_direction(row, col, rp)
+    ox = (rp[0] + col * rp[3] + row * rp[6]) * rp[18] + rp[21]
+    oy = (rp[1] + col * rp[4] + row * rp[7]) * rp[19] + rp[22]
+    oz = (rp[2] + col * rp[5] + row * rp[8]) * rp[20] + rp[23]
     t_in = rp[24]
     t_out = math.inf
-    t_in, t_out = _slab(ox, ix, nx - 1.0, t_in, t_out)
-    t_in, t_out = _slab(oy, iy, ny - 1.0, t_in, t_out)
-    t_in, t_out = _slab(oz, iz, nz - 1.0, t_in, t_out)
+    t_in, t_out = _slab(ox, ix, jx, nx - 1.0, t_in, t_out)
+    t_in, t_out = _slab(oy, iy, jy, ny - 1.0, t_in, t_out)
+    t_in, t_out = _slab(oz, iz, jz, nz - 1.0, t_in, t_out)
     return ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
-def _slab(origin, direction, upper, t_in, t_out):  # pragma: no cover - compiled
+def _slab_inverse(direction):  # pragma: no cover - compiled
+    return 1.0 / direction if abs(direction) >= EPSILON else 0.0
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def _slab(origin, direction, inverse, upper, t_in, t_out):  # pragma: no cover - compiled
     if abs(direction) < EPSILON:
         if origin < -EPSILON or origin > upper + EPSILON:
             return math.inf, -math.inf
         return t_in, t_out
-    t0 = (0.0 - origin) / direction
-    t1 = (upper - origin) / direction
+    t0 = -origin * inverse
+    t1 = (upper - origin) * inverse
     if t0 > t1:
         t0, t1 = t1, t0
     return max(t_in, t0), min(t_out, t1)
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def reciprocals(ix, iy, iz):  # pragma: no cover - compiled
+    """1 / direction per axis, 0 for an axis the ray (nearly) runs parallel to."""
+    return _reciprocal(ix), _reciprocal(iy), _reciprocal(iz)
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def _reciprocal(direction):  # pragma: no cover - compiled
+    return 1.0 / direction if abs(direction) > EPSILON else 0.0
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
@@ -83,90 +127,104 @@ def cell(position, n):  # pragma: no cover - compiled
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
-def trilinear(data, x, y, z):  # pragma: no cover - compiled
-    """Trilinearly interpolated value of ``data[z, y, x]`` at index position (x, y, z)."""
+def grid_of(data):  # pragma: no cover - compiled
+    """The voxels as the march functions read them: ``(flat C-order view, nx, ny, nz)``."""
     nz, ny, nx = data.shape
-    x0, a = cell(x, nx)
-    y0, b = cell(y, ny)
-    z0, c = cell(z, nz)
-    return trilinear_cell(data, x0, y0, z0, a, b, c)
+    return data.reshape(-1), nx, ny, nz
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
-def trilinear_cell(data, x0, y0, z0, a, b, c):  # pragma: no cover - compiled
+def _corner(grid, x0, y0, z0, channels):  # pragma: no cover - compiled
+    """Flat index of voxel (x0, y0, z0) × channels and the index steps along y and z.
+
+    Unsigned, so that Numba does not check the indices for wrap-around.
+    """
+    nx, ny = grid[1], grid[2]
+    index = np.uint64(((z0 * ny + y0) * nx + x0) * channels)
+    return index, np.uint64(nx * channels), np.uint64(nx * ny * channels)
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def trilinear(grid, x, y, z):  # pragma: no cover - compiled
+    """Trilinearly interpolated value of the grid (see ``grid_of``) at index position (x, y, z)."""
+    x0, a = cell(x, grid[1])
+    y0, b = cell(y, grid[2])
+    z0, c = cell(z, grid[3])
+    return trilinear_cell(grid, x0, y0, z0, a, b, c)
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def trilinear_cell(grid, x0, y0, z0, a, b, c):  # pragma: no cover - compiled
     """Trilinear value in the cell with lower corner (x0, y0, z0) at weights (a, b, c)."""
-    v000 = np.float64(data[z0, y0, x0])
-    v010 = np.float64(data[z0, y0 + 1, x0])
-    v001 = np.float64(data[z0 + 1, y0, x0])
-    v011 = np.float64(data[z0 + 1, y0 + 1, x0])
-    c00 = v000 + a * (data[z0, y0, x0 + 1] - v000)
-    c10 = v010 + a * (data[z0, y0 + 1, x0 + 1] - v010)
-    c01 = v001 + a * (data[z0 + 1, y0, x0 + 1] - v001)
-    c11 = v011 + a * (data[z0 + 1, y0 + 1, x0 + 1] - v011)
+    index, sy, sz = _corner(grid, x0, y0, z0, 1)
+    return _interpolate(grid[0], index, np.uint64(1), sy, sz, a, b, c)
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def _interpolate(flat, i, sx, sy, sz, a, b, c):  # pragma: no cover - compiled
+    """Trilinear interpolation of the 8 values ``flat[i + {0, sx} + {0, sy} + {0, sz}]``."""
+    v000 = np.float64(flat[i])
+    v010 = np.float64(flat[i + sy])
+    v001 = np.float64(flat[i + sz])
+    v011 = np.float64(flat[i + sy + sz])
+    c00 = v000 + a * (flat[i + sx] - v000)
+    c10 = v010 + a * (flat[i + sy + sx] - v010)
+    c01 = v001 + a * (flat[i + sz + sx] - v001)
+    c11 = v011 + a * (flat[i + sz + sy + sx] - v011)
     c0 = c00 + b * (c10 - c00)
     c1 = c01 + b * (c11 - c01)
     return c0 + c * (c1 - c0)
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
-def trilinear_gradient(grad, x, y, z):  # pragma: no cover - compiled
-    """Interpolated ``(gx, gy, gz, |g|)`` of the gradient volume ``grad[z, y, x, 4]``."""
-    nz, ny, nx, _ = grad.shape
-    x0, a = cell(x, nx)
-    y0, b = cell(y, ny)
-    z0, c = cell(z, nz)
-    x1 = x0 + 1
-    y1 = y0 + 1
-    z1 = z0 + 1
-    w000 = (1.0 - a) * (1.0 - b) * (1.0 - c)
-    w100 = a * (1.0 - b) * (1.0 - c)
-    w010 = (1.0 - a) * b * (1.0 - c)
-    w110 = a * b * (1.0 - c)
-    w001 = (1.0 - a) * (1.0 - b) * c
-    w101 = a * (1.0 - b) * c
-    w011 = (1.0 - a) * b * c
-    w111 = a * b * c
-    gx = _weighted(grad, 0, x0, x1, y0, y1, z0, z1, w000, w100, w010, w110, w001, w101, w011, w111)
-    gy = _weighted(grad, 1, x0, x1, y0, y1, z0, z1, w000, w100, w010, w110, w001, w101, w011, w111)
-    gz = _weighted(grad, 2, x0, x1, y0, y1, z0, z1, w000, w100, w010, w110, w001, w101, w011, w111)
-    gm = _weighted(grad, 3, x0, x1, y0, y1, z0, z1, w000, w100, w010, w110, w001, w101, w011, w111)
-    return gx, gy, gz, gm
+def trilinear_gradient(grad, grid, x, y, z):  # pragma: no cover - compiled
+    """Interpolated ``(gx, gy, gz, |g|)`` of the flat gradient volume (``[z, y, x, 4]`` in C
+    order) of the grid's shape, at index position (x, y, z)."""
+    x0, a = cell(x, grid[1])
+    y0, b = cell(y, grid[2])
+    z0, c = cell(z, grid[3])
+    gx, gy, gz = gradient_cell(grad, grid, x0, y0, z0, a, b, c)
+    return gx, gy, gz, channel_cell(grad, 3, grid, x0, y0, z0, a, b, c)
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
-def _weighted(
-    grad, ch, x0, x1, y0, y1, z0, z1, w000, w100, w010, w110, w001, w101, w011, w111
-):  # pragma: no cover - compiled
+def gradient_cell(grad, grid, x0, y0, z0, a, b, c):  # pragma: no cover - compiled
+    """Interpolated ``(gx, gy, gz)`` in the cell with lower corner (x0, y0, z0) at (a, b, c)."""
     return (
-        w000 * grad[z0, y0, x0, ch]
-        + w100 * grad[z0, y0, x1, ch]
-        + w010 * grad[z0, y1, x0, ch]
-        + w110 * grad[z0, y1, x1, ch]
-        + w001 * grad[z1, y0, x0, ch]
-        + w101 * grad[z1, y0, x1, ch]
-        + w011 * grad[z1, y1, x0, ch]
-        + w111 * grad[z1, y1, x1, ch]
+        channel_cell(grad, 0, grid, x0, y0, z0, a, b, c),
+        channel_cell(grad, 1, grid, x0, y0, z0, a, b, c),
+        channel_cell(grad, 2, grid, x0, y0, z0, a, b, c),
     )
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
-def _axis_walk(origin, direction, position, n, shift):  # pragma: no cover - compiled
+def channel_cell(grad, ch, grid, x0, y0, z0, a, b, c):  # pragma: no cover - compiled
+    """Trilinear value of channel ``ch`` of the flat gradient volume in one cell."""
+    index, sy, sz = _corner(grid, x0, y0, z0, 4)
+    return _interpolate(grad, index + np.uint64(ch), np.uint64(4), sy, sz, a, b, c)
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def _axis_walk(origin, reciprocal, position, n, shift):  # pragma: no cover - compiled
     """Block index, t of the next block face, t per block and index step along one axis."""
     block = cell(position, n)[0] >> shift
     size = float(1 << shift)
-    if direction > EPSILON:
-        return block, ((block + 1) * size - origin) / direction, size / direction, 1
-    if direction < -EPSILON:
-        return block, (block * size - origin) / direction, -size / direction, -1
+    if reciprocal > 0.0:
+        return block, ((block + 1) * size - origin) * reciprocal, size * reciprocal, 1
+    if reciprocal < 0.0:
+        return block, (block * size - origin) * reciprocal, -size * reciprocal, -1
     return block, math.inf, math.inf, 0
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
-def walk_start(ox, oy, oz, ix, iy, iz, t, nx, ny, nz, shift):  # pragma: no cover - compiled
-    """Start a block walk (3-D DDA over blocks of ``2**shift`` cells) at ray parameter t."""
-    bx, tx, dtx, sx = _axis_walk(ox, ix, ox + t * ix, nx, shift)
-    by, ty, dty, sy = _axis_walk(oy, iy, oy + t * iy, ny, shift)
-    bz, tz, dtz, sz = _axis_walk(oz, iz, oz + t * iz, nz, shift)
+def walk_start(ox, oy, oz, ix, iy, iz, rx, ry, rz, t, nx, ny, nz, shift):  # pragma: no cover
+    """Start a block walk (3-D DDA over blocks of ``2**shift`` cells) at ray parameter t.
+
+    (ix, iy, iz) is the index-space direction, (rx, ry, rz) its ``reciprocals``.
+    """
+    bx, tx, dtx, sx = _axis_walk(ox, rx, ox + t * ix, nx, shift)
+    by, ty, dty, sy = _axis_walk(oy, ry, oy + t * iy, ny, shift)
+    bz, tz, dtz, sz = _axis_walk(oz, rz, oz + t * iz, nz, shift)
     return bx, by, bz, tx, ty, tz, dtx, dty, dtz, sx, sy, sz
 
 
@@ -198,30 +256,34 @@ def walk_block(walk, blocks_shape):  # pragma: no cover - compiled
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
-def samples_before(t_exit, t_in, step, n):  # pragma: no cover - compiled
-    """Number of samples ``t_in + k·step`` before ``t_exit`` (a sample on it belongs beyond)."""
-    return min(int(math.ceil((t_exit - t_in) / step - 1e-9)), n)
+def samples_before(t_exit, t_in, inv_step, n):  # pragma: no cover - compiled
+    """Number of samples ``t_in + k·step`` before ``t_exit`` (a sample on it belongs beyond);
+    ``inv_step`` is 1 / step."""
+    return min(int(math.ceil((t_exit - t_in) * inv_step - 1e-9)), n)
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
-def _cube_exit(origin, direction, block, distance, size):  # pragma: no cover - compiled
-    if direction > EPSILON:
-        return ((block + distance) * size - origin) / direction
-    if direction < -EPSILON:
-        return ((block - distance + 1) * size - origin) / direction
+def _cube_exit(origin, reciprocal, block, distance, size):  # pragma: no cover - compiled
+    if reciprocal > 0.0:
+        return ((block + distance) * size - origin) * reciprocal
+    if reciprocal < 0.0:
+        return ((block - distance + 1) * size - origin) * reciprocal
     return math.inf
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
-def leap(bx, by, bz, distance, ox, oy, oz, ix, iy, iz, t_in, step, n, shift):  # pragma: no cover
+def leap(
+    bx, by, bz, distance, ox, oy, oz, rx, ry, rz, t_in, inv_step, n, shift
+):  # pragma: no cover
     """First sample beyond the cube of blocks within ``distance − 1`` of block (bx, by, bz).
 
-    The caller knows every block of that cube can be skipped (see ``blocks.leap_distances``).
+    The caller knows every block of that cube can be skipped (see ``blocks.leap_distances``);
+    (rx, ry, rz) are the ``reciprocals`` of the direction, ``inv_step`` is 1 / step.
     """
     size = float(1 << shift)
     t_exit = min(
-        _cube_exit(ox, ix, bx, distance, size),
-        _cube_exit(oy, iy, by, distance, size),
-        _cube_exit(oz, iz, bz, distance, size),
+        _cube_exit(ox, rx, bx, distance, size),
+        _cube_exit(oy, ry, by, distance, size),
+        _cube_exit(oz, rz, bz, distance, size),
     )
-    return samples_before(t_exit, t_in, step, n)
+    return samples_before(t_exit, t_in, inv_step, n)

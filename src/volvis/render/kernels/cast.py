@@ -6,17 +6,42 @@ parameters and clipped to the volume's box, and the technique's march function t
 colour. For interactive frames only the centre pixel of each ``k × k`` block is cast and its
 colour fills the block (specification §2.1.5), so a frame costs about ``1/k²`` of a full one.
 
-Each kernel is written out as ``for block_row in prange(...): counts[block_row] =
-cast_row(..., march_x, params)``: a cached kernel may call jitted functions, but must not take
-one as an argument, because Numba's cache index cannot store dispatcher-typed signatures
-across processes.
+Each kernel is written out as ``for slot in prange(row_slots(..., threads)): block_row =
+spread_row(...); counts[block_row] = cast_row(..., march_x, params)``: a cached kernel may call
+jitted functions, but must not take one as an argument, because Numba's cache index cannot store
+dispatcher-typed signatures across processes.
+
+Rays of a row are cast left to right, and each march function is handed a ``hint`` (a float)
+that the march of the ray before returned (−inf for a row's first ray): neighbouring rays see
+nearly the same values, so a technique may use it to guess where to start (MIP does); the
+result must not depend on it.
 """
 
 from __future__ import annotations
 
+import math
+
 import numba
 
-from volvis.render.sampling import FASTMATH, setup_ray
+from volvis.render.sampling import FASTMATH, grid_of, parallel_rays, ray_direction, setup_ray
+
+
+@numba.njit(inline="always", cache=True)
+def row_slots(row_start, row_stop, threads):  # pragma: no cover - compiled
+    """Number of ``prange`` slots for block rows ``row_start .. row_stop - 1`` (see spread_row)."""
+    return -(-(row_stop - row_start) // threads) * threads
+
+
+@numba.njit(inline="always", cache=True)
+def spread_row(slot, row_start, row_stop, threads):  # pragma: no cover - compiled
+    """The block row cast in ``prange`` slot ``slot`` (``row_stop`` or beyond: none).
+
+    ``prange`` hands each of its ``threads`` threads one contiguous run of slots; slot runs are
+    mapped to every n-th row, so the threads share the costly and the cheap rows of a band
+    evenly. (The thread count is an argument: a kernel asking Numba for it cannot be cached.)
+    """
+    per_thread = -(-(row_stop - row_start) // threads)
+    return row_start + (slot % per_thread) * threads + slot // per_thread
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
@@ -25,11 +50,19 @@ def cast_row(image, block_row, k, rays, data, march, params):  # pragma: no cove
     nz, ny, nx = data.shape
     height, width, _ = image.shape
     row = min(block_row * k + k // 2, height - 1)
+    grid = grid_of(data)
+    parallel = parallel_rays(rays)
+    direction = ray_direction(0, 0, rays)
     taken = 0
+    hint = -math.inf
     for block_col in range((width + k - 1) // k):
         col = min(block_col * k + k // 2, width - 1)
-        ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz = setup_ray(row, col, rays, nx, ny, nz)
-        r, g, b, samples = march(data, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params)
+        ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz = setup_ray(
+            row, col, rays, nx, ny, nz, parallel, direction
+        )
+        r, g, b, samples, hint = march(
+            grid, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params, hint
+        )
         taken += samples
         for fill_row in range(block_row * k, min(block_row * k + k, height)):
             for fill_col in range(block_col * k, min(block_col * k + k, width)):

@@ -41,7 +41,23 @@ def phong(gx, gy, gz, dx, dy, dz, shade):  # pragma: no cover - compiled
         cosine = abs(cosine)
     elif cosine < 0.0:
         cosine = 0.0
-    return shade[0] + shade[1] * shade[2] * cosine + shade[3] * cosine ** shade[4]
+    return shade[0] + shade[1] * shade[2] * cosine + shade[3] * power(cosine, shade[4])
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def power(base, exponent):  # pragma: no cover - compiled
+    """``base ** exponent``, by repeated squaring when the exponent is a small whole number
+    (Phong's shininess usually is), which is several times faster than ``pow``."""
+    n = int(exponent)
+    if n != exponent or n < 0 or n > 64:
+        return base**exponent
+    result = 1.0
+    while n > 0:
+        if n & 1:
+            result *= base
+        base *= base
+        n >>= 1
+    return result
 
 
 def shade_vector(shading, value_range: tuple[float, float], spacing) -> np.ndarray:

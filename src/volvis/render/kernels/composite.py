@@ -16,16 +16,18 @@ import math
 
 import numba
 
-from volvis.render.kernels.cast import cast_row
+from volvis.render.kernels.cast import cast_row, row_slots, spread_row
 from volvis.render.kernels.common import phong
 from volvis.render.sampling import (
     FASTMATH,
     cell,
+    channel_cell,
+    gradient_cell,
     leap,
+    reciprocals,
     sample_count,
     samples_before,
     trilinear_cell,
-    trilinear_gradient,
     walk_block,
     walk_next,
     walk_start,
@@ -83,16 +85,16 @@ def classify_2d(value, magnitude, widgets, step_voxels):  # pragma: no cover - c
     return r * scale, g * scale, b * scale, alpha
 
 
-@numba.njit(cache=True, fastmath=FASTMATH)
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def march_composite(
-    data, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params
+    grid, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params, hint
 ):  # pragma: no cover
-    """params: gradient, step, step_voxels, use 2-D TF, table, table low, table scale, widgets,
-    use shading, shading vector, termination, background, leap map of empty blocks, block
-    shift."""
-    (grad, step, step_voxels, use_2d, table, table_low, table_scale, widgets,
+    """params: gradient (flat), step, step_voxels, use 2-D TF, table, table low, table scale,
+    widgets, the range of gradient magnitudes some widget accepts (low, high), use shading, shading
+    vector, termination, background, leap map of empty blocks, block shift."""
+    (grad, step, step_voxels, use_2d, table, table_low, table_scale, widgets, g_low, g_high,
      use_shading, shade, termination, background, leaps, shift) = params  # fmt: skip
-    nz, ny, nx = data.shape
+    nx, ny, nz = grid[1], grid[2], grid[3]
     n = sample_count(t_in, t_out, step)
     acc_r = 0.0
     acc_g = 0.0
@@ -100,44 +102,45 @@ def march_composite(
     acc_a = 0.0
     taken = 0
     if n == 0:
-        return background[0], background[1], background[2], taken
-    walk = walk_start(ox, oy, oz, ix, iy, iz, t_in, nx, ny, nz, shift)
+        return background[0], background[1], background[2], taken, hint
+    inv_step = 1.0 / step
+    rx, ry, rz = reciprocals(ix, iy, iz)
+    walk = walk_start(ox, oy, oz, ix, iy, iz, rx, ry, rz, t_in, nx, ny, nz, shift)
     s = 0
     while s < n and acc_a < termination:
         bz, by, bx, t_exit = walk_block(walk, leaps.shape)
         distance = leaps[bz, by, bx]
         if distance > 1:
-            s_leap = leap(bx, by, bz, distance, ox, oy, oz, ix, iy, iz, t_in, step, n, shift)
+            s_leap = leap(bx, by, bz, distance, ox, oy, oz, rx, ry, rz, t_in, inv_step, n, shift)
             if s_leap > s:
                 s = s_leap
-                walk = walk_start(ox, oy, oz, ix, iy, iz, t_in + s * step, nx, ny, nz, shift)
+                t = t_in + s * step
+                walk = walk_start(ox, oy, oz, ix, iy, iz, rx, ry, rz, t, nx, ny, nz, shift)
                 continue
-        s_end = samples_before(t_exit, t_in, step, n)
+        s_end = samples_before(t_exit, t_in, inv_step, n)
         walk = walk_next(walk)
         if s_end <= s or distance > 0:
             s = max(s, s_end)
             continue
+        taken += s_end - s
         for k in range(s, s_end):
-            taken += 1
             t = t_in + k * step
-            x = ox + t * ix
-            y = oy + t * iy
-            z = oz + t * iz
-            x0, wx = cell(x, nx)
-            y0, wy = cell(y, ny)
-            z0, wz = cell(z, nz)
-            value = trilinear_cell(data, x0, y0, z0, wx, wy, wz)
-            gx = gy = gz = gm = 0.0
+            x0, wx = cell(ox + t * ix, nx)
+            y0, wy = cell(oy + t * iy, ny)
+            z0, wz = cell(oz + t * iz, nz)
             if use_2d:
-                gx, gy, gz, gm = trilinear_gradient(grad, x, y, z)
-                r, g, b, a = classify_2d(value, gm, widgets, step_voxels)
+                magnitude = channel_cell(grad, 3, grid, x0, y0, z0, wx, wy, wz)
+                if magnitude < g_low or magnitude > g_high:
+                    continue
+                value = trilinear_cell(grid, x0, y0, z0, wx, wy, wz)
+                r, g, b, a = classify_2d(value, magnitude, widgets, step_voxels)
             else:
+                value = trilinear_cell(grid, x0, y0, z0, wx, wy, wz)
                 r, g, b, a = classify_1d(value, table, table_low, table_scale)
             if a <= 0.0:
                 continue
             if use_shading:
-                if not use_2d:
-                    gx, gy, gz, gm = trilinear_gradient(grad, x, y, z)
+                gx, gy, gz = gradient_cell(grad, grid, x0, y0, z0, wx, wy, wz)
                 intensity = phong(gx, gy, gz, dx, dy, dz, shade)
                 r = min(intensity * r, a)
                 g = min(intensity * g, a)
@@ -148,6 +151,7 @@ def march_composite(
             acc_b += weight * b
             acc_a += weight * a
             if acc_a >= termination:
+                taken -= s_end - 1 - k
                 break
         s = s_end
     rest = 1.0 - acc_a
@@ -156,11 +160,16 @@ def march_composite(
         acc_g + rest * background[1],
         acc_b + rest * background[2],
         taken,
+        hint,
     )
 
 
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
-def composite_kernel(image, counts, row_start, row_stop, k, rays, data, params):  # pragma: no cover
+def composite_kernel(
+    image, counts, row_start, row_stop, k, rays, data, params, threads
+):  # pragma: no cover
     """Compositing kernel: casts block rows ``row_start .. row_stop - 1`` (see ``cast_row``)."""
-    for block_row in numba.prange(row_start, row_stop):
-        counts[block_row] = cast_row(image, block_row, k, rays, data, march_composite, params)
+    for slot in numba.prange(row_slots(row_start, row_stop, threads)):
+        block_row = spread_row(slot, row_start, row_stop, threads)
+        if block_row < row_stop:
+            counts[block_row] = cast_row(image, block_row, k, rays, data, march_composite, params)

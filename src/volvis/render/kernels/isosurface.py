@@ -11,12 +11,13 @@ from __future__ import annotations
 
 import numba
 
-from volvis.render.kernels.cast import cast_row
+from volvis.render.kernels.cast import cast_row, row_slots, spread_row
 from volvis.render.kernels.common import phong
 from volvis.render.sampling import (
     FASTMATH,
     cell,
     leap,
+    reciprocals,
     sample_count,
     samples_before,
     trilinear,
@@ -28,30 +29,33 @@ from volvis.render.sampling import (
 )
 
 
-@numba.njit(cache=True, fastmath=FASTMATH)
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def march_isosurface(
-    data, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params
+    grid, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params, hint
 ):  # pragma: no cover
-    """params: gradient, step, iso value, colour, shading vector, background, leap map of the
+    """params: gradient (flat), step, iso value, colour, shading vector, background, leap map of the
     blocks whose largest value is below the iso value, block shift."""
     grad, step, iso_value, colour, shade, background, leaps, shift = params
-    nz, ny, nx = data.shape
+    nx, ny, nz = grid[1], grid[2], grid[3]
     n = sample_count(t_in, t_out, step)
     taken = 0
     if n == 0:
-        return background[0], background[1], background[2], taken
-    walk = walk_start(ox, oy, oz, ix, iy, iz, t_in, nx, ny, nz, shift)
+        return background[0], background[1], background[2], taken, hint
+    inv_step = 1.0 / step
+    rx, ry, rz = reciprocals(ix, iy, iz)
+    walk = walk_start(ox, oy, oz, ix, iy, iz, rx, ry, rz, t_in, nx, ny, nz, shift)
     s = 0
     while s < n:
         bz, by, bx, t_exit = walk_block(walk, leaps.shape)
         distance = leaps[bz, by, bx]
         if distance > 1:
-            s_leap = leap(bx, by, bz, distance, ox, oy, oz, ix, iy, iz, t_in, step, n, shift)
+            s_leap = leap(bx, by, bz, distance, ox, oy, oz, rx, ry, rz, t_in, inv_step, n, shift)
             if s_leap > s:
                 s = s_leap
-                walk = walk_start(ox, oy, oz, ix, iy, iz, t_in + s * step, nx, ny, nz, shift)
+                t = t_in + s * step
+                walk = walk_start(ox, oy, oz, ix, iy, iz, rx, ry, rz, t, nx, ny, nz, shift)
                 continue
-        s_end = samples_before(t_exit, t_in, step, n)
+        s_end = samples_before(t_exit, t_in, inv_step, n)
         walk = walk_next(walk)
         if s_end <= s or distance > 0:
             s = max(s, s_end)
@@ -62,28 +66,33 @@ def march_isosurface(
             x0, wx = cell(ox + t * ix, nx)
             y0, wy = cell(oy + t * iy, ny)
             z0, wz = cell(oz + t * iz, nz)
-            value = trilinear_cell(data, x0, y0, z0, wx, wy, wz)
+            value = trilinear_cell(grid, x0, y0, z0, wx, wy, wz)
             if value >= iso_value:
                 if k > 0:
                     t_prev = t - step
-                    previous = trilinear(data, ox + t_prev * ix, oy + t_prev * iy, oz + t_prev * iz)
+                    previous = trilinear(grid, ox + t_prev * ix, oy + t_prev * iy, oz + t_prev * iz)
                     t = t_prev + step * (iso_value - previous) / (value - previous)
-                gx, gy, gz, _ = trilinear_gradient(grad, ox + t * ix, oy + t * iy, oz + t * iz)
+                gx, gy, gz, _ = trilinear_gradient(
+                    grad, grid, ox + t * ix, oy + t * iy, oz + t * iz
+                )
                 intensity = phong(gx, gy, gz, dx, dy, dz, shade)
                 return (
                     min(max(intensity * colour[0], 0.0), 1.0),
                     min(max(intensity * colour[1], 0.0), 1.0),
                     min(max(intensity * colour[2], 0.0), 1.0),
                     taken,
+                    hint,
                 )
         s = s_end
-    return background[0], background[1], background[2], taken
+    return background[0], background[1], background[2], taken, hint
 
 
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
 def isosurface_kernel(
-    image, counts, row_start, row_stop, k, rays, data, params
+    image, counts, row_start, row_stop, k, rays, data, params, threads
 ):  # pragma: no cover
     """Isosurface kernel: casts block rows ``row_start .. row_stop - 1`` (see ``cast_row``)."""
-    for block_row in numba.prange(row_start, row_stop):
-        counts[block_row] = cast_row(image, block_row, k, rays, data, march_isosurface, params)
+    for slot in numba.prange(row_slots(row_start, row_stop, threads)):
+        block_row = spread_row(slot, row_start, row_stop, threads)
+        if block_row < row_stop:
+            counts[block_row] = cast_row(image, block_row, k, rays, data, march_isosurface, params)

@@ -13,12 +13,13 @@ import math
 
 import numba
 
-from volvis.render.kernels.cast import cast_row
+from volvis.render.kernels.cast import cast_row, row_slots, spread_row
 from volvis.render.kernels.common import grey
 from volvis.render.sampling import (
     FASTMATH,
     cell,
     leap,
+    reciprocals,
     sample_count,
     samples_before,
     trilinear_cell,
@@ -28,52 +29,62 @@ from volvis.render.sampling import (
 )
 
 
-@numba.njit(cache=True, fastmath=FASTMATH)
-def _extreme(data, ox, oy, oz, ix, iy, iz, t_in, t_out, params, sign):  # pragma: no cover
-    """Largest of ``sign * value`` along the ray, passing over blocks whose bound cannot beat it.
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def _extreme(grid, ox, oy, oz, ix, iy, iz, t_in, t_out, params, sign, hint):  # pragma: no cover
+    """Largest of ``sign * value`` along the ray, its sample count and the samples taken.
 
-    Where a block can be passed over, the leap map of the highest threshold below the ray's best
-    value so far says how far around it every block can be passed over too.
+    ``hint`` (the previous ray's result) gives a guess of the result, lowered by a margin; a
+    first pass samples only the blocks whose bound exceeds the guess. If the largest value it
+    finds reaches the guess, no block passed over could have beaten it, so it is the result;
+    else a second pass, starting from what the first found, takes every block that can beat it.
     """
-    step, low, scale, background, blocks, leaps, level_low, level_scale, shift = params
-    nz, ny, nx = data.shape
+    step = params[0]
     n = sample_count(t_in, t_out, step)
-    best = -math.inf
-    taken = 0
     if n == 0:
-        return best, n, taken
+        return -math.inf, n, 0
+    guess = sign * hint - params[9]
+    rx, ry, rz = reciprocals(ix, iy, iz)
+    ray = (ox, oy, oz, ix, iy, iz, rx, ry, rz, t_in, n)
+    best, taken = _extreme_pass(grid, ray, params, sign, -math.inf, guess)
+    if best < guess:
+        best, more = _extreme_pass(grid, ray, params, sign, best, -math.inf)
+        taken += more
+    return sign * best, n, taken
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def _extreme_pass(grid, ray, params, sign, best, floor):  # pragma: no cover - compiled
+    """Raise ``best`` to the largest ``sign * value`` in the blocks whose bound exceeds
+    ``max(best, floor)``, passing over the others (leaping where the leap map of the highest
+    threshold below that says a whole cube of blocks can be passed over); returns it and the
+    samples taken."""
+    step, _low, _scale, _background, blocks, leaps, level_low, level_scale, shift = params[:9]
+    ox, oy, oz, ix, iy, iz, rx, ry, rz, t_in, n = ray
+    nx, ny, nz = grid[1], grid[2], grid[3]
+    inv_step = 1.0 / step
     levels = leaps.shape[0]
-    walk = walk_start(ox, oy, oz, ix, iy, iz, t_in, nx, ny, nz, shift)
+    taken = 0
+    walk = walk_start(ox, oy, oz, ix, iy, iz, rx, ry, rz, t_in, nx, ny, nz, shift)
     s = 0
     while s < n:
         bz, by, bx, t_exit = walk_block(walk, blocks.shape)
-        if blocks[bz, by, bx] <= best:
-            level = min(int((best - level_low) * level_scale), levels - 1)
+        bound = max(best, floor)
+        if blocks[bz, by, bx] <= bound:
+            level = min(int((bound - level_low) * level_scale), levels - 1)
             if level >= 0 and leaps[level, bz, by, bx] > 1:
+                distance = leaps[level, bz, by, bx]
                 s_leap = leap(
-                    bx,
-                    by,
-                    bz,
-                    leaps[level, bz, by, bx],
-                    ox,
-                    oy,
-                    oz,
-                    ix,
-                    iy,
-                    iz,
-                    t_in,
-                    step,
-                    n,
-                    shift,
+                    bx, by, bz, distance, ox, oy, oz, rx, ry, rz, t_in, inv_step, n, shift
                 )
                 if s_leap > s:
                     s = s_leap
-                    walk = walk_start(ox, oy, oz, ix, iy, iz, t_in + s * step, nx, ny, nz, shift)
+                    t = t_in + s * step
+                    walk = walk_start(ox, oy, oz, ix, iy, iz, rx, ry, rz, t, nx, ny, nz, shift)
                     continue
-            s = max(s, samples_before(t_exit, t_in, step, n))
+            s = max(s, samples_before(t_exit, t_in, inv_step, n))
             walk = walk_next(walk)
             continue
-        s_end = samples_before(t_exit, t_in, step, n)
+        s_end = samples_before(t_exit, t_in, inv_step, n)
         walk = walk_next(walk)
         if s_end > s:
             taken += s_end - s
@@ -82,74 +93,89 @@ def _extreme(data, ox, oy, oz, ix, iy, iz, t_in, t_out, params, sign):  # pragma
                 x0, a = cell(ox + t * ix, nx)
                 y0, b = cell(oy + t * iy, ny)
                 z0, c = cell(oz + t * iz, nz)
-                best = max(best, sign * trilinear_cell(data, x0, y0, z0, a, b, c))
+                best = max(best, sign * trilinear_cell(grid, x0, y0, z0, a, b, c))
             s = s_end
-    return sign * best, n, taken
-
-
-@numba.njit(cache=True, fastmath=FASTMATH)
-def march_maximum(
-    data, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params
-):  # pragma: no cover
-    """MIP. params: step, window low, window scale, background, block maxima, leap maps per
-    threshold, lowest threshold, thresholds per value unit, block shift."""
-    value, n, taken = _extreme(data, ox, oy, oz, ix, iy, iz, t_in, t_out, params, 1.0)
-    return _grey_or_background(value, n, taken, params)
-
-
-@numba.njit(cache=True, fastmath=FASTMATH)
-def march_minimum(
-    data, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params
-):  # pragma: no cover
-    """MinIP. params as for MIP with negated block minima and thresholds (−value is maximised)."""
-    value, n, taken = _extreme(data, ox, oy, oz, ix, iy, iz, t_in, t_out, params, -1.0)
-    return _grey_or_background(value, n, taken, params)
+    return best, taken
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
-def _grey_or_background(value, n, taken, params):  # pragma: no cover - compiled
+def march_maximum(
+    grid, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params, hint
+):  # pragma: no cover
+    """MIP. params: step, window low, window scale, background, block maxima, leap maps per
+    threshold, lowest threshold, thresholds per value unit, block shift, guess margin."""
+    value, n, taken = _extreme(grid, ox, oy, oz, ix, iy, iz, t_in, t_out, params, 1.0, hint)
+    return _grey_or_background(value, n, taken, params, hint)
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def march_minimum(
+    grid, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params, hint
+):  # pragma: no cover
+    """MinIP. params as for MIP with negated block minima and thresholds (−value is maximised)."""
+    value, n, taken = _extreme(grid, ox, oy, oz, ix, iy, iz, t_in, t_out, params, -1.0, hint)
+    return _grey_or_background(value, n, taken, params, hint)
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def _grey_or_background(value, n, taken, params, hint):  # pragma: no cover - compiled
+    """The pixel of a projection and the hint for the next ray (``value``; kept on a miss)."""
     background = params[3]
     if n == 0:
-        return background[0], background[1], background[2], 0
+        return background[0], background[1], background[2], 0, hint
     level = grey(value, params[1], params[2])
-    return level, level, level, taken
+    return level, level, level, taken, value
 
 
-@numba.njit(cache=True, fastmath=FASTMATH)
-def march_mean(data, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params):  # pragma: no cover
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def march_mean(
+    grid, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params, hint
+):  # pragma: no cover
     """Average. params: step, window low, window scale, background."""
     step, low, scale, background = params
-    nz, ny, nx = data.shape
+    nx, ny, nz = grid[1], grid[2], grid[3]
     n = sample_count(t_in, t_out, step)
     if n == 0:
-        return background[0], background[1], background[2], 0
+        return background[0], background[1], background[2], 0, hint
     total = 0.0
     for s in range(n):
         t = t_in + s * step
         x0, a = cell(ox + t * ix, nx)
         y0, b = cell(oy + t * iy, ny)
         z0, c = cell(oz + t * iz, nz)
-        total += trilinear_cell(data, x0, y0, z0, a, b, c)
+        total += trilinear_cell(grid, x0, y0, z0, a, b, c)
     level = grey(total / n, low, scale)
-    return level, level, level, n
+    return level, level, level, n, hint
 
 
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
-def maximum_kernel(image, counts, row_start, row_stop, k, rays, data, params):  # pragma: no cover
+def maximum_kernel(
+    image, counts, row_start, row_stop, k, rays, data, params, threads
+):  # pragma: no cover
     """MIP kernel: casts block rows ``row_start .. row_stop - 1`` (see ``cast_row``)."""
-    for block_row in numba.prange(row_start, row_stop):
-        counts[block_row] = cast_row(image, block_row, k, rays, data, march_maximum, params)
+    for slot in numba.prange(row_slots(row_start, row_stop, threads)):
+        block_row = spread_row(slot, row_start, row_stop, threads)
+        if block_row < row_stop:
+            counts[block_row] = cast_row(image, block_row, k, rays, data, march_maximum, params)
 
 
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
-def minimum_kernel(image, counts, row_start, row_stop, k, rays, data, params):  # pragma: no cover
+def minimum_kernel(
+    image, counts, row_start, row_stop, k, rays, data, params, threads
+):  # pragma: no cover
     """MinIP kernel: casts block rows ``row_start .. row_stop - 1`` (see ``cast_row``)."""
-    for block_row in numba.prange(row_start, row_stop):
-        counts[block_row] = cast_row(image, block_row, k, rays, data, march_minimum, params)
+    for slot in numba.prange(row_slots(row_start, row_stop, threads)):
+        block_row = spread_row(slot, row_start, row_stop, threads)
+        if block_row < row_stop:
+            counts[block_row] = cast_row(image, block_row, k, rays, data, march_minimum, params)
 
 
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
-def mean_kernel(image, counts, row_start, row_stop, k, rays, data, params):  # pragma: no cover
+def mean_kernel(
+    image, counts, row_start, row_stop, k, rays, data, params, threads
+):  # pragma: no cover
     """Average kernel: casts block rows ``row_start .. row_stop - 1`` (see ``cast_row``)."""
-    for block_row in numba.prange(row_start, row_stop):
-        counts[block_row] = cast_row(image, block_row, k, rays, data, march_mean, params)
+    for slot in numba.prange(row_slots(row_start, row_stop, threads)):
+        block_row = spread_row(slot, row_start, row_stop, threads)
+        if block_row < row_stop:
+            counts[block_row] = cast_row(image, block_row, k, rays, data, march_mean, params)

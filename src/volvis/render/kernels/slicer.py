@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numba
 
-from volvis.render.kernels.cast import cast_row
+from volvis.render.kernels.cast import cast_row, row_slots, spread_row
 from volvis.render.kernels.common import grey
 from volvis.render.kernels.composite import classify_1d
 from volvis.render.sampling import FASTMATH, trilinear
@@ -18,12 +18,14 @@ from volvis.render.sampling import FASTMATH, trilinear
 _INSIDE = 1e-6
 
 
-@numba.njit(cache=True, fastmath=FASTMATH)
-def march_slice(data, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params):  # pragma: no cover
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def march_slice(
+    grid, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params, hint
+):  # pragma: no cover
     """params: offset, use TF, table, table low, table scale, window low, window scale,
     background, plane (view direction, index of the world origin, spacing: 9 floats), t_min."""
     offset, use_tf, table, table_low, table_scale, low, scale, background, plane, t_min = params
-    nz, ny, nx = data.shape
+    nx, ny, nz = grid[1], grid[2], grid[3]
     # World position of the ray origin along the view direction, then the plane crossing.
     along = (
         (ox - plane[3]) * plane[6] * plane[0]
@@ -41,18 +43,22 @@ def march_slice(data, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params): 
         and -_INSIDE <= z <= nz - 1 + _INSIDE
     )
     if not inside:
-        return background[0], background[1], background[2], 0
-    value = trilinear(data, x, y, z)
+        return background[0], background[1], background[2], 0, hint
+    value = trilinear(grid, x, y, z)
     if use_tf:
         r, g, b, a = classify_1d(value, table, table_low, table_scale)
         rest = 1.0 - a
-        return r + rest * background[0], g + rest * background[1], b + rest * background[2], 1
+        return r + rest * background[0], g + rest * background[1], b + rest * background[2], 1, hint
     level = grey(value, low, scale)
-    return level, level, level, 1
+    return level, level, level, 1, hint
 
 
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
-def slice_kernel(image, counts, row_start, row_stop, k, rays, data, params):  # pragma: no cover
+def slice_kernel(
+    image, counts, row_start, row_stop, k, rays, data, params, threads
+):  # pragma: no cover
     """Slicer kernel: casts block rows ``row_start .. row_stop - 1`` (see ``cast_row``)."""
-    for block_row in numba.prange(row_start, row_stop):
-        counts[block_row] = cast_row(image, block_row, k, rays, data, march_slice, params)
+    for slot in numba.prange(row_slots(row_start, row_stop, threads)):
+        block_row = spread_row(slot, row_start, row_stop, threads)
+        if block_row < row_stop:
+            counts[block_row] = cast_row(image, block_row, k, rays, data, march_slice, params)
