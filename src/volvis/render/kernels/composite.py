@@ -85,7 +85,7 @@ def classify_2d(value, magnitude, widgets, step_voxels):  # pragma: no cover - c
     return r * scale, g * scale, b * scale, alpha
 
 
-@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+@numba.njit(cache=True, fastmath=FASTMATH)
 def march_composite(
     grid, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params, hint
 ):  # pragma: no cover

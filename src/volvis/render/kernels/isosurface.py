@@ -29,7 +29,7 @@ from volvis.render.sampling import (
 )
 
 
-@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+@numba.njit(cache=True, fastmath=FASTMATH)
 def march_isosurface(
     grid, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params, hint
 ):  # pragma: no cover

@@ -52,7 +52,7 @@ def _extreme(grid, ox, oy, oz, ix, iy, iz, t_in, t_out, params, sign, hint):  # 
     return sign * best, n, taken
 
 
-@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+@numba.njit(cache=True, fastmath=FASTMATH)
 def _extreme_pass(grid, ray, params, sign, best, floor):  # pragma: no cover - compiled
     """Raise ``best`` to the largest ``sign * value`` in the blocks whose bound exceeds
     ``max(best, floor)``, passing over the others (leaping where the leap map of the highest
@@ -127,7 +127,7 @@ def _grey_or_background(value, n, taken, params, hint):  # pragma: no cover - co
     return level, level, level, taken, value
 
 
-@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+@numba.njit(cache=True, fastmath=FASTMATH)
 def march_mean(
     grid, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params, hint
 ):  # pragma: no cover

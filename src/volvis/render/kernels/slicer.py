@@ -18,7 +18,7 @@ from volvis.render.sampling import FASTMATH, trilinear
 _INSIDE = 1e-6
 
 
-@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+@numba.njit(cache=True, fastmath=FASTMATH)
 def march_slice(
     grid, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params, hint
 ):  # pragma: no cover
