@@ -1,4 +1,8 @@
-"""volvis: interactive, reproducible volume visualization by ray casting."""
+"""volvis: interactive, reproducible volume visualization by ray casting.
+
+``volvis.read_volume(path)`` reads any supported file or DICOM folder; the renderer is
+``volvis.render.render(volume, settings)`` (imported on demand, it loads Numba).
+"""
 
 from volvis.model import RenderMode, RenderSettings, Volume
 
@@ -12,11 +16,4 @@ def read_volume(path, **options):
     return _read_volume(path, **options)
 
 
-def render(volume, settings, **kwargs):
-    """Render ``volume`` with ``settings``; see :func:`volvis.render.render`."""
-    from volvis.render import render as _render
-
-    return _render(volume, settings, **kwargs)
-
-
-__all__ = ["RenderMode", "RenderSettings", "Volume", "__version__", "read_volume", "render"]
+__all__ = ["RenderMode", "RenderSettings", "Volume", "__version__", "read_volume"]
