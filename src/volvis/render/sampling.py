@@ -287,3 +287,28 @@ def leap(
         _cube_exit(oz, rz, bz, distance, size),
     )
     return samples_before(t_exit, t_in, inv_step, n)
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def next_segment(walk, leaps, s, n, ray, step, inv_step, grid_xyz, shift):  # pragma: no cover
+    """Walk on from sample ``s`` past the skippable blocks (leap map ``leaps``: 0 = sample it);
+    return ``(s, s_end, walk)``: samples ``s .. s_end − 1`` lie in the next block to sample
+    (``s >= n``: the ray is done). ``ray`` is (ox, oy, oz, ix, iy, iz, rx, ry, rz, t_in)."""
+    ox, oy, oz, ix, iy, iz, rx, ry, rz, t_in = ray
+    nx, ny, nz = grid_xyz
+    while s < n:
+        bz, by, bx, t_exit = walk_block(walk, leaps.shape)
+        distance = leaps[bz, by, bx]
+        if distance > 1:
+            s_leap = leap(bx, by, bz, distance, ox, oy, oz, rx, ry, rz, t_in, inv_step, n, shift)
+            if s_leap > s:
+                s = s_leap
+                t = t_in + s * step
+                walk = walk_start(ox, oy, oz, ix, iy, iz, rx, ry, rz, t, nx, ny, nz, shift)
+                continue
+        s_end = samples_before(t_exit, t_in, inv_step, n)
+        walk = walk_next(walk)
+        if s_end > s and distance == 0:
+            return s, s_end, walk
+        s = max(s, s_end)
+    return s, s, walk

@@ -23,13 +23,10 @@ from volvis.render.sampling import (
     cell,
     channel_cell,
     gradient_cell,
-    leap,
+    next_segment,
     reciprocals,
     sample_count,
-    samples_before,
     trilinear_cell,
-    walk_block,
-    walk_next,
     walk_start,
 )
 
@@ -107,21 +104,9 @@ def march_composite(
     rx, ry, rz = reciprocals(ix, iy, iz)
     walk = walk_start(ox, oy, oz, ix, iy, iz, rx, ry, rz, t_in, nx, ny, nz, shift)
     s = 0
+    ray = (ox, oy, oz, ix, iy, iz, rx, ry, rz, t_in)
     while s < n and acc_a < termination:
-        bz, by, bx, t_exit = walk_block(walk, leaps.shape)
-        distance = leaps[bz, by, bx]
-        if distance > 1:
-            s_leap = leap(bx, by, bz, distance, ox, oy, oz, rx, ry, rz, t_in, inv_step, n, shift)
-            if s_leap > s:
-                s = s_leap
-                t = t_in + s * step
-                walk = walk_start(ox, oy, oz, ix, iy, iz, rx, ry, rz, t, nx, ny, nz, shift)
-                continue
-        s_end = samples_before(t_exit, t_in, inv_step, n)
-        walk = walk_next(walk)
-        if s_end <= s or distance > 0:
-            s = max(s, s_end)
-            continue
+        s, s_end, walk = next_segment(walk, leaps, s, n, ray, step, inv_step, (nx, ny, nz), shift)
         taken += s_end - s
         for k in range(s, s_end):
             t = t_in + k * step
