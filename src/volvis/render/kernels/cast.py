@@ -6,8 +6,8 @@ parameters and clipped to the volume's box, and the technique's march function t
 colour. For interactive frames only the centre pixel of each ``k × k`` block is cast and its
 colour fills the block (specification §2.1.5), so a frame costs about ``1/k²`` of a full one.
 
-Each kernel is written out as ``for slot in prange(row_slots(..., threads)): block_row =
-spread_row(...); counts[block_row] = cast_row(..., march_x, params)``: a cached kernel may call
+Each kernel is written out as ``for slot in prange(row_slots(..., threads)): cast_slot(...,
+march_x, params)``: a cached kernel may call
 jitted functions, but must not take one as an argument, because Numba's cache index cannot store
 dispatcher-typed signatures across processes.
 
@@ -42,6 +42,17 @@ def spread_row(slot, row_start, row_stop, threads):  # pragma: no cover - compil
     """
     per_thread = -(-(row_stop - row_start) // threads)
     return row_start + (slot % per_thread) * threads + slot // per_thread
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def cast_slot(
+    image, counts, slot, row_start, row_stop, threads, k, rays, data, march, params
+):  # pragma: no cover - compiled
+    """Cast the block row of ``prange`` slot ``slot`` (see ``spread_row``), if it has one, with
+    ``march`` and store its samples taken in ``counts``."""
+    block_row = spread_row(slot, row_start, row_stop, threads)
+    if block_row < row_stop:
+        counts[block_row] = cast_row(image, block_row, k, rays, data, march, params)
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)

@@ -16,7 +16,7 @@ import math
 
 import numba
 
-from volvis.render.kernels.cast import cast_row, row_slots, spread_row
+from volvis.render.kernels.cast import cast_slot, row_slots
 from volvis.render.kernels.common import phong
 from volvis.render.sampling import (
     FASTMATH,
@@ -155,6 +155,16 @@ def composite_kernel(
 ):  # pragma: no cover
     """Compositing kernel: casts block rows ``row_start .. row_stop - 1`` (see ``cast_row``)."""
     for slot in numba.prange(row_slots(row_start, row_stop, threads)):
-        block_row = spread_row(slot, row_start, row_stop, threads)
-        if block_row < row_stop:
-            counts[block_row] = cast_row(image, block_row, k, rays, data, march_composite, params)
+        cast_slot(
+            image,
+            counts,
+            slot,
+            row_start,
+            row_stop,
+            threads,
+            k,
+            rays,
+            data,
+            march_composite,
+            params,
+        )

@@ -13,7 +13,7 @@ import math
 
 import numba
 
-from volvis.render.kernels.cast import cast_row, row_slots, spread_row
+from volvis.render.kernels.cast import cast_slot, row_slots
 from volvis.render.kernels.common import grey
 from volvis.render.sampling import (
     FASTMATH,
@@ -154,9 +154,9 @@ def maximum_kernel(
 ):  # pragma: no cover
     """MIP kernel: casts block rows ``row_start .. row_stop - 1`` (see ``cast_row``)."""
     for slot in numba.prange(row_slots(row_start, row_stop, threads)):
-        block_row = spread_row(slot, row_start, row_stop, threads)
-        if block_row < row_stop:
-            counts[block_row] = cast_row(image, block_row, k, rays, data, march_maximum, params)
+        cast_slot(
+            image, counts, slot, row_start, row_stop, threads, k, rays, data, march_maximum, params
+        )
 
 
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
@@ -165,9 +165,9 @@ def minimum_kernel(
 ):  # pragma: no cover
     """MinIP kernel: casts block rows ``row_start .. row_stop - 1`` (see ``cast_row``)."""
     for slot in numba.prange(row_slots(row_start, row_stop, threads)):
-        block_row = spread_row(slot, row_start, row_stop, threads)
-        if block_row < row_stop:
-            counts[block_row] = cast_row(image, block_row, k, rays, data, march_minimum, params)
+        cast_slot(
+            image, counts, slot, row_start, row_stop, threads, k, rays, data, march_minimum, params
+        )
 
 
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
@@ -176,6 +176,6 @@ def mean_kernel(
 ):  # pragma: no cover
     """Average kernel: casts block rows ``row_start .. row_stop - 1`` (see ``cast_row``)."""
     for slot in numba.prange(row_slots(row_start, row_stop, threads)):
-        block_row = spread_row(slot, row_start, row_stop, threads)
-        if block_row < row_stop:
-            counts[block_row] = cast_row(image, block_row, k, rays, data, march_mean, params)
+        cast_slot(
+            image, counts, slot, row_start, row_stop, threads, k, rays, data, march_mean, params
+        )

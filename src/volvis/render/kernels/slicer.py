@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numba
 
-from volvis.render.kernels.cast import cast_row, row_slots, spread_row
+from volvis.render.kernels.cast import cast_slot, row_slots
 from volvis.render.kernels.common import grey
 from volvis.render.kernels.composite import classify_1d
 from volvis.render.sampling import FASTMATH, trilinear
@@ -59,6 +59,6 @@ def slice_kernel(
 ):  # pragma: no cover
     """Slicer kernel: casts block rows ``row_start .. row_stop - 1`` (see ``cast_row``)."""
     for slot in numba.prange(row_slots(row_start, row_stop, threads)):
-        block_row = spread_row(slot, row_start, row_stop, threads)
-        if block_row < row_stop:
-            counts[block_row] = cast_row(image, block_row, k, rays, data, march_slice, params)
+        cast_slot(
+            image, counts, slot, row_start, row_stop, threads, k, rays, data, march_slice, params
+        )
