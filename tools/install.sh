@@ -19,3 +19,5 @@ fi
 extras="gui"
 [ "${1:-}" = "--test" ] && extras="gui,test"
 python3 -m pip install --quiet --disable-pip-version-check -e ".[${extras}]"
+# Compile the render kernels once now (cached on disk) so the first frames do not wait for them.
+volvis warmup

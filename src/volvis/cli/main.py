@@ -11,7 +11,7 @@ from pathlib import Path
 from pydantic import ValidationError
 
 from volvis import __version__
-from volvis.cli import animate, explore, gui, info, render, scenes
+from volvis.cli import animate, explore, gui, info, render, scenes, warmup
 from volvis.cli.common import CliError, HelpFormatter
 from volvis.io.errors import VolumeReadError
 from volvis.io.png import PngError
@@ -19,7 +19,7 @@ from volvis.io.scenes import SceneFileError, describe_validation_error
 from volvis.model.scene import SceneFormatError
 
 #: Subcommand modules, in the order ``--help`` lists them.
-COMMANDS = (gui, info, render, scenes, animate, explore)
+COMMANDS = (gui, info, render, scenes, animate, explore, warmup)
 
 EPILOG = """\
 examples:

@@ -150,7 +150,7 @@ class TF2DCanvas(TFCanvas):
             self._gradient_max = max(stats.gradient_max, 1e-6)
             pixels = histogram_image(stats.joint.counts)
             rows, cols = pixels.shape
-            self._image_pixels = pixels
+            self._image_pixels = pixels  # QImage does not copy: keep its buffer alive
             self._image = QImage(pixels.data, cols, rows, cols, QImage.Format.Format_Grayscale8)
         self.update()
 

@@ -126,7 +126,8 @@ class Volume:
         Returns
         -------
         counts, edges
-            ``counts`` has ``bins`` entries (int64), ``edges`` ``bins + 1`` (float64).
+            ``counts`` (int64) has ``bins`` entries (fewer for integer data with fewer distinct
+            values), ``edges`` (float64) one more.
         """
         low, high = self.value_range
         if np.issubdtype(self.data.dtype, np.integer) and high - low + 1 <= bins:

@@ -15,11 +15,6 @@ import numpy as np
 
 from volvis.render.sampling import FASTMATH
 
-#: Layout of the shading vector: ambient, light intensity, diffuse, specular, shininess,
-#: two-sided (0/1), smallest gradient magnitude that is shaded, then 1 / spacing (x, y, z).
-SHADE_PARAMS = 10
-
-
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def grey(value, window_low, window_scale):  # pragma: no cover - compiled
     """Grey level of ``value`` in the window starting at ``window_low`` (scale = 1 / width)."""
@@ -61,7 +56,9 @@ def power(base, exponent):  # pragma: no cover - compiled
 
 
 def shade_vector(shading, value_range: tuple[float, float], spacing) -> np.ndarray:
-    """Pack a :class:`volvis.model.Shading` into the kernels' shading vector."""
+    """Pack a :class:`volvis.model.Shading` into the kernels' shading vector: ambient, light
+    intensity, diffuse, specular, shininess, two-sided (0/1), the smallest gradient magnitude
+    that is shaded, then 1 / spacing (x, y, z)."""
     flat_gradient = 1e-6 * (value_range[1] - value_range[0] + 1.0)
     return np.array(
         [

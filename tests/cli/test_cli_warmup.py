@@ -1,0 +1,23 @@
+"""``volvis warmup``: every kernel is compiled for the voxel type asked for."""
+
+from __future__ import annotations
+
+from volvis.render import KERNELS
+
+
+def _compiled_for(kernel, dtype_name: str) -> bool:
+    return any(str(signature[6].dtype) == dtype_name for signature in kernel.signatures)
+
+
+def test_warmup_compiles_every_kernel_for_the_dtype(volvis):
+    result = volvis("warmup", "--dtype", "int8")
+    assert result.code == 0, result.err
+    assert "rendered 7 warm-up frames" in result.out
+    for mode, entry in KERNELS.items():
+        assert _compiled_for(entry.kernel, "int8"), mode
+
+
+def test_warmup_refuses_an_unknown_dtype(volvis):
+    result = volvis("warmup", "--dtype", "complex64")
+    assert result.code == 2
+    assert "complex64" in result.err
