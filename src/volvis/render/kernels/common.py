@@ -15,6 +15,7 @@ import numpy as np
 
 from volvis.render.sampling import FASTMATH
 
+
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def grey(value, window_low, window_scale):  # pragma: no cover - compiled
     """Grey level of ``value`` in the window starting at ``window_low`` (scale = 1 / width)."""
