@@ -5,8 +5,15 @@ from __future__ import annotations
 from volvis.render import KERNELS
 
 
+#: Position of the voxel array among a kernel's arguments (image, counts, row_start, row_stop,
+#: k, rays, starts, data, params, threads).
+_DATA_ARGUMENT = 7
+
+
 def _compiled_for(kernel, dtype_name: str) -> bool:
-    return any(str(signature[6].dtype) == dtype_name for signature in kernel.signatures)
+    return any(
+        str(signature[_DATA_ARGUMENT].dtype) == dtype_name for signature in kernel.signatures
+    )
 
 
 def test_warmup_compiles_every_kernel_for_the_dtype(volvis):

@@ -11,9 +11,11 @@ import numpy as np
 from volvis.model.settings import RenderSettings
 from volvis.model.volume import Volume
 from volvis.render.blocks import (
-    BLOCK_SHIFT,
     PROJECTION_LEVELS,
+    PROJECTION_SHIFT,
+    SURFACE_SHIFT,
     block_ranges,
+    coarser,
     empty_blocks_1d,
     empty_blocks_2d,
     leap_distances,
@@ -34,17 +36,18 @@ def step_world(volume: Volume, settings: RenderSettings) -> float:
     return settings.sampling.step_voxels * min(volume.spacing)
 
 
-def value_blocks(volume: Volume) -> tuple[np.ndarray, np.ndarray]:
-    """Per-block (min, max) of the voxel values, cached per volume."""
-    return derived(volume, "value_blocks", lambda: block_ranges(kernel_data(volume)))
+def value_blocks(volume: Volume, shift: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per-block (min, max) of the voxel values, blocks of ``2**shift`` cells, cached per
+    volume."""
+    return derived(volume, f"value_blocks{shift}", lambda: block_ranges(kernel_data(volume), shift))
 
 
-def magnitude_blocks(volume: Volume) -> tuple[np.ndarray, np.ndarray]:
+def magnitude_blocks(volume: Volume, shift: int) -> tuple[np.ndarray, np.ndarray]:
     """Per-block (min, max) of the gradient magnitude, cached per volume."""
     return derived(
         volume,
-        "magnitude_blocks",
-        lambda: block_ranges(np.ascontiguousarray(kernel_gradient(volume)[..., 3])),
+        f"magnitude_blocks{shift}",
+        lambda: block_ranges(np.ascontiguousarray(kernel_gradient(volume)[..., 3]), shift),
     )
 
 
@@ -69,7 +72,7 @@ def _projection_arguments(volume: Volume, settings: RenderSettings, sign: float)
     """MIP (sign 1) or MinIP (sign −1, on negated values): step, window, background, the
     blocks' bound on ``sign · value``, its leap maps, their thresholds, block shift, margin
     of the guess (value units)."""
-    low, high = value_blocks(volume)
+    low, high = value_blocks(volume, PROJECTION_SHIFT)
     bounds = high if sign > 0 else -low
     vmin, vmax = sorted(sign * np.asarray(volume.value_range))
     leaps = derived(
@@ -78,7 +81,7 @@ def _projection_arguments(volume: Volume, settings: RenderSettings, sign: float)
     level_scale = PROJECTION_LEVELS / (vmax - vmin) if vmax > vmin else 0.0
     return (
         step_world(volume, settings), *_window(volume, settings), _background(settings),
-        bounds, leaps, vmin, level_scale, BLOCK_SHIFT, GUESS_MARGIN * (vmax - vmin),
+        bounds, leaps, vmin, level_scale, PROJECTION_SHIFT, GUESS_MARGIN * (vmax - vmin),
     )  # fmt: skip
 
 
@@ -129,29 +132,42 @@ def _latest(volume: Volume, name: str, key: object, compute: Callable[[], Any]) 
     return entry[1]
 
 
+def _surface_leaps(empty: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Leap map of the skippable blocks and the start map of blocks twice their size (see
+    ``start_blocks``)."""
+    leaps = leap_distances(empty)
+    return leaps, coarser(leaps)
+
+
 def _classification(volume: Volume, settings: RenderSettings, use_2d: bool) -> tuple:
-    """Baked 1-D table, widget rows, their gradient-magnitude reach and the leap map of the
-    blocks the transfer function makes transparent."""
+    """Baked 1-D table, widget rows, their gradient-magnitude reach, and the leap and start maps
+    of the blocks the transfer function makes transparent."""
     step_voxels = settings.sampling.step_voxels
     table = bake_1d(settings.tf1d, volume, step_voxels)
     widgets = widget_rows(settings.tf2d)
-    low, high = value_blocks(volume)
+    low, high = value_blocks(volume, SURFACE_SHIFT)
     if use_2d:
-        empty = empty_blocks_2d(low, high, *magnitude_blocks(volume), widgets)
+        empty = empty_blocks_2d(low, high, *magnitude_blocks(volume, SURFACE_SHIFT), widgets)
     else:
         empty = empty_blocks_1d(low, high, table)
-    return table, widgets, _magnitude_reach(widgets), leap_distances(empty.astype(bool))
+    return table, widgets, _magnitude_reach(widgets), *_surface_leaps(empty.astype(bool))
+
+
+def _composite_classification(volume: Volume, settings: RenderSettings, use_2d: bool) -> tuple:
+    key = (settings.tf1d, settings.tf2d, settings.sampling.step_voxels)
+    return _latest(
+        volume,
+        f"classification_{use_2d}",
+        key,
+        lambda: _classification(volume, settings, use_2d),
+    )
 
 
 def _composite(use_2d: bool):
     def arguments(volume: Volume, settings: RenderSettings) -> tuple:
         step_voxels = settings.sampling.step_voxels
-        key = (settings.tf1d, settings.tf2d, step_voxels)
-        table, widgets, (g_low, g_high), leaps = _latest(
-            volume,
-            f"classification_{use_2d}",
-            key,
-            lambda: _classification(volume, settings, use_2d),
+        table, widgets, (g_low, g_high), leaps, _starts = _composite_classification(
+            volume, settings, use_2d
         )
         needs_gradient = use_2d or settings.shading.enabled
         termination = settings.sampling.early_termination
@@ -159,7 +175,8 @@ def _composite(use_2d: bool):
             kernel_gradient(volume).reshape(-1) if needs_gradient else _NO_GRADIENT,
             step_world(volume, settings), step_voxels, use_2d, table.rgba, table.low, table.scale,
             widgets, g_low, g_high, settings.shading.enabled, _shade(volume, settings),
-            termination if termination < 1.0 else np.inf, _background(settings), leaps, BLOCK_SHIFT,
+            termination if termination < 1.0 else np.inf, _background(settings), leaps,
+            SURFACE_SHIFT,
         )  # fmt: skip
 
     return arguments
@@ -168,14 +185,39 @@ def _composite(use_2d: bool):
 composite_arguments = _composite(use_2d=False)
 tf2d_arguments = _composite(use_2d=True)
 
+#: Block shift of the start maps: blocks twice the size of the leap maps' (fewer to project).
+START_SHIFT = SURFACE_SHIFT + 1
+
+
+def _composite_starts(use_2d: bool):
+    def start_blocks(volume: Volume, settings: RenderSettings) -> np.ndarray:
+        return _composite_classification(volume, settings, use_2d)[4]
+
+    return start_blocks
+
+
+#: The start maps (``ray_starts``: 0 = a block to sample, blocks of ``2**START_SHIFT`` cells).
+composite_start_blocks = _composite_starts(use_2d=False)
+tf2d_start_blocks = _composite_starts(use_2d=True)
+
 
 def isosurface_arguments(volume: Volume, settings: RenderSettings) -> tuple:
     """Isosurface: gradient, step, iso value and colour, shading, background, leap map."""
-    _low, high = value_blocks(volume)
     iso_value = settings.isosurface.value
-    leaps = _latest(volume, "isosurface_leaps", iso_value, lambda: leap_distances(high < iso_value))
+    leaps, _starts = _isosurface_leaps(volume, iso_value)
     colour = np.asarray(settings.isosurface.color, dtype=np.float64)
     return (
         kernel_gradient(volume).reshape(-1), step_world(volume, settings), iso_value, colour,
-        _shade(volume, settings), _background(settings), leaps, BLOCK_SHIFT,
+        _shade(volume, settings), _background(settings), leaps, SURFACE_SHIFT,
     )  # fmt: skip
+
+
+def _isosurface_leaps(volume: Volume, iso_value: float) -> tuple[np.ndarray, np.ndarray]:
+    """Leap and start maps of the blocks whose largest value is below ``iso_value``."""
+    _low, high = value_blocks(volume, SURFACE_SHIFT)
+    return _latest(volume, "isosurface_leaps", iso_value, lambda: _surface_leaps(high < iso_value))
+
+
+def isosurface_start_blocks(volume: Volume, settings: RenderSettings) -> np.ndarray:
+    """Isosurface: the start map (see ``composite_start_blocks``)."""
+    return _isosurface_leaps(volume, settings.isosurface.value)[1]

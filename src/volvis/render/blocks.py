@@ -1,12 +1,14 @@
 """Min/max block structure for empty-space skipping.
 
-About this technique: the cells of the volume are grouped into blocks of ``2**BLOCK_SHIFT`` cells
-a side; for each block the smallest and largest voxel value (and gradient magnitude) over all the
-voxels its cells touch — its own plus the one-voxel rim that trilinear interpolation reads — is
-stored. Against a transfer function a block is *empty* when no value in its range can be
-visible; rays jump over empty blocks, and MIP rays over blocks that cannot raise their maximum.
-A leap-distance map says, per skippable block, how far the skippable region around it reaches
-(Chebyshev distance on the block grid), so rays cross large empty regions in one step.
+About this technique: the cells of the volume are grouped into blocks of ``2**shift`` cells a
+side (compositing and isosurfaces use small blocks, which fit a surface closely; projections
+larger ones, whose rays cross many blocks); for each block the smallest and largest voxel value
+(and gradient magnitude) over all the voxels its cells touch — its own plus the one-voxel rim
+that trilinear interpolation reads — is stored. Against a transfer function a block is *empty*
+when no value in its range can be visible; rays jump over empty blocks, and MIP rays over blocks
+that cannot raise their maximum. A leap-distance map says, per skippable block, how far the
+skippable region around it reaches (Chebyshev distance on the block grid), so rays cross large
+empty regions in one step.
 """
 
 from __future__ import annotations
@@ -16,12 +18,14 @@ import numpy as np
 
 from volvis.render.lut import Table1D
 
-BLOCK_SHIFT = 3
+#: Blocks of 4 cells for compositing and isosurfaces, 8 for MIP and MinIP (log2 of the size).
+SURFACE_SHIFT = 2
+PROJECTION_SHIFT = 3
 
 
-def block_grid_shape(n_zyx: tuple[int, ...]) -> tuple[int, int, int]:
-    """Number of blocks along (z, y, x) for a volume of that shape."""
-    size = 1 << BLOCK_SHIFT
+def block_grid_shape(n_zyx: tuple[int, ...], shift: int) -> tuple[int, int, int]:
+    """Number of blocks of ``2**shift`` cells along (z, y, x) for a volume of that shape."""
+    size = 1 << shift
     return tuple(max(1, -(-max(n - 1, 1) // size)) for n in n_zyx)  # type: ignore[return-value]
 
 
@@ -45,11 +49,12 @@ def _block_ranges(data, out_min, out_max, shift):  # pragma: no cover - compiled
                 out_max[bz, by, bx] = high
 
 
-def block_ranges(data: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per-block (min, max) float64 arrays of a ``[z, y, x]`` array (its rim voxels included)."""
-    shape = block_grid_shape(data.shape)
+def block_ranges(data: np.ndarray, shift: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per-block (min, max) float64 arrays of a ``[z, y, x]`` array (its rim voxels included),
+    blocks of ``2**shift`` cells."""
+    shape = block_grid_shape(data.shape, shift)
     low, high = np.empty(shape), np.empty(shape)
-    _block_ranges(data, low, high, BLOCK_SHIFT)
+    _block_ranges(data, low, high, shift)
     return low, high
 
 
@@ -117,6 +122,15 @@ def leap_distances(skippable: np.ndarray) -> np.ndarray:
             break
         reached = _dilate(reached)
     return distance
+
+
+def coarser(leaps: np.ndarray) -> np.ndarray:
+    """uint8 map of blocks twice the size: 0 where one of the 2×2×2 blocks of ``leaps`` it holds
+    must be sampled (0), else 1."""
+    padded = np.pad(leaps == 0, [(0, n % 2) for n in leaps.shape])
+    nz, ny, nx = padded.shape
+    grouped = padded.reshape(nz // 2, 2, ny // 2, 2, nx // 2, 2)
+    return (~grouped.any(axis=(1, 3, 5))).astype(np.uint8)
 
 
 def projection_leaps(block_values: np.ndarray, low: float, high: float) -> np.ndarray:

@@ -11,7 +11,9 @@ import numpy as np
 
 from volvis.model.settings import RenderSettings
 from volvis.model.volume import Volume
+from volvis.render.arguments import START_SHIFT
 from volvis.render.derived import kernel_data
+from volvis.render.ray_starts import NO_STARTS, ray_starts
 from volvis.render.rays import ray_parameters
 from volvis.render.registry import KERNELS
 
@@ -98,6 +100,10 @@ def render(
     data = kernel_data(volume)
     rays = ray_parameters(volume, data.shape, settings.camera, width, height)
     params = entry.arguments(volume, settings)
+    starts = NO_STARTS
+    if entry.start_blocks is not None:
+        blocks = entry.start_blocks(volume, settings)
+        starts = ray_starts(blocks, START_SHIFT, data.shape, rays, k, width, height)
     image = np.empty((height, width, 3), dtype=np.float32)
     block_rows = -(-height // k)
     counts = np.zeros(block_rows, dtype=np.int64)
@@ -105,7 +111,7 @@ def render(
     for row_start, row_stop in _bands(block_rows, _BANDS if k == 1 else _INTERACTIVE_BANDS):
         if cancel is not None and cancel():
             raise RenderCancelled("render cancelled")
-        entry.kernel(image, counts, row_start, row_stop, k, rays, data, params, threads)
+        entry.kernel(image, counts, row_start, row_stop, k, rays, starts, data, params, threads)
         if progress is not None:
             progress(row_stop / block_rows)
     return RenderResult(

@@ -5,6 +5,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numpy as np
+
 from volvis.model.settings import RenderMode, RenderSettings
 from volvis.model.volume import Volume
 from volvis.render import arguments
@@ -16,10 +18,13 @@ from volvis.render.kernels.slicer import slice_kernel
 
 @dataclass(frozen=True)
 class KernelEntry:
-    """A mode's parallel kernel and the function building its parameter tuple."""
+    """A mode's parallel kernel, the function building its parameter tuple and, for techniques
+    that start each ray at the first block it must sample (``ray_starts``), the function giving
+    that block map (0 = must sample; blocks of ``2**arguments.START_SHIFT`` cells)."""
 
     kernel: Callable[..., None]
     arguments: Callable[[Volume, RenderSettings], tuple]
+    start_blocks: Callable[[Volume, RenderSettings], np.ndarray] | None = None
 
 
 KERNELS: dict[RenderMode, KernelEntry] = {
@@ -27,7 +32,13 @@ KERNELS: dict[RenderMode, KernelEntry] = {
     RenderMode.MIP: KernelEntry(maximum_kernel, arguments.maximum_arguments),
     RenderMode.MINIP: KernelEntry(minimum_kernel, arguments.minimum_arguments),
     RenderMode.AVERAGE: KernelEntry(mean_kernel, arguments.mean_arguments),
-    RenderMode.COMPOSITE: KernelEntry(composite_kernel, arguments.composite_arguments),
-    RenderMode.TF2D: KernelEntry(composite_kernel, arguments.tf2d_arguments),
-    RenderMode.ISOSURFACE: KernelEntry(isosurface_kernel, arguments.isosurface_arguments),
+    RenderMode.COMPOSITE: KernelEntry(
+        composite_kernel, arguments.composite_arguments, arguments.composite_start_blocks
+    ),
+    RenderMode.TF2D: KernelEntry(
+        composite_kernel, arguments.tf2d_arguments, arguments.tf2d_start_blocks
+    ),
+    RenderMode.ISOSURFACE: KernelEntry(
+        isosurface_kernel, arguments.isosurface_arguments, arguments.isosurface_start_blocks
+    ),
 }

@@ -116,6 +116,15 @@ def sample_count(t_in, t_out, step):  # pragma: no cover - compiled
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def first_sample(t_first, t_in, inv_step):  # pragma: no cover - compiled
+    """Index of a sample at or before ray parameter ``t_first`` (finite or −inf), one sample of
+    margin against rounding; 0 when ``t_first`` lies before the ray's first sample."""
+    if not t_first > t_in:
+        return 0
+    return max(int(math.ceil((t_first - t_in) * inv_step)) - 1, 0)
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def cell(position, n):  # pragma: no cover - compiled
     """Lower corner index and weight of the cell holding ``position``, clamped into [0, n − 1].
 

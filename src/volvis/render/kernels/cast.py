@@ -11,6 +11,9 @@ march_x, params)``: a cached kernel may call
 jitted functions, but must not take one as an argument, because Numba's cache index cannot store
 dispatcher-typed signatures across processes.
 
+Each ray also gets ``t_first`` from the frame's start map (``ray_starts``; a 1×1 map of −inf for
+techniques without one): no sample before it can be visible, and ``inf`` means none is.
+
 Rays of a row are cast left to right, and each march function is handed a ``hint`` (a float)
 that the march of the ray before returned (−inf for a row's first ray): neighbouring rays see
 nearly the same values, so a technique may use it to guess where to start (MIP does); the
@@ -46,17 +49,17 @@ def spread_row(slot, row_start, row_stop, threads):  # pragma: no cover - compil
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def cast_slot(
-    image, counts, slot, row_start, row_stop, threads, k, rays, data, march, params
+    image, counts, slot, row_start, row_stop, threads, k, rays, starts, data, march, params
 ):  # pragma: no cover - compiled
     """Cast the block row of ``prange`` slot ``slot`` (see ``spread_row``), if it has one, with
     ``march`` and store its samples taken in ``counts``."""
     block_row = spread_row(slot, row_start, row_stop, threads)
     if block_row < row_stop:
-        counts[block_row] = cast_row(image, block_row, k, rays, data, march, params)
+        counts[block_row] = cast_row(image, block_row, k, rays, starts, data, march, params)
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
-def cast_row(image, block_row, k, rays, data, march, params):  # pragma: no cover - compiled
+def cast_row(image, block_row, k, rays, starts, data, march, params):  # pragma: no cover
     """Cast one row of k×k blocks of ``image`` with ``march``; returns the samples taken."""
     nz, ny, nx = data.shape
     height, width, _ = image.shape
@@ -66,13 +69,16 @@ def cast_row(image, block_row, k, rays, data, march, params):  # pragma: no cove
     direction = ray_direction(0, 0, rays)
     taken = 0
     hint = -math.inf
+    start_row = min(block_row, starts.shape[0] - 1)
+    last_start_col = starts.shape[1] - 1
     for block_col in range((width + k - 1) // k):
         col = min(block_col * k + k // 2, width - 1)
         ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz = setup_ray(
             row, col, rays, nx, ny, nz, parallel, direction
         )
+        t_first = starts[start_row, min(block_col, last_start_col)]
         r, g, b, samples, hint = march(
-            grid, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params, hint
+            grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint
         )
         taken += samples
         for fill_row in range(block_row * k, min(block_row * k + k, height)):

@@ -22,6 +22,7 @@ from volvis.render.sampling import (
     FASTMATH,
     cell,
     channel_cell,
+    first_sample,
     gradient_cell,
     next_segment,
     reciprocals,
@@ -84,7 +85,7 @@ def classify_2d(value, magnitude, widgets, step_voxels):  # pragma: no cover - c
 
 @numba.njit(cache=True, fastmath=FASTMATH)
 def march_composite(
-    grid, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params, hint
+    grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint
 ):  # pragma: no cover
     """params: gradient (flat), step, step_voxels, use 2-D TF, table, table low, table scale,
     widgets, the range of gradient magnitudes some widget accepts (low, high), use shading, shading
@@ -98,12 +99,13 @@ def march_composite(
     acc_b = 0.0
     acc_a = 0.0
     taken = 0
-    if n == 0:
+    if n == 0 or t_first == math.inf:
         return background[0], background[1], background[2], taken, hint
     inv_step = 1.0 / step
     rx, ry, rz = reciprocals(ix, iy, iz)
-    walk = walk_start(ox, oy, oz, ix, iy, iz, rx, ry, rz, t_in, nx, ny, nz, shift)
-    s = 0
+    s = first_sample(t_first, t_in, inv_step)
+    t_start = t_in + s * step
+    walk = walk_start(ox, oy, oz, ix, iy, iz, rx, ry, rz, t_start, nx, ny, nz, shift)
     ray = (ox, oy, oz, ix, iy, iz, rx, ry, rz, t_in)
     while s < n and acc_a < termination:
         s, s_end, walk = next_segment(walk, leaps, s, n, ray, step, inv_step, (nx, ny, nz), shift)
@@ -151,7 +153,7 @@ def march_composite(
 
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
 def composite_kernel(
-    image, counts, row_start, row_stop, k, rays, data, params, threads
+    image, counts, row_start, row_stop, k, rays, starts, data, params, threads
 ):  # pragma: no cover
     """Compositing kernel: casts block rows ``row_start .. row_stop - 1`` (see ``cast_row``)."""
     for slot in numba.prange(row_slots(row_start, row_stop, threads)):
@@ -164,6 +166,7 @@ def composite_kernel(
             threads,
             k,
             rays,
+            starts,
             data,
             march_composite,
             params,

@@ -9,6 +9,8 @@ are jumped over. Rays without a crossing show the background.
 
 from __future__ import annotations
 
+import math
+
 import numba
 
 from volvis.render.kernels.cast import cast_slot, row_slots
@@ -16,6 +18,7 @@ from volvis.render.kernels.common import phong
 from volvis.render.sampling import (
     FASTMATH,
     cell,
+    first_sample,
     next_segment,
     reciprocals,
     sample_count,
@@ -28,7 +31,7 @@ from volvis.render.sampling import (
 
 @numba.njit(cache=True, fastmath=FASTMATH)
 def march_isosurface(
-    grid, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params, hint
+    grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint
 ):  # pragma: no cover
     """params: gradient (flat), step, iso value, colour, shading vector, background, leap map of the
     blocks whose largest value is below the iso value, block shift."""
@@ -36,12 +39,13 @@ def march_isosurface(
     nx, ny, nz = grid[1], grid[2], grid[3]
     n = sample_count(t_in, t_out, step)
     taken = 0
-    if n == 0:
+    if n == 0 or t_first == math.inf:
         return background[0], background[1], background[2], taken, hint
     inv_step = 1.0 / step
     rx, ry, rz = reciprocals(ix, iy, iz)
-    walk = walk_start(ox, oy, oz, ix, iy, iz, rx, ry, rz, t_in, nx, ny, nz, shift)
-    s = 0
+    s = first_sample(t_first, t_in, inv_step)
+    t_start = t_in + s * step
+    walk = walk_start(ox, oy, oz, ix, iy, iz, rx, ry, rz, t_start, nx, ny, nz, shift)
     ray = (ox, oy, oz, ix, iy, iz, rx, ry, rz, t_in)
     while s < n:
         s, s_end, walk = next_segment(walk, leaps, s, n, ray, step, inv_step, (nx, ny, nz), shift)
@@ -74,7 +78,7 @@ def march_isosurface(
 
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
 def isosurface_kernel(
-    image, counts, row_start, row_stop, k, rays, data, params, threads
+    image, counts, row_start, row_stop, k, rays, starts, data, params, threads
 ):  # pragma: no cover
     """Isosurface kernel: casts block rows ``row_start .. row_stop - 1`` (see ``cast_row``)."""
     for slot in numba.prange(row_slots(row_start, row_stop, threads)):
@@ -87,6 +91,7 @@ def isosurface_kernel(
             threads,
             k,
             rays,
+            starts,
             data,
             march_isosurface,
             params,

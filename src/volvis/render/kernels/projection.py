@@ -100,7 +100,7 @@ def _extreme_pass(grid, ray, params, sign, best, floor):  # pragma: no cover - c
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def march_maximum(
-    grid, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params, hint
+    grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint
 ):  # pragma: no cover
     """MIP. params: step, window low, window scale, background, block maxima, leap maps per
     threshold, lowest threshold, thresholds per value unit, block shift, guess margin."""
@@ -110,7 +110,7 @@ def march_maximum(
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def march_minimum(
-    grid, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params, hint
+    grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint
 ):  # pragma: no cover
     """MinIP. params as for MIP with negated block minima and thresholds (−value is maximised)."""
     value, n, taken = _extreme(grid, ox, oy, oz, ix, iy, iz, t_in, t_out, params, -1.0, hint)
@@ -129,7 +129,7 @@ def _grey_or_background(value, n, taken, params, hint):  # pragma: no cover - co
 
 @numba.njit(cache=True, fastmath=FASTMATH)
 def march_mean(
-    grid, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params, hint
+    grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint
 ):  # pragma: no cover
     """Average. params: step, window low, window scale, background."""
     step, low, scale, background = params
@@ -150,32 +150,65 @@ def march_mean(
 
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
 def maximum_kernel(
-    image, counts, row_start, row_stop, k, rays, data, params, threads
+    image, counts, row_start, row_stop, k, rays, starts, data, params, threads
 ):  # pragma: no cover
     """MIP kernel: casts block rows ``row_start .. row_stop - 1`` (see ``cast_row``)."""
     for slot in numba.prange(row_slots(row_start, row_stop, threads)):
         cast_slot(
-            image, counts, slot, row_start, row_stop, threads, k, rays, data, march_maximum, params
+            image,
+            counts,
+            slot,
+            row_start,
+            row_stop,
+            threads,
+            k,
+            rays,
+            starts,
+            data,
+            march_maximum,
+            params,
         )
 
 
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
 def minimum_kernel(
-    image, counts, row_start, row_stop, k, rays, data, params, threads
+    image, counts, row_start, row_stop, k, rays, starts, data, params, threads
 ):  # pragma: no cover
     """MinIP kernel: casts block rows ``row_start .. row_stop - 1`` (see ``cast_row``)."""
     for slot in numba.prange(row_slots(row_start, row_stop, threads)):
         cast_slot(
-            image, counts, slot, row_start, row_stop, threads, k, rays, data, march_minimum, params
+            image,
+            counts,
+            slot,
+            row_start,
+            row_stop,
+            threads,
+            k,
+            rays,
+            starts,
+            data,
+            march_minimum,
+            params,
         )
 
 
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
 def mean_kernel(
-    image, counts, row_start, row_stop, k, rays, data, params, threads
+    image, counts, row_start, row_stop, k, rays, starts, data, params, threads
 ):  # pragma: no cover
     """Average kernel: casts block rows ``row_start .. row_stop - 1`` (see ``cast_row``)."""
     for slot in numba.prange(row_slots(row_start, row_stop, threads)):
         cast_slot(
-            image, counts, slot, row_start, row_stop, threads, k, rays, data, march_mean, params
+            image,
+            counts,
+            slot,
+            row_start,
+            row_stop,
+            threads,
+            k,
+            rays,
+            starts,
+            data,
+            march_mean,
+            params,
         )

@@ -20,7 +20,7 @@ _INSIDE = 1e-6
 
 @numba.njit(cache=True, fastmath=FASTMATH)
 def march_slice(
-    grid, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params, hint
+    grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint
 ):  # pragma: no cover
     """params: offset, use TF, table, table low, table scale, window low, window scale,
     background, plane (view direction, index of the world origin, spacing: 9 floats), t_min."""
@@ -55,10 +55,21 @@ def march_slice(
 
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
 def slice_kernel(
-    image, counts, row_start, row_stop, k, rays, data, params, threads
+    image, counts, row_start, row_stop, k, rays, starts, data, params, threads
 ):  # pragma: no cover
     """Slicer kernel: casts block rows ``row_start .. row_stop - 1`` (see ``cast_row``)."""
     for slot in numba.prange(row_slots(row_start, row_stop, threads)):
         cast_slot(
-            image, counts, slot, row_start, row_stop, threads, k, rays, data, march_slice, params
+            image,
+            counts,
+            slot,
+            row_start,
+            row_stop,
+            threads,
+            k,
+            rays,
+            starts,
+            data,
+            march_slice,
+            params,
         )

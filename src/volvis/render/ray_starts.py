@@ -1,0 +1,248 @@
+"""Where each ray can first meet a block it must sample: a per-frame depth pre-pass.
+
+About this technique: instead of walking every ray from the volume's face through the empty
+blocks in front of the visible ones (the block walk of ``sampling``), the blocks that must be
+sampled are projected onto the image once per frame, and every ray slot (the centre pixel of a
+k×k block, k = 1 for a full frame) keeps the smallest ``t_near`` of the blocks whose projected
+bounding rectangle covers it. ``t_near`` is a lower bound of the ray parameter at which any ray
+meets the block (orthographic: the smallest depth of its eight corners; perspective: the distance
+from the eye to the box), so the samples before it lie in skippable blocks and a ray may start
+there; a slot that no block covers sees only skippable blocks and shows the background. This is
+the bounding-geometry pass of GPU ray casters done on the CPU.
+
+A block is left out when every neighbour a ray could enter it from (towards the viewer, through
+a face, edge or corner) must be sampled too: the first block a ray meets always has an empty (or
+outside) neighbour on its way in, and any block it passes before covers its pixel with a smaller
+``t_near``. The result is conservative, never exact: rays still walk from their start.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from volvis.render.sampling import parallel_rays
+
+#: Columns of a footprint row: first and last slot column, first and last slot row, t_near.
+_FOOTPRINT_COLUMNS = 5
+#: Pixels a projected rectangle is widened by, against rounding.
+_MARGIN_PX = 0.01
+#: Start map of techniques without a pre-pass (one entry: every ray starts at its box entry).
+NO_STARTS = np.full((1, 1), -math.inf)
+NO_STARTS.flags.writeable = False
+
+
+@numba.njit(inline="always", cache=True)
+def _world(index, axis, rays):  # pragma: no cover - compiled
+    """World coordinate along ``axis`` of an index-space coordinate."""
+    return (index - rays[21 + axis]) / rays[18 + axis]
+
+
+@numba.njit(inline="always", cache=True)
+def _entry_side(low, high, eye, direction, parallel):  # pragma: no cover - compiled
+    """From which side rays enter the slab [low, high] of one axis: −1 (its low face), +1 (its
+    high face) or 0 (none enters through its faces). Parallel rays go along ``direction``;
+    otherwise they leave the ``eye`` (a ray from inside the slab never enters it)."""
+    if parallel:
+        return -1 if direction > 0.0 else (1 if direction < 0.0 else 0)
+    return -1 if eye < low else (1 if eye > high else 0)
+
+
+@numba.njit(inline="always", cache=True)
+def _hidden(leaps, bz, by, bx, sides):  # pragma: no cover - compiled
+    """Whether every block a ray could come from into block (bz, by, bx) must be sampled."""
+    nbz, nby, nbx = leaps.shape
+    sz, sy, sx = sides
+    if sx == 0 and sy == 0 and sz == 0:
+        return False
+    for cz in range(2 if sz != 0 else 1):
+        for cy in range(2 if sy != 0 else 1):
+            for cx in range(2 if sx != 0 else 1):
+                if cx + cy + cz == 0:
+                    continue
+                z, y, x = bz + cz * sz, by + cy * sy, bx + cx * sx
+                if not (0 <= z < nbz and 0 <= y < nby and 0 <= x < nbx):
+                    return False
+                if leaps[z, y, x] != 0:
+                    return False
+    return True
+
+
+@numba.njit(inline="always", cache=True)
+def _slot_range(low_px, high_px, k, pixels, slots):  # pragma: no cover - compiled
+    """Slots whose ray pixel ``min(slot·k + k // 2, pixels − 1)`` lies in [low_px, high_px];
+    (first, last), empty when first > last."""
+    first = max(0, int(math.ceil((low_px - _MARGIN_PX - k // 2) / k)))
+    last = min(slots - 1, int(math.floor((high_px + _MARGIN_PX - k // 2) / k)))
+    if low_px - _MARGIN_PX <= pixels - 1 <= high_px + _MARGIN_PX:
+        last = slots - 1
+    return first, last
+
+
+@numba.njit(inline="always", cache=True)
+def _project(wx, wy, wz, rays):  # pragma: no cover - compiled
+    """Pixel (column, row) of a world point seen from the eye of perspective rays, and whether
+    the point lies in front of the eye."""
+    rx, ry, rz = wx - rays[0], wy - rays[1], wz - rays[2]
+    depth = rx * rays[25] + ry * rays[26] + rz * rays[27]
+    if depth <= 1e-9:
+        return 0.0, 0.0, False
+    scale = (rays[9] * rays[25] + rays[10] * rays[26] + rays[11] * rays[27]) / depth
+    px, py, pz = rx * scale - rays[9], ry * scale - rays[10], rz * scale - rays[11]
+    return _along(px, py, pz, rays, 12), _along(px, py, pz, rays, 15), True
+
+
+@numba.njit(inline="always", cache=True)
+def _along(x, y, z, rays, at):  # pragma: no cover - compiled
+    """Coordinate of (x, y, z) in units of the vector ``rays[at : at + 3]`` (a pixel step)."""
+    vx, vy, vz = rays[at], rays[at + 1], rays[at + 2]
+    return (x * vx + y * vy + z * vz) / (vx * vx + vy * vy + vz * vz)
+
+
+@numba.njit(inline="always", cache=True)
+def _linear_range(base, extents, vx, vy, vz):  # pragma: no cover - compiled
+    """Smallest and largest of ``base + e · v`` over the box ``e ∈ [0, extents]``."""
+    low = base + min(0.0, extents[0] * vx) + min(0.0, extents[1] * vy) + min(0.0, extents[2] * vz)
+    high = base + max(0.0, extents[0] * vx) + max(0.0, extents[1] * vy) + max(0.0, extents[2] * vz)
+    return low, high
+
+
+@numba.njit(inline="always", cache=True)
+def _footprint(wlo, whi, rays, parallel):  # pragma: no cover - compiled
+    """Column range, row range (pixels) and t_near of the world box [wlo, whi]; the ranges are
+    infinite when part of the box lies behind the eye."""
+    if parallel:
+        # Orthographic: column, row and depth are linear in the position.
+        rx, ry, rz = wlo[0] - rays[0], wlo[1] - rays[1], wlo[2] - rays[2]
+        extents = (whi[0] - wlo[0], whi[1] - wlo[1], whi[2] - wlo[2])
+        scale_c = 1.0 / (rays[3] * rays[3] + rays[4] * rays[4] + rays[5] * rays[5])
+        scale_r = 1.0 / (rays[6] * rays[6] + rays[7] * rays[7] + rays[8] * rays[8])
+        col_lo, col_hi = _linear_range(
+            _along(rx, ry, rz, rays, 3),
+            extents,
+            rays[3] * scale_c,
+            rays[4] * scale_c,
+            rays[5] * scale_c,
+        )
+        row_lo, row_hi = _linear_range(
+            _along(rx, ry, rz, rays, 6),
+            extents,
+            rays[6] * scale_r,
+            rays[7] * scale_r,
+            rays[8] * scale_r,
+        )
+        depth = rx * rays[25] + ry * rays[26] + rz * rays[27]
+        t_near = _linear_range(depth, extents, rays[25], rays[26], rays[27])[0]
+        return col_lo, col_hi, row_lo, row_hi, t_near
+    col_lo, col_hi, row_lo, row_hi = math.inf, -math.inf, math.inf, -math.inf
+    for corner in range(8):
+        col, row, in_front = _project(
+            whi[0] if corner & 1 else wlo[0],
+            whi[1] if corner & 2 else wlo[1],
+            whi[2] if corner & 4 else wlo[2],
+            rays,
+        )
+        if not in_front:
+            col_lo, col_hi, row_lo, row_hi = -math.inf, math.inf, -math.inf, math.inf
+            break
+        col_lo, col_hi = min(col_lo, col), max(col_hi, col)
+        row_lo, row_hi = min(row_lo, row), max(row_hi, row)
+    t_near = math.sqrt(
+        _box_distance(wlo[0], whi[0], rays[0]) ** 2
+        + _box_distance(wlo[1], whi[1], rays[1]) ** 2
+        + _box_distance(wlo[2], whi[2], rays[2]) ** 2
+    )
+    return col_lo, col_hi, row_lo, row_hi, t_near
+
+
+@numba.njit(inline="always", cache=True)
+def _box_distance(low, high, eye):  # pragma: no cover - compiled
+    """Distance along one axis from ``eye`` to the interval [low, high]."""
+    return max(low - eye, 0.0, eye - high)
+
+
+@numba.njit(parallel=True, nogil=True, cache=True)
+def _footprints(leaps, shift, grid_xyz, rays, k, width, height, out):  # pragma: no cover
+    """Row ``(bz · nby + by) · nbx + bx`` of ``out``: the slot footprint of that block, or an
+    empty column range for blocks that are skipped or hidden (see the module notes)."""
+    nbz, nby, nbx = leaps.shape
+    nx, ny, nz = grid_xyz
+    parallel = parallel_rays(rays)
+    slot_cols, slot_rows = -(-width // k), -(-height // k)
+    size = 1 << shift
+    for bz in numba.prange(nbz):
+        for by in range(nby):
+            for bx in range(nbx):
+                row_out = (bz * nby + by) * nbx + bx
+                out[row_out, 0] = 1.0
+                out[row_out, 1] = 0.0
+                if leaps[bz, by, bx] != 0:
+                    continue
+                wlo = (
+                    _world(float(bx * size), 0, rays),
+                    _world(float(by * size), 1, rays),
+                    _world(float(bz * size), 2, rays),
+                )
+                whi = (
+                    _world(float(min((bx + 1) * size, nx - 1)), 0, rays),
+                    _world(float(min((by + 1) * size, ny - 1)), 1, rays),
+                    _world(float(min((bz + 1) * size, nz - 1)), 2, rays),
+                )
+                sides = (
+                    _entry_side(wlo[2], whi[2], rays[2], rays[11], parallel),
+                    _entry_side(wlo[1], whi[1], rays[1], rays[10], parallel),
+                    _entry_side(wlo[0], whi[0], rays[0], rays[9], parallel),
+                )
+                if _hidden(leaps, bz, by, bx, sides):
+                    continue
+                col_lo, col_hi, row_lo, row_hi, t_near = _footprint(wlo, whi, rays, parallel)
+                first_col, last_col = _slot_range(col_lo, col_hi, k, width, slot_cols)
+                first_row, last_row = _slot_range(row_lo, row_hi, k, height, slot_rows)
+                if first_row > last_row:
+                    continue
+                out[row_out, 0] = first_col
+                out[row_out, 1] = last_col
+                out[row_out, 2] = first_row
+                out[row_out, 3] = last_row
+                out[row_out, 4] = t_near
+
+
+@numba.njit(parallel=True, nogil=True, cache=True)
+def _raster(footprints, starts, bands):  # pragma: no cover - compiled
+    """Lower ``starts`` to each footprint's t_near over its slots, ``bands`` row bands at once."""
+    rows = starts.shape[0]
+    for band in numba.prange(bands):
+        band_lo = band * rows // bands
+        band_hi = (band + 1) * rows // bands
+        for f in range(footprints.shape[0]):
+            first_col, last_col = int(footprints[f, 0]), int(footprints[f, 1])
+            if first_col > last_col:
+                continue
+            t_near = footprints[f, 4]
+            first_row = max(band_lo, int(footprints[f, 2]))
+            last_row = min(band_hi - 1, int(footprints[f, 3]))
+            for row in range(first_row, last_row + 1):
+                for col in range(first_col, last_col + 1):
+                    starts[row, col] = min(starts[row, col], t_near)
+
+
+def ray_starts(
+    leaps: np.ndarray,
+    shift: int,
+    grid_shape_zyx: tuple[int, ...],
+    rays: np.ndarray,
+    k: int,
+    width: int,
+    height: int,
+) -> np.ndarray:
+    """float64 ``(ceil(height / k), ceil(width / k))``: per ray slot, a ray parameter before
+    which it meets only skippable blocks of the leap map ``leaps`` (0 = must sample); ``inf``
+    where it meets none."""
+    nz, ny, nx = grid_shape_zyx
+    footprints = np.empty((leaps.size, _FOOTPRINT_COLUMNS))
+    _footprints(leaps, shift, (nx, ny, nz), rays, k, width, height, footprints)
+    starts = np.full((-(-height // k), -(-width // k)), math.inf)
+    _raster(footprints, starts, numba.get_num_threads())
+    return starts
