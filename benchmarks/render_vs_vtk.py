@@ -498,9 +498,10 @@ def gradient_timing(path: Path) -> dict:
 def interactive_timing(dataset: Dataset, size_px: int, frames: int) -> dict:
     """Median full and interactive (k = 3) frame seconds of shaded compositing.
 
-    ``interactive_s`` interleaves them (full frame, then the interactive frame of the same view);
     ``drag_s`` is the median of interactive frames rendered one after another while the camera
-    turns, as while the user drags.
+    turns, as while the user drags, over the same views as the full frames; ``interactive_s``
+    interleaves them instead (full frame, then the interactive frame of the same view), the cost
+    of the first interactive frame of a drag, which starts with the caches of a full frame.
     """
     base = settings_for(dataset, MODES[2], size_px)
     base = base.model_copy(update={"sampling": Sampling(step_voxels=1.0, interactive_factor=3)})
@@ -512,7 +513,7 @@ def interactive_timing(dataset: Dataset, size_px: int, frames: int) -> dict:
         if frame >= 0:
             full.append(full_s)
             fast.append(fast_s)
-    for frame in range(-1, 2 * frames):
+    for frame in range(-1, frames):
         drag_s, _, _ = volvis_frame(dataset.volume, turned(base, frame), interactive=True)
         if frame >= 0:
             drag.append(drag_s)

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from volvis.render import KERNELS
 
-
 #: Position of the voxel array among a kernel's arguments (image, counts, row_start, row_stop,
 #: k, rays, starts, data, params, threads).
 _DATA_ARGUMENT = 7

@@ -136,6 +136,14 @@ def cell(position, n):  # pragma: no cover - compiled
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def inner_cell(position, n):  # pragma: no cover - compiled
+    """``cell`` for a sample inside the box (so within rounding of [0, n − 1]): the position is
+    not clamped, truncation takes a rounding error below 0 to cell 0."""
+    i = min(int(position), n - 2)
+    return i, position - i
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def grid_of(data):  # pragma: no cover - compiled
     """The voxels as the march functions read them: ``(flat C-order view, nx, ny, nz)``."""
     nz, ny, nx = data.shape

@@ -20,10 +20,10 @@ from volvis.render.kernels.cast import cast_slot, row_slots
 from volvis.render.kernels.common import phong
 from volvis.render.sampling import (
     FASTMATH,
-    cell,
     channel_cell,
     first_sample,
     gradient_cell,
+    inner_cell,
     next_segment,
     reciprocals,
     sample_count,
@@ -104,17 +104,22 @@ def march_composite(
     inv_step = 1.0 / step
     rx, ry, rz = reciprocals(ix, iy, iz)
     s = first_sample(t_first, t_in, inv_step)
+    ex, ey, ez = ix * step, iy * step, iz * step
     t_start = t_in + s * step
     walk = walk_start(ox, oy, oz, ix, iy, iz, rx, ry, rz, t_start, nx, ny, nz, shift)
     ray = (ox, oy, oz, ix, iy, iz, rx, ry, rz, t_in)
     while s < n and acc_a < termination:
         s, s_end, walk = next_segment(walk, leaps, s, n, ray, step, inv_step, (nx, ny, nz), shift)
         taken += s_end - s
+        t = t_in + s * step
+        x, y, z = ox + t * ix, oy + t * iy, oz + t * iz
         for k in range(s, s_end):
-            t = t_in + k * step
-            x0, wx = cell(ox + t * ix, nx)
-            y0, wy = cell(oy + t * iy, ny)
-            z0, wz = cell(oz + t * iz, nz)
+            x0, wx = inner_cell(x, nx)
+            y0, wy = inner_cell(y, ny)
+            z0, wz = inner_cell(z, nz)
+            x += ex
+            y += ey
+            z += ez
             if use_2d:
                 magnitude = channel_cell(grad, 3, grid, x0, y0, z0, wx, wy, wz)
                 if magnitude < g_low or magnitude > g_high:

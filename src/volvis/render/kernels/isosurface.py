@@ -17,8 +17,8 @@ from volvis.render.kernels.cast import cast_slot, row_slots
 from volvis.render.kernels.common import phong
 from volvis.render.sampling import (
     FASTMATH,
-    cell,
     first_sample,
+    inner_cell,
     next_segment,
     reciprocals,
     sample_count,
@@ -49,14 +49,19 @@ def march_isosurface(
     ray = (ox, oy, oz, ix, iy, iz, rx, ry, rz, t_in)
     while s < n:
         s, s_end, walk = next_segment(walk, leaps, s, n, ray, step, inv_step, (nx, ny, nz), shift)
+        t = t_in + s * step
+        x, y, z = ox + t * ix, oy + t * iy, oz + t * iz
         for k in range(s, s_end):
             taken += 1
-            t = t_in + k * step
-            x0, wx = cell(ox + t * ix, nx)
-            y0, wy = cell(oy + t * iy, ny)
-            z0, wz = cell(oz + t * iz, nz)
+            x0, wx = inner_cell(x, nx)
+            y0, wy = inner_cell(y, ny)
+            z0, wz = inner_cell(z, nz)
+            x += ix * step
+            y += iy * step
+            z += iz * step
             value = trilinear_cell(grid, x0, y0, z0, wx, wy, wz)
             if value >= iso_value:
+                t = t_in + k * step
                 if k > 0:
                     t_prev = t - step
                     previous = trilinear(grid, ox + t_prev * ix, oy + t_prev * iy, oz + t_prev * iz)

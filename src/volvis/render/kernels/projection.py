@@ -17,7 +17,7 @@ from volvis.render.kernels.cast import cast_slot, row_slots
 from volvis.render.kernels.common import grey
 from volvis.render.sampling import (
     FASTMATH,
-    cell,
+    inner_cell,
     leap,
     reciprocals,
     sample_count,
@@ -66,11 +66,11 @@ def _extreme_pass(grid, ray, params, sign, best, floor):  # pragma: no cover - c
     taken = 0
     walk = walk_start(ox, oy, oz, ix, iy, iz, rx, ry, rz, t_in, nx, ny, nz, shift)
     s = 0
+    bound = max(best, floor)
+    level = min(int((bound - level_low) * level_scale), levels - 1)
     while s < n:
         bz, by, bx, t_exit = walk_block(walk, blocks.shape)
-        bound = max(best, floor)
         if blocks[bz, by, bx] <= bound:
-            level = min(int((bound - level_low) * level_scale), levels - 1)
             if level >= 0 and leaps[level, bz, by, bx] > 1:
                 distance = leaps[level, bz, by, bx]
                 s_leap = leap(
@@ -88,14 +88,30 @@ def _extreme_pass(grid, ray, params, sign, best, floor):  # pragma: no cover - c
         walk = walk_next(walk)
         if s_end > s:
             taken += s_end - s
-            for k in range(s, s_end):
-                t = t_in + k * step
-                x0, a = cell(ox + t * ix, nx)
-                y0, b = cell(oy + t * iy, ny)
-                z0, c = cell(oz + t * iz, nz)
-                best = max(best, sign * trilinear_cell(grid, x0, y0, z0, a, b, c))
+            best = _segment_extreme(grid, ray, step, s, s_end, sign, best)
             s = s_end
+            bound = max(best, floor)
+            level = min(int((bound - level_low) * level_scale), levels - 1)
     return best, taken
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def _segment_extreme(grid, ray, step, s, s_end, sign, best):  # pragma: no cover - compiled
+    """``best`` raised to the largest ``sign * value`` of samples ``s .. s_end − 1``."""
+    ox, oy, oz, ix, iy, iz, _rx, _ry, _rz, t_in, _n = ray
+    nx, ny, nz = grid[1], grid[2], grid[3]
+    t = t_in + s * step
+    x, y, z = ox + t * ix, oy + t * iy, oz + t * iz
+    ex, ey, ez = ix * step, iy * step, iz * step
+    for _ in range(s, s_end):
+        x0, a = inner_cell(x, nx)
+        y0, b = inner_cell(y, ny)
+        z0, c = inner_cell(z, nz)
+        best = max(best, sign * trilinear_cell(grid, x0, y0, z0, a, b, c))
+        x += ex
+        y += ey
+        z += ez
+    return best
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
@@ -138,12 +154,15 @@ def march_mean(
     if n == 0:
         return background[0], background[1], background[2], 0, hint
     total = 0.0
-    for s in range(n):
-        t = t_in + s * step
-        x0, a = cell(ox + t * ix, nx)
-        y0, b = cell(oy + t * iy, ny)
-        z0, c = cell(oz + t * iz, nz)
+    x, y, z = ox + t_in * ix, oy + t_in * iy, oz + t_in * iz
+    for _ in range(n):
+        x0, a = inner_cell(x, nx)
+        y0, b = inner_cell(y, ny)
+        z0, c = inner_cell(z, nz)
         total += trilinear_cell(grid, x0, y0, z0, a, b, c)
+        x += ix * step
+        y += iy * step
+        z += iz * step
     level = grey(total / n, low, scale)
     return level, level, level, n, hint
 
