@@ -19,8 +19,9 @@ from volvis.render.registry import KERNELS
 
 #: A frame is cast in about this many bands of rows; cancel() and progress() run in between.
 _BANDS = 12
-#: Bands of an interactive frame: it is fast, and each band costs a start of the threads.
-_INTERACTIVE_BANDS = 4
+#: Bands of an interactive frame: one, since it is fast (a few ms at 512²; the GUI replaces it
+#: by the next request anyway), and on the benchmark machine four bands made it 20 % slower.
+_INTERACTIVE_BANDS = 1
 
 
 class RenderCancelled(Exception):
