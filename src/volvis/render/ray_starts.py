@@ -30,7 +30,7 @@ _FOOTPRINT_COLUMNS = 5
 #: Pixels a projected rectangle is widened by, against rounding.
 _MARGIN_PX = 0.01
 #: Start map of techniques without a pre-pass (one entry: every ray starts at its box entry).
-NO_STARTS = np.full((1, 1), -math.inf)
+NO_STARTS = np.full((1, 1), -math.inf, dtype=np.float32)
 NO_STARTS.flags.writeable = False
 
 
@@ -220,7 +220,8 @@ def _raster(footprints, starts, bands):  # pragma: no cover - compiled
             first_col, last_col = int(footprints[f, 0]), int(footprints[f, 1])
             if first_col > last_col:
                 continue
-            t_near = footprints[f, 4]
+            # float32 halves the map's memory; lowered by far more than its rounding error.
+            t_near = np.float32(footprints[f, 4] - 1e-5 * (abs(footprints[f, 4]) + 1.0))
             first_row = max(band_lo, int(footprints[f, 2]))
             last_row = min(band_hi - 1, int(footprints[f, 3]))
             for row in range(first_row, last_row + 1):
@@ -237,12 +238,12 @@ def ray_starts(
     width: int,
     height: int,
 ) -> np.ndarray:
-    """float64 ``(ceil(height / k), ceil(width / k))``: per ray slot, a ray parameter before
+    """float32 ``(ceil(height / k), ceil(width / k))``: per ray slot, a ray parameter before
     which it meets only skippable blocks of the leap map ``leaps`` (0 = must sample); ``inf``
     where it meets none."""
     nz, ny, nx = grid_shape_zyx
     footprints = np.empty((leaps.size, _FOOTPRINT_COLUMNS))
     _footprints(leaps, shift, (nx, ny, nz), rays, k, width, height, footprints)
-    starts = np.full((-(-height // k), -(-width // k)), math.inf)
+    starts = np.full((-(-height // k), -(-width // k)), math.inf, dtype=np.float32)
     _raster(footprints, starts, numba.get_num_threads())
     return starts
