@@ -110,6 +110,15 @@ def _linear_range(base, extents, vx, vy, vz):  # pragma: no cover - compiled
 
 
 @numba.njit(inline="always", cache=True)
+def _pixel_range(rx, ry, rz, extents, rays, at):  # pragma: no cover - compiled
+    """Orthographic: smallest and largest coordinate in units of the pixel step
+    ``rays[at : at + 3]`` over the box ``(rx, ry, rz) + [0, extents]`` (relative to pixel 0)."""
+    vx, vy, vz = rays[at], rays[at + 1], rays[at + 2]
+    scale = 1.0 / (vx * vx + vy * vy + vz * vz)
+    return _linear_range(_along(rx, ry, rz, rays, at), extents, vx * scale, vy * scale, vz * scale)
+
+
+@numba.njit(inline="always", cache=True)
 def _footprint(wlo, whi, rays, parallel):  # pragma: no cover - compiled
     """Column range, row range (pixels) and t_near of the world box [wlo, whi]; the ranges are
     infinite when part of the box lies behind the eye."""
@@ -117,22 +126,8 @@ def _footprint(wlo, whi, rays, parallel):  # pragma: no cover - compiled
         # Orthographic: column, row and depth are linear in the position.
         rx, ry, rz = wlo[0] - rays[0], wlo[1] - rays[1], wlo[2] - rays[2]
         extents = (whi[0] - wlo[0], whi[1] - wlo[1], whi[2] - wlo[2])
-        scale_c = 1.0 / (rays[3] * rays[3] + rays[4] * rays[4] + rays[5] * rays[5])
-        scale_r = 1.0 / (rays[6] * rays[6] + rays[7] * rays[7] + rays[8] * rays[8])
-        col_lo, col_hi = _linear_range(
-            _along(rx, ry, rz, rays, 3),
-            extents,
-            rays[3] * scale_c,
-            rays[4] * scale_c,
-            rays[5] * scale_c,
-        )
-        row_lo, row_hi = _linear_range(
-            _along(rx, ry, rz, rays, 6),
-            extents,
-            rays[6] * scale_r,
-            rays[7] * scale_r,
-            rays[8] * scale_r,
-        )
+        col_lo, col_hi = _pixel_range(rx, ry, rz, extents, rays, 3)
+        row_lo, row_hi = _pixel_range(rx, ry, rz, extents, rays, 6)
         depth = rx * rays[25] + ry * rays[26] + rz * rays[27]
         t_near = _linear_range(depth, extents, rays[25], rays[26], rays[27])[0]
         return col_lo, col_hi, row_lo, row_hi, t_near
