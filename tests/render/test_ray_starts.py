@@ -35,6 +35,8 @@ CAMERAS = {
     "perspective-close": Camera(projection="perspective", fov_deg=70.0, zoom=4.0).rotated(
         (0.0, 1.0, 0.3), 200.0
     ),
+    # So wide a view puts the eye inside the volume (0.09 of the diagonal from its centre).
+    "eye-inside": Camera(projection="perspective", fov_deg=160.0).rotated((1.0, 0.2, 0.0), 65.0),
 }
 
 
@@ -66,10 +68,13 @@ def _settings(volume, mode: RenderMode, camera: Camera, shaded: bool) -> RenderS
     [(RenderMode.COMPOSITE, False), (RenderMode.TF2D, True), (RenderMode.ISOSURFACE, True)],
 )
 @pytest.mark.parametrize("interactive", [False, True])
+@pytest.mark.parametrize(
+    "spacing", [(1.0, 1.0, 1.0), (0.7, 1.0, 1.6)], ids=["cubic", "anisotropic"]
+)
 def test_starting_rays_at_their_first_block_changes_no_pixel(
-    monkeypatch, camera, mode, shaded, interactive
+    monkeypatch, camera, mode, shaded, interactive, spacing
 ):
-    volume = blob_volume(shape_zyx=SHAPE_ZYX)
+    volume = blob_volume(shape_zyx=SHAPE_ZYX, spacing=spacing)
     settings = _settings(volume, mode, CAMERAS[camera], shaded)
     with_starts = engine.render(volume, settings, interactive=interactive)
     entry = engine.KERNELS[mode]
@@ -110,9 +115,12 @@ def _first_block_t(blocks, shift, shape_zyx, rays, rows, cols) -> np.ndarray:
 
 @pytest.mark.parametrize("camera", CAMERAS, ids=str)
 @pytest.mark.parametrize("k", [1, 3])
-def test_no_block_to_sample_lies_before_a_rays_start(camera, k):
+@pytest.mark.parametrize(
+    "spacing", [(1.0, 1.0, 1.0), (0.7, 1.0, 1.6)], ids=["cubic", "anisotropic"]
+)
+def test_no_block_to_sample_lies_before_a_rays_start(camera, k, spacing):
     rng = np.random.default_rng(7)
-    volume = blob_volume(shape_zyx=SHAPE_ZYX)
+    volume = blob_volume(shape_zyx=SHAPE_ZYX, spacing=spacing)
     shift = 3
     grid = [-(-(n - 1) // (1 << shift)) for n in SHAPE_ZYX]
     blocks = (rng.random(grid) > 0.12).astype(np.uint8)
@@ -126,6 +134,7 @@ def test_no_block_to_sample_lies_before_a_rays_start(camera, k):
     first = _first_block_t(blocks, shift, SHAPE_ZYX, rays, rows, cols)
     assert np.isfinite(first).any()
     assert np.all(starts.ravel() <= first + 1e-9)
-    # The pass is worth having: rays that meet no block to sample are told so.
-    if np.isinf(first).any():
+    # The pass is worth having: rays that meet no block to sample are told so (unless the eye is
+    # inside the volume, where the blocks around it, partly behind the eye, cover every slot).
+    if np.isinf(first).any() and camera != "eye-inside":
         assert np.isinf(starts.ravel()[np.isinf(first)]).any()
