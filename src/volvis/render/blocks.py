@@ -6,9 +6,9 @@ larger ones, whose rays cross many blocks); for each block the smallest and larg
 (and gradient magnitude) over all the voxels its cells touch — its own plus the one-voxel rim
 that trilinear interpolation reads — is stored. Against a transfer function a block is *empty*
 when no value in its range can be visible; rays jump over empty blocks, and MIP rays over blocks
-that cannot raise their maximum. A leap-distance map says, per skippable block, how far the
-skippable region around it reaches (Chebyshev distance on the block grid), so rays cross large
-empty regions in one step.
+that cannot raise their maximum. A leap-distance map says, per skippable block and per octant of
+ray directions, the side of the largest cube of skippable blocks that starts at the block and
+extends the way those rays go, so rays cross large empty regions in one step.
 """
 
 from __future__ import annotations
@@ -94,47 +94,60 @@ MAX_LEAP = 31
 PROJECTION_LEVELS = 16
 
 
-def _dilate(reached: np.ndarray) -> np.ndarray:
-    """``reached`` grown by one block in every direction (a 3×3×3 cube)."""
-    grown = reached.copy()
-    for axis in range(3):
-        step = grown.copy()
-        head = [slice(None)] * 3
-        tail = [slice(None)] * 3
-        head[axis], tail[axis] = slice(1, None), slice(None, -1)
-        step[tuple(head)] |= grown[tuple(tail)]
-        step[tuple(tail)] |= grown[tuple(head)]
-        grown = step
-    return grown
+@numba.njit(nogil=True, cache=True)
+def _forward_cubes(skippable, sx, sy, sz, out):  # pragma: no cover - compiled
+    """``out[b]``: 0 where block b must be sampled, else the side d (≤ MAX_LEAP) of the largest
+    cube of skippable blocks ``b + (i·sx, j·sy, k·sz)``, 0 ≤ i, j, k < d (blocks beyond the grid
+    count as skippable). Swept against the direction, so the 7 neighbours ahead are known."""
+    nz, ny, nx = skippable.shape
+    for zi in range(nz):
+        z = nz - 1 - zi if sz > 0 else zi
+        for yi in range(ny):
+            y = ny - 1 - yi if sy > 0 else yi
+            for xi in range(nx):
+                x = nx - 1 - xi if sx > 0 else xi
+                if not skippable[z, y, x]:
+                    out[z, y, x] = 0
+                    continue
+                side = MAX_LEAP
+                for corner in range(1, 8):
+                    zz = z + sz * ((corner >> 2) & 1)
+                    yy = y + sy * ((corner >> 1) & 1)
+                    xx = x + sx * (corner & 1)
+                    if 0 <= zz < nz and 0 <= yy < ny and 0 <= xx < nx:
+                        side = min(side, out[zz, yy, xx] + 1)
+                out[z, y, x] = side
+
+
+def octant_signs(octant: int) -> tuple[int, int, int]:
+    """Direction signs (x, y, z) of an octant: bit 0, 1, 2 set where x, y, z decrease (see
+    ``sampling.octant``)."""
+    return tuple(-1 if octant >> axis & 1 else 1 for axis in range(3))  # type: ignore[return-value]
 
 
 def leap_distances(skippable: np.ndarray) -> np.ndarray:
-    """uint8 map: 0 where a block must be sampled, else d ≥ 1 such that every block within
-    Chebyshev distance d − 1 of it is skippable too (capped at ``MAX_LEAP``)."""
-    distance = np.zeros(skippable.shape, dtype=np.uint8)
-    reached = ~skippable
-    if not reached.any():
-        distance[...] = MAX_LEAP
-        return distance
-    for d in range(1, MAX_LEAP + 1):
-        distance[~reached] = d
-        if reached.all():
-            break
-        reached = _dilate(reached)
-    return distance
+    """uint8 ``(8, *grid)``: per octant of ray directions (``octant_signs``), 0 where a block must
+    be sampled, else the side d of the largest skippable cube from it onwards (``_forward_cubes``,
+    capped at ``MAX_LEAP``)."""
+    distances = np.empty((8, *skippable.shape), dtype=np.uint8)
+    for octant in range(8):
+        _forward_cubes(np.ascontiguousarray(skippable), *octant_signs(octant), distances[octant])
+    return distances
 
 
 def coarser(leaps: np.ndarray) -> np.ndarray:
-    """uint8 map of blocks twice the size: 0 where one of the 2×2×2 blocks of ``leaps`` it holds
-    must be sampled (0), else 1."""
-    padded = np.pad(leaps == 0, [(0, n % 2) for n in leaps.shape])
+    """uint8 map of blocks twice the size: 0 where one of the 2×2×2 blocks it holds must be
+    sampled (0 in ``leaps``, per octant as from ``leap_distances``), else 1."""
+    must = leaps[0] == 0
+    padded = np.pad(must, [(0, n % 2) for n in must.shape])
     nz, ny, nx = padded.shape
     grouped = padded.reshape(nz // 2, 2, ny // 2, 2, nx // 2, 2)
     return (~grouped.any(axis=(1, 3, 5))).astype(np.uint8)
 
 
 def projection_leaps(block_values: np.ndarray, low: float, high: float) -> np.ndarray:
-    """uint8 ``(PROJECTION_LEVELS, *grid)``: leap distances of blocks whose value is at most the
-    threshold ``low + level · (high − low) / PROJECTION_LEVELS`` (for MIP; MinIP negates)."""
+    """uint8 ``(8, PROJECTION_LEVELS, *grid)``: per octant, the leap distances of blocks whose
+    value is at most the threshold ``low + level · (high − low) / PROJECTION_LEVELS`` (for MIP;
+    MinIP negates)."""
     thresholds = low + np.arange(PROJECTION_LEVELS) * ((high - low) / PROJECTION_LEVELS)
-    return np.stack([leap_distances(block_values <= t) for t in thresholds])
+    return np.stack([leap_distances(block_values <= t) for t in thresholds], axis=1)

@@ -97,6 +97,12 @@ def _slab(origin, direction, inverse, upper, t_in, t_out):  # pragma: no cover -
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def octant(ix, iy, iz):  # pragma: no cover - compiled
+    """Octant of a direction: bit 0, 1, 2 set where x, y, z decrease (``blocks.octant_signs``)."""
+    return (1 if ix < 0.0 else 0) + (2 if iy < 0.0 else 0) + (4 if iz < 0.0 else 0)
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def reciprocals(ix, iy, iz):  # pragma: no cover - compiled
     """1 / direction per axis, 0 for an axis the ray (nearly) runs parallel to."""
     return _reciprocal(ix), _reciprocal(iy), _reciprocal(iz)
@@ -292,7 +298,9 @@ def _cube_exit(origin, reciprocal, block, distance, size):  # pragma: no cover -
 def leap(
     bx, by, bz, distance, ox, oy, oz, rx, ry, rz, t_in, inv_step, n, shift
 ):  # pragma: no cover
-    """First sample beyond the cube of blocks within ``distance − 1`` of block (bx, by, bz).
+    """First sample beyond the cube of ``distance`` blocks a side that starts at block
+    (bx, by, bz) and extends the way the ray goes (along an axis the ray does not cross, the
+    cube holds the ray's own block row).
 
     The caller knows every block of that cube can be skipped (see ``blocks.leap_distances``);
     (rx, ry, rz) are the ``reciprocals`` of the direction, ``inv_step`` is 1 / step.

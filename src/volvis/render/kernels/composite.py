@@ -25,6 +25,7 @@ from volvis.render.sampling import (
     gradient_cell,
     inner_cell,
     next_segment,
+    octant,
     reciprocals,
     sample_count,
     trilinear_cell,
@@ -89,7 +90,7 @@ def march_composite(
 ):  # pragma: no cover
     """params: gradient (flat), step, step_voxels, use 2-D TF, table, table low, table scale,
     widgets, the range of gradient magnitudes some widget accepts (low, high), use shading, shading
-    vector, termination, background, leap map of empty blocks, block shift."""
+    vector, termination, background, leap maps (per octant) of empty blocks, block shift."""
     (grad, step, step_voxels, use_2d, table, table_low, table_scale, widgets, g_low, g_high,
      use_shading, shade, termination, background, leaps, shift) = params  # fmt: skip
     nx, ny, nz = grid[1], grid[2], grid[3]
@@ -108,8 +109,9 @@ def march_composite(
     t_start = t_in + s * step
     walk = walk_start(ox, oy, oz, ix, iy, iz, rx, ry, rz, t_start, nx, ny, nz, shift)
     ray = (ox, oy, oz, ix, iy, iz, rx, ry, rz, t_in)
+    ahead = leaps[octant(ix, iy, iz)]
     while s < n and acc_a < termination:
-        s, s_end, walk = next_segment(walk, leaps, s, n, ray, step, inv_step, (nx, ny, nz), shift)
+        s, s_end, walk = next_segment(walk, ahead, s, n, ray, step, inv_step, (nx, ny, nz), shift)
         taken += s_end - s
         t = t_in + s * step
         x, y, z = ox + t * ix, oy + t * iy, oz + t * iz

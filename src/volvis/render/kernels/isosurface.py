@@ -20,6 +20,7 @@ from volvis.render.sampling import (
     first_sample,
     inner_cell,
     next_segment,
+    octant,
     reciprocals,
     sample_count,
     trilinear,
@@ -33,8 +34,8 @@ from volvis.render.sampling import (
 def march_isosurface(
     grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint
 ):  # pragma: no cover
-    """params: gradient (flat), step, iso value, colour, shading vector, background, leap map of the
-    blocks whose largest value is below the iso value, block shift."""
+    """params: gradient (flat), step, iso value, colour, shading vector, background, leap maps (per
+    octant) of the blocks whose largest value is below the iso value, block shift."""
     grad, step, iso_value, colour, shade, background, leaps, shift = params
     nx, ny, nz = grid[1], grid[2], grid[3]
     n = sample_count(t_in, t_out, step)
@@ -47,8 +48,9 @@ def march_isosurface(
     t_start = t_in + s * step
     walk = walk_start(ox, oy, oz, ix, iy, iz, rx, ry, rz, t_start, nx, ny, nz, shift)
     ray = (ox, oy, oz, ix, iy, iz, rx, ry, rz, t_in)
+    ahead = leaps[octant(ix, iy, iz)]
     while s < n:
-        s, s_end, walk = next_segment(walk, leaps, s, n, ray, step, inv_step, (nx, ny, nz), shift)
+        s, s_end, walk = next_segment(walk, ahead, s, n, ray, step, inv_step, (nx, ny, nz), shift)
         t = t_in + s * step
         x, y, z = ox + t * ix, oy + t * iy, oz + t * iz
         for k in range(s, s_end):

@@ -19,6 +19,7 @@ from volvis.render.sampling import (
     FASTMATH,
     inner_cell,
     leap,
+    octant,
     reciprocals,
     sample_count,
     samples_before,
@@ -45,20 +46,21 @@ def _extreme(grid, ox, oy, oz, ix, iy, iz, t_in, t_out, params, sign, hint):  # 
     guess = sign * hint - params[9]
     rx, ry, rz = reciprocals(ix, iy, iz)
     ray = (ox, oy, oz, ix, iy, iz, rx, ry, rz, t_in, n)
-    best, taken = _extreme_pass(grid, ray, params, sign, -math.inf, guess)
+    leaps = params[5][octant(ix, iy, iz)]
+    best, taken = _extreme_pass(grid, ray, params, leaps, sign, -math.inf, guess)
     if best < guess:
-        best, more = _extreme_pass(grid, ray, params, sign, best, -math.inf)
+        best, more = _extreme_pass(grid, ray, params, leaps, sign, best, -math.inf)
         taken += more
     return sign * best, n, taken
 
 
 @numba.njit(cache=True, fastmath=FASTMATH)
-def _extreme_pass(grid, ray, params, sign, best, floor):  # pragma: no cover - compiled
+def _extreme_pass(grid, ray, params, leaps, sign, best, floor):  # pragma: no cover - compiled
     """Raise ``best`` to the largest ``sign * value`` in the blocks whose bound exceeds
     ``max(best, floor)``, passing over the others (leaping where the leap map of the highest
-    threshold below that says a whole cube of blocks can be passed over); returns it and the
-    samples taken."""
-    step, _low, _scale, _background, blocks, leaps, level_low, level_scale, shift = params[:9]
+    threshold below that, ``leaps`` of the ray's octant, says a whole cube of blocks can be passed
+    over); returns it and the samples taken."""
+    step, _low, _scale, _background, blocks, _leaps, level_low, level_scale, shift = params[:9]
     ox, oy, oz, ix, iy, iz, rx, ry, rz, t_in, n = ray
     nx, ny, nz = grid[1], grid[2], grid[3]
     inv_step = 1.0 / step
@@ -119,7 +121,7 @@ def march_maximum(
     grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint
 ):  # pragma: no cover
     """MIP. params: step, window low, window scale, background, block maxima, leap maps per
-    threshold, lowest threshold, thresholds per value unit, block shift, guess margin."""
+    octant and threshold, lowest threshold, thresholds per value unit, block shift, guess margin."""
     value, n, taken = _extreme(grid, ox, oy, oz, ix, iy, iz, t_in, t_out, params, 1.0, hint)
     return _grey_or_background(value, n, taken, params, hint)
 
