@@ -4,9 +4,8 @@ from __future__ import annotations
 
 from volvis.render import KERNELS
 
-#: Position of the voxel array among a kernel's arguments (image, counts, row_start, row_stop,
-#: k, rays, starts, data, params, threads).
-_DATA_ARGUMENT = 7
+#: Position of the voxel array among a kernel's arguments (image, counts, frame, data, params).
+_DATA_ARGUMENT = 3
 
 
 def _compiled_for(kernel, dtype_name: str) -> bool:

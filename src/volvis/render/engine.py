@@ -112,7 +112,8 @@ def render(
     for row_start, row_stop in _bands(block_rows, _BANDS if k == 1 else _INTERACTIVE_BANDS):
         if cancel is not None and cancel():
             raise RenderCancelled("render cancelled")
-        entry.kernel(image, counts, row_start, row_stop, k, rays, starts, data, params, threads)
+        frame = (row_start, row_stop, k, rays, starts, threads)
+        entry.kernel(image, counts, frame, data, params)
         if progress is not None:
             progress(row_stop / block_rows)
     return RenderResult(

@@ -1,13 +1,14 @@
 """Numba kernels, one module per technique; kernels take arrays and scalars only.
 
 Each technique has a per-ray *march* function,
-``march(grid, ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz, params, hint)
+``march(grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint)
 -> (r, g, b, samples, hint)`` (the voxels as ``sampling.grid_of`` gives them, the index-space ray
-origin and direction, its interval inside the box, the unit world direction, a tuple of the arrays
-and scalars the technique needs, and a hint passed on from the previous ray of the row, see
-``cast``), and a parallel kernel
-``kernel(image, counts, row_start, row_stop, k, rays, data, params, threads)`` that casts block
-rows ``row_start .. row_stop - 1`` of the float32 ``image (H, W, 3)`` with it on ``threads``
-threads (Numba's thread count; block size ``k``, ``k = 1`` is a full frame) and writes the
-samples taken per block row into ``counts``.
+origin and direction, its interval inside the box, the ray parameter before which nothing can be
+visible (``ray_starts``), the unit world direction, a tuple of the arrays and scalars the
+technique needs, and a hint passed on from the previous ray of the row, see ``cast``), and a
+parallel kernel ``kernel(image, counts, frame, data, params)`` with
+``frame = (row_start, row_stop, k, rays, starts, threads)`` that casts block rows
+``row_start .. row_stop - 1`` of the float32 ``image (H, W, 3)`` with it on ``threads`` threads
+(Numba's thread count; block size ``k``, ``k = 1`` is a full frame) and writes the samples taken
+per block row into ``counts``.
 """

@@ -6,10 +6,12 @@ parameters and clipped to the volume's box, and the technique's march function t
 colour. For interactive frames only the centre pixel of each ``k × k`` block is cast and its
 colour fills the block (specification §2.1.5), so a frame costs about ``1/k²`` of a full one.
 
-Each kernel is written out as ``for slot in prange(row_slots(..., threads)): cast_slot(...,
-march_x, params)``: a cached kernel may call
-jitted functions, but must not take one as an argument, because Numba's cache index cannot store
-dispatcher-typed signatures across processes.
+Each kernel is written out as ``for slot in prange(frame_slots(frame)): cast_slot(image, counts,
+frame, slot, data, march_x, params)``, where ``frame`` is ``(row_start, row_stop, k, rays,
+starts, threads)`` (see ``volvis.render.engine``; the arrays written stay arguments of their
+own, as Numba's parallel loops did not write back to an array held in a tuple): a cached kernel
+may call jitted functions, but must not take one as an argument, because Numba's cache index
+cannot store dispatcher-typed signatures across processes.
 
 Each ray also gets ``t_first`` from the frame's start map (``ray_starts``; a 1×1 map of −inf for
 techniques without one): no sample before it can be visible, and ``inf`` means none is.
@@ -30,8 +32,10 @@ from volvis.render.sampling import FASTMATH, grid_of, parallel_rays, ray_directi
 
 
 @numba.njit(inline="always", cache=True)
-def row_slots(row_start, row_stop, threads):  # pragma: no cover - compiled
-    """Number of ``prange`` slots for block rows ``row_start .. row_stop - 1`` (see spread_row)."""
+def frame_slots(frame):  # pragma: no cover - compiled
+    """Number of ``prange`` slots for the frame's block rows ``row_start .. row_stop - 1`` (see
+    spread_row)."""
+    row_start, row_stop, _k, _rays, _starts, threads = frame
     return -(-(row_stop - row_start) // threads) * threads
 
 
@@ -48,11 +52,10 @@ def spread_row(slot, row_start, row_stop, threads):  # pragma: no cover - compil
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
-def cast_slot(
-    image, counts, slot, row_start, row_stop, threads, k, rays, starts, data, march, params
-):  # pragma: no cover - compiled
+def cast_slot(image, counts, frame, slot, data, march, params):  # pragma: no cover - compiled
     """Cast the block row of ``prange`` slot ``slot`` (see ``spread_row``), if it has one, with
     ``march`` and store its samples taken in ``counts``."""
+    row_start, row_stop, k, rays, starts, threads = frame
     block_row = spread_row(slot, row_start, row_stop, threads)
     if block_row < row_stop:
         counts[block_row] = cast_row(image, block_row, k, rays, starts, data, march, params)

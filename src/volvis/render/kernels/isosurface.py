@@ -13,7 +13,7 @@ import math
 
 import numba
 
-from volvis.render.kernels.cast import cast_slot, row_slots
+from volvis.render.kernels.cast import cast_slot, frame_slots
 from volvis.render.kernels.common import phong
 from volvis.render.sampling import (
     FASTMATH,
@@ -84,22 +84,7 @@ def march_isosurface(
 
 
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
-def isosurface_kernel(
-    image, counts, row_start, row_stop, k, rays, starts, data, params, threads
-):  # pragma: no cover
-    """Isosurface kernel: casts block rows ``row_start .. row_stop - 1`` (see ``cast_row``)."""
-    for slot in numba.prange(row_slots(row_start, row_stop, threads)):
-        cast_slot(
-            image,
-            counts,
-            slot,
-            row_start,
-            row_stop,
-            threads,
-            k,
-            rays,
-            starts,
-            data,
-            march_isosurface,
-            params,
-        )
+def isosurface_kernel(image, counts, frame, data, params):  # pragma: no cover
+    """Isosurface kernel: casts the block rows of ``frame`` (see ``cast_slot``)."""
+    for slot in numba.prange(frame_slots(frame)):
+        cast_slot(image, counts, frame, slot, data, march_isosurface, params)

@@ -13,7 +13,7 @@ import math
 
 import numba
 
-from volvis.render.kernels.cast import cast_slot, row_slots
+from volvis.render.kernels.cast import cast_slot, frame_slots
 from volvis.render.kernels.common import grey
 from volvis.render.sampling import (
     FASTMATH,
@@ -170,66 +170,21 @@ def march_mean(
 
 
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
-def maximum_kernel(
-    image, counts, row_start, row_stop, k, rays, starts, data, params, threads
-):  # pragma: no cover
-    """MIP kernel: casts block rows ``row_start .. row_stop - 1`` (see ``cast_row``)."""
-    for slot in numba.prange(row_slots(row_start, row_stop, threads)):
-        cast_slot(
-            image,
-            counts,
-            slot,
-            row_start,
-            row_stop,
-            threads,
-            k,
-            rays,
-            starts,
-            data,
-            march_maximum,
-            params,
-        )
+def maximum_kernel(image, counts, frame, data, params):  # pragma: no cover
+    """MIP kernel: casts the block rows of ``frame`` (see ``cast_slot``)."""
+    for slot in numba.prange(frame_slots(frame)):
+        cast_slot(image, counts, frame, slot, data, march_maximum, params)
 
 
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
-def minimum_kernel(
-    image, counts, row_start, row_stop, k, rays, starts, data, params, threads
-):  # pragma: no cover
-    """MinIP kernel: casts block rows ``row_start .. row_stop - 1`` (see ``cast_row``)."""
-    for slot in numba.prange(row_slots(row_start, row_stop, threads)):
-        cast_slot(
-            image,
-            counts,
-            slot,
-            row_start,
-            row_stop,
-            threads,
-            k,
-            rays,
-            starts,
-            data,
-            march_minimum,
-            params,
-        )
+def minimum_kernel(image, counts, frame, data, params):  # pragma: no cover
+    """MinIP kernel: casts the block rows of ``frame`` (see ``cast_slot``)."""
+    for slot in numba.prange(frame_slots(frame)):
+        cast_slot(image, counts, frame, slot, data, march_minimum, params)
 
 
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
-def mean_kernel(
-    image, counts, row_start, row_stop, k, rays, starts, data, params, threads
-):  # pragma: no cover
-    """Average kernel: casts block rows ``row_start .. row_stop - 1`` (see ``cast_row``)."""
-    for slot in numba.prange(row_slots(row_start, row_stop, threads)):
-        cast_slot(
-            image,
-            counts,
-            slot,
-            row_start,
-            row_stop,
-            threads,
-            k,
-            rays,
-            starts,
-            data,
-            march_mean,
-            params,
-        )
+def mean_kernel(image, counts, frame, data, params):  # pragma: no cover
+    """Average kernel: casts the block rows of ``frame`` (see ``cast_slot``)."""
+    for slot in numba.prange(frame_slots(frame)):
+        cast_slot(image, counts, frame, slot, data, march_mean, params)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numba
 
-from volvis.render.kernels.cast import cast_slot, row_slots
+from volvis.render.kernels.cast import cast_slot, frame_slots
 from volvis.render.kernels.common import grey
 from volvis.render.kernels.composite import classify_1d
 from volvis.render.sampling import FASTMATH, trilinear
@@ -54,22 +54,7 @@ def march_slice(
 
 
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
-def slice_kernel(
-    image, counts, row_start, row_stop, k, rays, starts, data, params, threads
-):  # pragma: no cover
-    """Slicer kernel: casts block rows ``row_start .. row_stop - 1`` (see ``cast_row``)."""
-    for slot in numba.prange(row_slots(row_start, row_stop, threads)):
-        cast_slot(
-            image,
-            counts,
-            slot,
-            row_start,
-            row_stop,
-            threads,
-            k,
-            rays,
-            starts,
-            data,
-            march_slice,
-            params,
-        )
+def slice_kernel(image, counts, frame, data, params):  # pragma: no cover
+    """Slicer kernel: casts the block rows of ``frame`` (see ``cast_slot``)."""
+    for slot in numba.prange(frame_slots(frame)):
+        cast_slot(image, counts, frame, slot, data, march_slice, params)
