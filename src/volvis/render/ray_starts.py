@@ -159,9 +159,9 @@ def _box_distance(low, high, eye):  # pragma: no cover - compiled
 
 
 @numba.njit(parallel=True, nogil=True, cache=True)
-def _footprints(leaps, shift, grid_xyz, rays, k, width, height, out):  # pragma: no cover
-    """Row ``(bz · nby + by) · nbx + bx`` of ``out``: the slot footprint of that block, or an
-    empty column range for blocks that are skipped or hidden (see the module notes)."""
+def _footprints(leaps, shift, grid_xyz, rays, k, width, height, out, used):  # pragma: no cover
+    """Row ``(bz · nby + by) · nbx + bx`` of ``out``: the slot footprint of that block, with
+    ``used`` False for blocks that are skipped, hidden (see the module notes) or off the image."""
     nbz, nby, nbx = leaps.shape
     nx, ny, nz = grid_xyz
     parallel = parallel_rays(rays)
@@ -171,8 +171,7 @@ def _footprints(leaps, shift, grid_xyz, rays, k, width, height, out):  # pragma:
         for by in range(nby):
             for bx in range(nbx):
                 row_out = (bz * nby + by) * nbx + bx
-                out[row_out, 0] = 1.0
-                out[row_out, 1] = 0.0
+                used[row_out] = False
                 if leaps[bz, by, bx] != 0:
                     continue
                 wlo = (
@@ -195,26 +194,27 @@ def _footprints(leaps, shift, grid_xyz, rays, k, width, height, out):  # pragma:
                 col_lo, col_hi, row_lo, row_hi, t_near = _footprint(wlo, whi, rays, parallel)
                 first_col, last_col = _slot_range(col_lo, col_hi, k, width, slot_cols)
                 first_row, last_row = _slot_range(row_lo, row_hi, k, height, slot_rows)
-                if first_row > last_row:
+                if first_row > last_row or first_col > last_col:
                     continue
                 out[row_out, 0] = first_col
                 out[row_out, 1] = last_col
                 out[row_out, 2] = first_row
                 out[row_out, 3] = last_row
                 out[row_out, 4] = t_near
+                used[row_out] = True
 
 
 @numba.njit(parallel=True, nogil=True, cache=True)
-def _raster(footprints, starts, bands):  # pragma: no cover - compiled
+def _raster(footprints, used, starts, bands):  # pragma: no cover - compiled
     """Lower ``starts`` to each footprint's t_near over its slots, ``bands`` row bands at once."""
     rows = starts.shape[0]
     for band in numba.prange(bands):
         band_lo = band * rows // bands
         band_hi = (band + 1) * rows // bands
         for f in range(footprints.shape[0]):
-            first_col, last_col = int(footprints[f, 0]), int(footprints[f, 1])
-            if first_col > last_col:
+            if not used[f]:
                 continue
+            first_col, last_col = int(footprints[f, 0]), int(footprints[f, 1])
             # float32 halves the map's memory; lowered by far more than its rounding error.
             t_near = np.float32(footprints[f, 4] - 1e-5 * (abs(footprints[f, 4]) + 1.0))
             first_row = max(band_lo, int(footprints[f, 2]))
@@ -238,7 +238,8 @@ def ray_starts(
     where it meets none."""
     nz, ny, nx = grid_shape_zyx
     footprints = np.empty((leaps.size, _FOOTPRINT_COLUMNS))
-    _footprints(leaps, shift, (nx, ny, nz), rays, k, width, height, footprints)
+    used = np.empty(leaps.size, dtype=np.bool_)
+    _footprints(leaps, shift, (nx, ny, nz), rays, k, width, height, footprints, used)
     starts = np.full((-(-height // k), -(-width // k)), math.inf, dtype=np.float32)
-    _raster(footprints, starts, numba.get_num_threads())
+    _raster(footprints, used, starts, numba.get_num_threads())
     return starts
