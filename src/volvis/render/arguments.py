@@ -133,8 +133,8 @@ def _latest(volume: Volume, name: str, key: object, compute: Callable[[], Any]) 
 
 
 def _surface_leaps(empty: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Leap map of the skippable blocks and the start map of blocks twice their size (see
-    ``start_blocks``)."""
+    """Leap maps of the skippable blocks and the start map of blocks twice their size (see
+    ``composite_start_blocks``)."""
     leaps = leap_distances(empty)
     return leaps, coarser(leaps)
 
@@ -150,7 +150,7 @@ def _classification(volume: Volume, settings: RenderSettings, use_2d: bool) -> t
         empty = empty_blocks_2d(low, high, *magnitude_blocks(volume, SURFACE_SHIFT), widgets)
     else:
         empty = empty_blocks_1d(low, high, table)
-    return table, widgets, _magnitude_reach(widgets), *_surface_leaps(empty.astype(bool))
+    return table, widgets, _magnitude_reach(widgets), *_surface_leaps(empty)
 
 
 def _composite_classification(volume: Volume, settings: RenderSettings, use_2d: bool) -> tuple:

@@ -129,9 +129,10 @@ def leap_distances(skippable: np.ndarray) -> np.ndarray:
     """uint8 ``(8, *grid)``: per octant of ray directions (``octant_signs``), 0 where a block must
     be sampled, else the side d of the largest skippable cube from it onwards (``_forward_cubes``,
     capped at ``MAX_LEAP``)."""
+    skippable = np.ascontiguousarray(skippable, dtype=bool)
     distances = np.empty((8, *skippable.shape), dtype=np.uint8)
     for octant in range(8):
-        _forward_cubes(np.ascontiguousarray(skippable), *octant_signs(octant), distances[octant])
+        _forward_cubes(skippable, *octant_signs(octant), distances[octant])
     return distances
 
 

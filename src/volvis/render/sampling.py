@@ -6,10 +6,10 @@ clipped to the box of voxel centres by the slab test in index space; samples sit
 eight neighbours (specification §2.1.1). Empty-space skipping walks a ray block by block
 (blocks of ``2**shift`` cells, a 3-D DDA in the manner of Amanatides & Woo): a block that cannot
 change the ray's result is passed over whole, the samples of the others are taken in a tight
-loop; where a whole cube of blocks around the ray can be skipped (a Chebyshev distance map on
-the block grid says how large), the ray leaps to the cube's far side in one step. The blocks'
-value ranges include the rim voxels their cells touch, so a sample on a block face is covered
-either way.
+loop (positions stepped incrementally); where a whole cube of skippable blocks lies ahead of the
+ray (the leap map of its octant of directions says how large), the ray leaps to the cube's far
+side in one step. The blocks' value ranges include the rim voxels their cells touch, so a sample
+on a block face is covered either way.
 """
 
 from __future__ import annotations
