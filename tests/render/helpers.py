@@ -51,7 +51,8 @@ def blob_volume(
     shape_zyx: tuple[int, int, int] = (16, 20, 24),
     inverted: bool = False,
 ) -> Volume:
-    """The blob phantom scaled to a dtype's typical range (uint8 0..255, int16 −1000..3000).
+    """The blob phantom scaled to a dtype's typical range (uint8 0..255, int8 −128..127,
+    int16 −1000..3000).
 
     ``inverted`` turns it into dense matter (the maximum on the faces) with hollows, for MinIP.
     """
@@ -60,6 +61,8 @@ def blob_volume(
         unit = 1.0 - unit
     if dtype == "uint8":
         data = np.round(unit * 255.0).astype(np.uint8)
+    elif dtype == "int8":
+        data = np.round(unit * 255.0 - 128.0).astype(np.int8)
     elif dtype == "int16":
         data = np.round(unit * 4000.0 - 1000.0).astype(np.int16)
     else:

@@ -118,6 +118,7 @@ CASES = {
         "float32",
         sections={"camera": TURNED, "sampling": Sampling(step_voxels=1.7)},
     ),
+    "mip-int8": Case(RenderMode.MIP, "int8", sections={"camera": TURNED}),
     "minip": Case(RenderMode.MINIP, sections={"camera": TURNED}, inverted=True),
     "minip-int16-perspective": Case(
         RenderMode.MINIP, "int16", sections={"camera": PERSPECTIVE}, inverted=True
@@ -134,6 +135,9 @@ CASES = {
         sections={"camera": TURNED, "sampling": Sampling(early_termination=1.0), "tf1d": "glass"},
     ),
     "composite-shaded": Case(RenderMode.COMPOSITE, sections={"camera": TURNED, "shading": SHADED}),
+    "composite-shaded-int8": Case(
+        RenderMode.COMPOSITE, "int8", sections={"camera": TURNED, "shading": SHADED}
+    ),
     "composite-shaded-two-sided-perspective": Case(
         RenderMode.COMPOSITE,
         sections={"camera": PERSPECTIVE, "shading": TWO_SIDED, "tf1d": "glass"},

@@ -18,6 +18,8 @@ import math
 
 import numba
 import numpy as np
+from numba import types
+from numba.extending import overload
 
 EPSILON = 1e-9
 
@@ -183,17 +185,38 @@ def trilinear_cell(grid, x0, y0, z0, a, b, c):  # pragma: no cover - compiled
     return _interpolate(grid[0], index, np.uint64(1), sy, sz, a, b, c)
 
 
+#: float64 value of each byte: for 8-bit voxels a table look-up is cheaper than a conversion
+#: (the uint8 → float64 conversion took a sixth of a MIP frame); int8 voxels index it by their
+#: bit pattern.
+_UNSIGNED_BYTE_VALUES = np.arange(256, dtype=np.float64)
+_SIGNED_BYTE_VALUES = np.arange(256, dtype=np.int64).astype(np.uint8).view(np.int8).astype(np.float64)
+
+
+def voxel(flat, i):  # pragma: no cover - replaced by the overload in compiled code
+    """``flat[i]`` as float64 (compiled code only)."""
+    raise NotImplementedError("voxel() is only available in compiled code")
+
+
+@overload(voxel, inline="always", jit_options={"cache": True})
+def _voxel(flat, i):  # pragma: no cover - typing function
+    if flat.dtype == types.uint8:
+        return lambda flat, i: _UNSIGNED_BYTE_VALUES[flat[i]]
+    if flat.dtype == types.int8:
+        return lambda flat, i: _SIGNED_BYTE_VALUES[np.uint8(flat[i])]
+    return lambda flat, i: np.float64(flat[i])
+
+
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def _interpolate(flat, i, sx, sy, sz, a, b, c):  # pragma: no cover - compiled
     """Trilinear interpolation of the 8 values ``flat[i + {0, sx} + {0, sy} + {0, sz}]``."""
-    v000 = np.float64(flat[i])
-    v010 = np.float64(flat[i + sy])
-    v001 = np.float64(flat[i + sz])
-    v011 = np.float64(flat[i + sy + sz])
-    c00 = v000 + a * (flat[i + sx] - v000)
-    c10 = v010 + a * (flat[i + sy + sx] - v010)
-    c01 = v001 + a * (flat[i + sz + sx] - v001)
-    c11 = v011 + a * (flat[i + sz + sy + sx] - v011)
+    v000 = voxel(flat, i)
+    v010 = voxel(flat, i + sy)
+    v001 = voxel(flat, i + sz)
+    v011 = voxel(flat, i + sy + sz)
+    c00 = v000 + a * (voxel(flat, i + sx) - v000)
+    c10 = v010 + a * (voxel(flat, i + sy + sx) - v010)
+    c01 = v001 + a * (voxel(flat, i + sz + sx) - v001)
+    c11 = v011 + a * (voxel(flat, i + sz + sy + sx) - v011)
     c0 = c00 + b * (c10 - c00)
     c1 = c01 + b * (c11 - c01)
     return c0 + c * (c1 - c0)
