@@ -109,10 +109,11 @@ def render(
     block_rows = -(-height // k)
     counts = np.zeros(block_rows, dtype=np.int64)
     threads = numba.get_num_threads()
+    background = np.asarray(settings.image.background, dtype=np.float64)
     for row_start, row_stop in _bands(block_rows, _BANDS if k == 1 else _INTERACTIVE_BANDS):
         if cancel is not None and cancel():
             raise RenderCancelled("render cancelled")
-        frame = (row_start, row_stop, k, rays, starts, threads)
+        frame = (row_start, row_stop, k, rays, starts, threads, background)
         entry.kernel(image, counts, frame, data, params)
         if progress is not None:
             progress(row_stop / block_rows)

@@ -7,7 +7,7 @@ origin and direction, its interval inside the box, the ray parameter before whic
 visible (``ray_starts``), the unit world direction, a tuple of the arrays and scalars the
 technique needs, and a hint passed on from the previous ray of the row, see ``cast``), and a
 parallel kernel ``kernel(image, counts, frame, data, params)`` with
-``frame = (row_start, row_stop, k, rays, starts, threads)`` that casts block rows
+``frame = (row_start, row_stop, k, rays, starts, threads, background)`` that casts block rows
 ``row_start .. row_stop - 1`` of the float32 ``image (H, W, 3)`` with it on ``threads`` threads
 (Numba's thread count; block size ``k``, ``k = 1`` is a full frame) and writes the samples taken
 per block row into ``counts``.

@@ -8,13 +8,15 @@ colour fills the block (specification §2.1.5), so a frame costs about ``1/k²``
 
 Each kernel is written out as ``for slot in prange(frame_slots(frame)): cast_slot(image, counts,
 frame, slot, data, march_x, params)``, where ``frame`` is ``(row_start, row_stop, k, rays,
-starts, threads)`` (see ``volvis.render.engine``; the arrays written stay arguments of their
-own, as Numba's parallel loops did not write back to an array held in a tuple): a cached kernel
+starts, threads, background)`` (see ``volvis.render.engine``; the arrays written stay arguments
+of their own, as Numba's parallel loops did not write back to an array held in a tuple): a cached kernel
 may call jitted functions, but must not take one as an argument, because Numba's cache index
 cannot store dispatcher-typed signatures across processes.
 
 Each ray also gets ``t_first`` from the frame's start map (``ray_starts``; a 1×1 map of −inf for
-techniques without one): no sample before it can be visible, and ``inf`` means none is.
+techniques without one): no sample before it can be visible, and ``inf`` means none is, so the
+pixel is the background (RGB) at once, without setting up the ray or calling the march function
+(on pig8 that is 70 % of the composite rays, and the call alone cost a fifth of the frame).
 
 Rays of a row are cast left to right, and each march function is handed a ``hint`` (a float)
 that the march of the ray before returned (−inf for a row's first ray): neighbouring rays see
@@ -35,7 +37,7 @@ from volvis.render.sampling import FASTMATH, grid_of, parallel_rays, ray_directi
 def frame_slots(frame):  # pragma: no cover - compiled
     """Number of ``prange`` slots for the frame's block rows ``row_start .. row_stop - 1`` (see
     spread_row)."""
-    row_start, row_stop, _k, _rays, _starts, threads = frame
+    row_start, row_stop, _k, _rays, _starts, threads, _background = frame
     return -(-(row_stop - row_start) // threads) * threads
 
 
@@ -55,15 +57,20 @@ def spread_row(slot, row_start, row_stop, threads):  # pragma: no cover - compil
 def cast_slot(image, counts, frame, slot, data, march, params):  # pragma: no cover - compiled
     """Cast the block row of ``prange`` slot ``slot`` (see ``spread_row``), if it has one, with
     ``march`` and store its samples taken in ``counts``."""
-    row_start, row_stop, k, rays, starts, threads = frame
+    row_start, row_stop, k, rays, starts, threads, background = frame
     block_row = spread_row(slot, row_start, row_stop, threads)
     if block_row < row_stop:
-        counts[block_row] = cast_row(image, block_row, k, rays, starts, data, march, params)
+        counts[block_row] = cast_row(
+            image, block_row, (k, rays, starts, background), data, march, params
+        )
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
-def cast_row(image, block_row, k, rays, starts, data, march, params):  # pragma: no cover
-    """Cast one row of k×k blocks of ``image`` with ``march``; returns the samples taken."""
+def cast_row(image, block_row, view, data, march, params):  # pragma: no cover
+    """Cast one row of k×k blocks of ``image`` with ``march``; returns the samples taken.
+
+    ``view`` is ``(k, rays, starts, background)`` of the frame."""
+    k, rays, starts, background = view
     nz, ny, nx = data.shape
     height, width, _ = image.shape
     row = min(block_row * k + k // 2, height - 1)
@@ -76,14 +83,17 @@ def cast_row(image, block_row, k, rays, starts, data, march, params):  # pragma:
     last_start_col = starts.shape[1] - 1
     for block_col in range((width + k - 1) // k):
         col = min(block_col * k + k // 2, width - 1)
-        ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz = setup_ray(
-            row, col, rays, nx, ny, nz, parallel, direction
-        )
         t_first = starts[start_row, min(block_col, last_start_col)]
-        r, g, b, samples, hint = march(
-            grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint
-        )
-        taken += samples
+        if t_first == math.inf:
+            r, g, b = background[0], background[1], background[2]
+        else:
+            ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz = setup_ray(
+                row, col, rays, nx, ny, nz, parallel, direction
+            )
+            r, g, b, samples, hint = march(
+                grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint
+            )
+            taken += samples
         for fill_row in range(block_row * k, min(block_row * k + k, height)):
             for fill_col in range(block_col * k, min(block_col * k + k, width)):
                 image[fill_row, fill_col, 0] = r

@@ -100,7 +100,7 @@ def march_composite(
     acc_b = 0.0
     acc_a = 0.0
     taken = 0
-    if n == 0 or t_first == math.inf:
+    if n == 0:
         return background[0], background[1], background[2], taken, hint
     inv_step = 1.0 / step
     rx, ry, rz = reciprocals(ix, iy, iz)

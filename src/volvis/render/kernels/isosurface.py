@@ -40,7 +40,7 @@ def march_isosurface(
     nx, ny, nz = grid[1], grid[2], grid[3]
     n = sample_count(t_in, t_out, step)
     taken = 0
-    if n == 0 or t_first == math.inf:
+    if n == 0:
         return background[0], background[1], background[2], taken, hint
     inv_step = 1.0 / step
     rx, ry, rz = reciprocals(ix, iy, iz)
