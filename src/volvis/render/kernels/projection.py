@@ -54,7 +54,7 @@ def _extreme(grid, ox, oy, oz, ix, iy, iz, t_in, t_out, params, sign, hint):  # 
     return sign * best, n, taken
 
 
-@numba.njit(cache=True, fastmath=FASTMATH)
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def _extreme_pass(grid, ray, params, leaps, sign, best, floor):  # pragma: no cover - compiled
     """Raise ``best`` to the largest ``sign * value`` in the blocks whose bound exceeds
     ``max(best, floor)``, passing over the others (leaping where the leap map of the highest
