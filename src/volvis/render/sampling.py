@@ -189,7 +189,7 @@ def trilinear_cell(grid, x0, y0, z0, a, b, c):  # pragma: no cover - compiled
 #: (the uint8 → float64 conversion took a sixth of a MIP frame); int8 voxels index it by their
 #: bit pattern.
 _UNSIGNED_BYTE_VALUES = np.arange(256, dtype=np.float64)
-_SIGNED_BYTE_VALUES = np.arange(256, dtype=np.int64).astype(np.uint8).view(np.int8).astype(np.float64)
+_SIGNED_BYTE_VALUES = np.arange(256).astype(np.uint8).view(np.int8).astype(np.float64)
 
 
 def voxel(flat, i):  # pragma: no cover - replaced by the overload in compiled code

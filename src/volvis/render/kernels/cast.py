@@ -9,9 +9,9 @@ colour fills the block (specification §2.1.5), so a frame costs about ``1/k²``
 Each kernel is written out as ``for slot in prange(frame_slots(frame)): cast_slot(image, counts,
 frame, slot, data, march_x, params)``, where ``frame`` is ``(row_start, row_stop, k, rays,
 starts, threads, background)`` (see ``volvis.render.engine``; the arrays written stay arguments
-of their own, as Numba's parallel loops did not write back to an array held in a tuple): a cached kernel
-may call jitted functions, but must not take one as an argument, because Numba's cache index
-cannot store dispatcher-typed signatures across processes.
+of their own, as Numba's parallel loops did not write back to an array held in a tuple): a
+cached kernel may call jitted functions, but must not take one as an argument, because Numba's
+cache index cannot store dispatcher-typed signatures across processes.
 
 Each ray also gets ``t_first`` from the frame's start map (``ray_starts``; a 1×1 map of −inf for
 techniques without one): no sample before it can be visible, and ``inf`` means none is, so the

@@ -9,8 +9,6 @@ are jumped over. Rays without a crossing show the background.
 
 from __future__ import annotations
 
-import math
-
 import numba
 
 from volvis.render.kernels.cast import cast_slot, frame_slots
