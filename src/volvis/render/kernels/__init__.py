@@ -5,7 +5,8 @@ Each technique has a per-ray *march* function,
 -> (r, g, b, samples, hint)`` (the voxels as ``sampling.grid_of`` gives them, the index-space ray
 origin and direction, its interval inside the box, the ray parameter before which nothing can be
 visible (``ray_starts``), the unit world direction, a tuple of the arrays and scalars the
-technique needs, and a hint passed on from the previous ray of the row, see ``cast``), and a
+technique needs, and a hint passed on from the previous ray of the row, see ``cast``), a row
+function ``row(image, block_row, view, data, params)`` that casts one block row with it, and a
 parallel kernel ``kernel(image, counts, frame, data, params)`` with
 ``frame = (row_start, row_stop, k, rays, starts, threads, background)`` that casts block rows
 ``row_start .. row_stop - 1`` of the float32 ``image (H, W, 3)`` with it on ``threads`` threads

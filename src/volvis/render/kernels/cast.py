@@ -6,12 +6,16 @@ parameters and clipped to the volume's box, and the technique's march function t
 colour. For interactive frames only the centre pixel of each ``k × k`` block is cast and its
 colour fills the block (specification §2.1.5), so a frame costs about ``1/k²`` of a full one.
 
-Each kernel is written out as ``for slot in prange(frame_slots(frame)): cast_slot(image, counts,
-frame, slot, data, march_x, params)``, where ``frame`` is ``(row_start, row_stop, k, rays,
-starts, threads, background)`` (see ``volvis.render.engine``; the arrays written stay arguments
-of their own, as Numba's parallel loops did not write back to an array held in a tuple): a
-cached kernel may call jitted functions, but must not take one as an argument, because Numba's
-cache index cannot store dispatcher-typed signatures across processes.
+Each technique has a *row function*, ``x_row(image, block_row, view, data, params) =
+cast_row(image, block_row, view, data, march_x, params)``, and a kernel written out as ``for slot
+in prange(frame_slots(frame)): cast_slot(image, counts, frame, slot, data, x_row, params)``,
+where ``frame`` is ``(row_start, row_stop, k, rays, starts, threads, background)`` (see
+``volvis.render.engine``; the arrays written stay arguments of their own, as Numba's parallel
+loops did not write back to an array held in a tuple). The march function is inlined into the
+row function, which is compiled once; the parallel loop only calls it: when the march code sat
+in the loop body, Numba's parfor passes compiled it twice and took 45 s instead of 17 s for
+MIP. A cached kernel may call jitted functions, but must not take one as an argument, because
+Numba's cache index cannot store dispatcher-typed signatures across processes.
 
 Each ray also gets ``t_first`` from the frame's start map (``ray_starts``; a 1×1 map of −inf for
 techniques without one): no sample before it can be visible, and ``inf`` means none is, so the
@@ -54,15 +58,13 @@ def spread_row(slot, row_start, row_stop, threads):  # pragma: no cover - compil
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
-def cast_slot(image, counts, frame, slot, data, march, params):  # pragma: no cover - compiled
+def cast_slot(image, counts, frame, slot, data, row, params):  # pragma: no cover - compiled
     """Cast the block row of ``prange`` slot ``slot`` (see ``spread_row``), if it has one, with
-    ``march`` and store its samples taken in ``counts``."""
+    the technique's row function ``row`` and store its samples taken in ``counts``."""
     row_start, row_stop, k, rays, starts, threads, background = frame
     block_row = spread_row(slot, row_start, row_stop, threads)
     if block_row < row_stop:
-        counts[block_row] = cast_row(
-            image, block_row, (k, rays, starts, background), data, march, params
-        )
+        counts[block_row] = row(image, block_row, (k, rays, starts, background), data, params)
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)

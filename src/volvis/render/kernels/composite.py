@@ -16,7 +16,7 @@ import math
 
 import numba
 
-from volvis.render.kernels.cast import cast_slot, frame_slots
+from volvis.render.kernels.cast import cast_row, cast_slot, frame_slots
 from volvis.render.kernels.common import phong
 from volvis.render.sampling import (
     FASTMATH,
@@ -158,8 +158,14 @@ def march_composite(
     )
 
 
+@numba.njit(cache=True, fastmath=FASTMATH)
+def composite_row(image, block_row, view, data, params):  # pragma: no cover - compiled
+    """Compositing: casts one block row (see ``cast_row``)."""
+    return cast_row(image, block_row, view, data, march_composite, params)
+
+
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
 def composite_kernel(image, counts, frame, data, params):  # pragma: no cover
     """Compositing kernel: casts the block rows of ``frame`` (see ``cast_slot``)."""
     for slot in numba.prange(frame_slots(frame)):
-        cast_slot(image, counts, frame, slot, data, march_composite, params)
+        cast_slot(image, counts, frame, slot, data, composite_row, params)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numba
 
-from volvis.render.kernels.cast import cast_slot, frame_slots
+from volvis.render.kernels.cast import cast_row, cast_slot, frame_slots
 from volvis.render.kernels.common import phong
 from volvis.render.sampling import (
     FASTMATH,
@@ -81,8 +81,14 @@ def march_isosurface(
     return background[0], background[1], background[2], taken, hint
 
 
+@numba.njit(cache=True, fastmath=FASTMATH)
+def isosurface_row(image, block_row, view, data, params):  # pragma: no cover - compiled
+    """Isosurface: casts one block row (see ``cast_row``)."""
+    return cast_row(image, block_row, view, data, march_isosurface, params)
+
+
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
 def isosurface_kernel(image, counts, frame, data, params):  # pragma: no cover
     """Isosurface kernel: casts the block rows of ``frame`` (see ``cast_slot``)."""
     for slot in numba.prange(frame_slots(frame)):
-        cast_slot(image, counts, frame, slot, data, march_isosurface, params)
+        cast_slot(image, counts, frame, slot, data, isosurface_row, params)

@@ -13,7 +13,7 @@ import math
 
 import numba
 
-from volvis.render.kernels.cast import cast_slot, frame_slots
+from volvis.render.kernels.cast import cast_row, cast_slot, frame_slots
 from volvis.render.kernels.common import grey
 from volvis.render.sampling import (
     FASTMATH,
@@ -169,22 +169,40 @@ def march_mean(
     return level, level, level, n, hint
 
 
+@numba.njit(cache=True, fastmath=FASTMATH)
+def maximum_row(image, block_row, view, data, params):  # pragma: no cover - compiled
+    """MIP: casts one block row (see ``cast_row``)."""
+    return cast_row(image, block_row, view, data, march_maximum, params)
+
+
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
 def maximum_kernel(image, counts, frame, data, params):  # pragma: no cover
     """MIP kernel: casts the block rows of ``frame`` (see ``cast_slot``)."""
     for slot in numba.prange(frame_slots(frame)):
-        cast_slot(image, counts, frame, slot, data, march_maximum, params)
+        cast_slot(image, counts, frame, slot, data, maximum_row, params)
+
+
+@numba.njit(cache=True, fastmath=FASTMATH)
+def minimum_row(image, block_row, view, data, params):  # pragma: no cover - compiled
+    """MinIP: casts one block row (see ``cast_row``)."""
+    return cast_row(image, block_row, view, data, march_minimum, params)
 
 
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
 def minimum_kernel(image, counts, frame, data, params):  # pragma: no cover
     """MinIP kernel: casts the block rows of ``frame`` (see ``cast_slot``)."""
     for slot in numba.prange(frame_slots(frame)):
-        cast_slot(image, counts, frame, slot, data, march_minimum, params)
+        cast_slot(image, counts, frame, slot, data, minimum_row, params)
+
+
+@numba.njit(cache=True, fastmath=FASTMATH)
+def mean_row(image, block_row, view, data, params):  # pragma: no cover - compiled
+    """Average: casts one block row (see ``cast_row``)."""
+    return cast_row(image, block_row, view, data, march_mean, params)
 
 
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
 def mean_kernel(image, counts, frame, data, params):  # pragma: no cover
     """Average kernel: casts the block rows of ``frame`` (see ``cast_slot``)."""
     for slot in numba.prange(frame_slots(frame)):
-        cast_slot(image, counts, frame, slot, data, march_mean, params)
+        cast_slot(image, counts, frame, slot, data, mean_row, params)

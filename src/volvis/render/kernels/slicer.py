@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numba
 
-from volvis.render.kernels.cast import cast_slot, frame_slots
+from volvis.render.kernels.cast import cast_row, cast_slot, frame_slots
 from volvis.render.kernels.common import grey
 from volvis.render.kernels.composite import classify_1d
 from volvis.render.sampling import FASTMATH, trilinear
@@ -53,8 +53,14 @@ def march_slice(
     return level, level, level, 1, hint
 
 
+@numba.njit(cache=True, fastmath=FASTMATH)
+def slice_row(image, block_row, view, data, params):  # pragma: no cover - compiled
+    """Slicer: casts one block row (see ``cast_row``)."""
+    return cast_row(image, block_row, view, data, march_slice, params)
+
+
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
 def slice_kernel(image, counts, frame, data, params):  # pragma: no cover
     """Slicer kernel: casts the block rows of ``frame`` (see ``cast_slot``)."""
     for slot in numba.prange(frame_slots(frame)):
-        cast_slot(image, counts, frame, slot, data, march_slice, params)
+        cast_slot(image, counts, frame, slot, data, slice_row, params)
