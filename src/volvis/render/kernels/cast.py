@@ -13,7 +13,7 @@ where ``frame`` is ``(row_start, row_stop, k, rays, starts, threads, background)
 ``volvis.render.engine``; the arrays written stay arguments of their own, as Numba's parallel
 loops did not write back to an array held in a tuple). The march function is inlined into the
 row function, which is compiled once; the parallel loop only calls it: when the march code sat
-in the loop body, Numba's parfor passes compiled it twice and took 45 s instead of 17 s for
+in the loop body, Numba's parfor passes compiled it twice and took 42 s instead of 18 s for
 MIP. A cached kernel may call jitted functions, but must not take one as an argument, because
 Numba's cache index cannot store dispatcher-typed signatures across processes.
 
