@@ -192,9 +192,9 @@ _UNSIGNED_BYTE_VALUES = np.arange(256, dtype=np.float64)
 _SIGNED_BYTE_VALUES = np.arange(256).astype(np.uint8).view(np.int8).astype(np.float64)
 
 
-def voxel(flat, i):  # pragma: no cover - replaced by the overload in compiled code
-    """``flat[i]`` as float64 (compiled code only)."""
-    raise NotImplementedError("voxel() is only available in compiled code")
+def voxel(flat, i):
+    """``flat[i]`` as float64 (compiled code uses the overload below, with the byte tables)."""
+    return np.float64(flat[i])
 
 
 @overload(voxel, inline="always", jit_options={"cache": True})
