@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -61,8 +62,10 @@ class RenderResult:
 
 
 def _bands(rows: int, count: int) -> list[tuple[int, int]]:
-    bounds = np.unique(np.linspace(0, rows, min(count, rows) + 1).astype(int))
-    return list(zip(bounds[:-1].tolist(), bounds[1:].tolist(), strict=True))
+    """``min(count, rows)`` runs of rows, as even as integers allow."""
+    count = min(count, rows)
+    bounds = [rows * band // count for band in range(count + 1)]
+    return list(itertools.pairwise(bounds))
 
 
 def render(

@@ -159,19 +159,19 @@ def _box_distance(low, high, eye):  # pragma: no cover - compiled
 
 
 @numba.njit(parallel=True, nogil=True, cache=True)
-def _footprints(leaps, shift, grid_xyz, rays, k, width, height, out, used):  # pragma: no cover
-    """Row ``(bz · nby + by) · nbx + bx`` of ``out``: the slot footprint of that block, with
-    ``used`` False for blocks that are skipped, hidden (see the module notes) or off the image."""
+def _footprints(leaps, shift, grid_xyz, rays, k, width, height, out, counts):  # pragma: no cover
+    """Rows ``0 .. counts[bz] − 1`` of ``out[bz]``: the slot footprints of the blocks of block
+    slab ``bz`` that must be sampled and are neither hidden (see the module notes) nor off the
+    image."""
     nbz, nby, nbx = leaps.shape
     nx, ny, nz = grid_xyz
     parallel = parallel_rays(rays)
     slot_cols, slot_rows = -(-width // k), -(-height // k)
     size = 1 << shift
     for bz in numba.prange(nbz):
+        count = 0
         for by in range(nby):
             for bx in range(nbx):
-                row_out = (bz * nby + by) * nbx + bx
-                used[row_out] = False
                 if leaps[bz, by, bx] != 0:
                     continue
                 wlo = (
@@ -196,32 +196,33 @@ def _footprints(leaps, shift, grid_xyz, rays, k, width, height, out, used):  # p
                 first_row, last_row = _slot_range(row_lo, row_hi, k, height, slot_rows)
                 if first_row > last_row or first_col > last_col:
                     continue
-                out[row_out, 0] = first_col
-                out[row_out, 1] = last_col
-                out[row_out, 2] = first_row
-                out[row_out, 3] = last_row
-                out[row_out, 4] = t_near
-                used[row_out] = True
+                out[bz, count, 0] = first_col
+                out[bz, count, 1] = last_col
+                out[bz, count, 2] = first_row
+                out[bz, count, 3] = last_row
+                out[bz, count, 4] = t_near
+                count += 1
+        counts[bz] = count
 
 
 @numba.njit(parallel=True, nogil=True, cache=True)
-def _raster(footprints, used, starts, bands):  # pragma: no cover - compiled
+def _raster(footprints, counts, starts, bands):  # pragma: no cover - compiled
     """Lower ``starts`` to each footprint's t_near over its slots, ``bands`` row bands at once."""
     rows = starts.shape[0]
     for band in numba.prange(bands):
         band_lo = band * rows // bands
         band_hi = (band + 1) * rows // bands
-        for f in range(footprints.shape[0]):
-            if not used[f]:
-                continue
-            first_col, last_col = int(footprints[f, 0]), int(footprints[f, 1])
-            # float32 halves the map's memory; lowered by far more than its rounding error.
-            t_near = np.float32(footprints[f, 4] - 1e-5 * (abs(footprints[f, 4]) + 1.0))
-            first_row = max(band_lo, int(footprints[f, 2]))
-            last_row = min(band_hi - 1, int(footprints[f, 3]))
-            for row in range(first_row, last_row + 1):
-                for col in range(first_col, last_col + 1):
-                    starts[row, col] = min(starts[row, col], t_near)
+        for slab in range(footprints.shape[0]):
+            for f in range(counts[slab]):
+                footprint = footprints[slab, f]
+                first_row = max(band_lo, int(footprint[2]))
+                last_row = min(band_hi - 1, int(footprint[3]))
+                first_col, last_col = int(footprint[0]), int(footprint[1])
+                # float32 halves the map's memory; lowered by far more than its rounding error.
+                t_near = np.float32(footprint[4] - 1e-5 * (abs(footprint[4]) + 1.0))
+                for row in range(first_row, last_row + 1):
+                    for col in range(first_col, last_col + 1):
+                        starts[row, col] = min(starts[row, col], t_near)
 
 
 def ray_starts(
@@ -237,9 +238,10 @@ def ray_starts(
     which it meets only skippable blocks of the leap map ``leaps`` (0 = must sample); ``inf``
     where it meets none."""
     nz, ny, nx = grid_shape_zyx
-    footprints = np.empty((leaps.size, _FOOTPRINT_COLUMNS))
-    used = np.empty(leaps.size, dtype=np.bool_)
-    _footprints(leaps, shift, (nx, ny, nz), rays, k, width, height, footprints, used)
+    slabs = leaps.shape[0]
+    footprints = np.empty((slabs, leaps[0].size, _FOOTPRINT_COLUMNS))
+    counts = np.empty(slabs, dtype=np.int64)
+    _footprints(leaps, shift, (nx, ny, nz), rays, k, width, height, footprints, counts)
     starts = np.full((-(-height // k), -(-width // k)), math.inf, dtype=np.float32)
-    _raster(footprints, used, starts, numba.get_num_threads())
+    _raster(footprints, counts, starts, numba.get_num_threads())
     return starts

@@ -9,7 +9,8 @@ change the ray's result is passed over whole, the samples of the others are take
 loop (positions stepped incrementally); where a whole cube of skippable blocks lies ahead of the
 ray (the leap map of its octant of directions says how large), the ray leaps to the cube's far
 side in one step. The blocks' value ranges include the rim voxels their cells touch, so a sample
-on a block face is covered either way.
+on a block face is covered either way. Marches that read gradients prefetch the cells a few
+samples ahead (``prefetch_cell``).
 """
 
 from __future__ import annotations
@@ -18,8 +19,9 @@ import math
 
 import numba
 import numpy as np
+from llvmlite import ir
 from numba import types
-from numba.extending import overload
+from numba.extending import intrinsic, overload
 
 EPSILON = 1e-9
 
@@ -248,6 +250,55 @@ def channel_cell(grad, ch, grid, x0, y0, z0, a, b, c):  # pragma: no cover - com
     """Trilinear value of channel ``ch`` of the flat gradient volume in one cell."""
     index, sy, sz = _corner(grid, x0, y0, z0, 4)
     return _interpolate(grad, index + np.uint64(ch), np.uint64(4), sy, sz, a, b, c)
+
+
+@intrinsic
+def _prefetch(typingctx, flat, index):  # pragma: no cover - typing function
+    """Ask the CPU to start loading the cache line of ``flat[index]`` (LLVM's ``llvm.prefetch``:
+    a read, kept in every cache level); a hint only, it changes no value."""
+
+    def codegen(context, builder, signature, args):
+        array = context.make_array(signature.args[0])(context, builder, args[0])
+        address = builder.bitcast(builder.gep(array.data, [args[1]]), ir.IntType(8).as_pointer())
+        i32 = ir.IntType(32)
+        function = builder.module.declare_intrinsic(
+            "llvm.prefetch",
+            [address.type],
+            ir.FunctionType(ir.VoidType(), [address.type, i32, i32, i32]),
+        )
+        read, keep_everywhere, data = (ir.Constant(i32, n) for n in (0, 3, 1))
+        builder.call(function, [address, read, keep_everywhere, data])
+        return context.get_dummy_value()
+
+    return types.void(flat, index), codegen
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def prefetch_cell(grid, grad, x, y, z):  # pragma: no cover - compiled
+    """Start loading the voxels and gradients of the cell around index position (x, y, z),
+    clamped into the grid, so that they are in the cache when a later sample reads them.
+
+    The gradient volume (16 bytes a voxel) is far larger than the CPU's private caches, and the
+    rays of an interactive frame, k pixels apart, no longer find their cells in the cache lines
+    their neighbours loaded: a shaded sample waited for its gradients. On pig8 (512², two
+    threads) prefetching four samples ahead made a k = 3 shaded frame 7 % faster, a full one 3 %.
+    """
+    nx, ny, nz = grid[1], grid[2], grid[3]
+    x0 = min(max(int(x), 0), nx - 2)
+    y0 = min(max(int(y), 0), ny - 2)
+    z0 = min(max(int(z), 0), nz - 2)
+    _prefetch_rows(grid[0], _corner(grid, x0, y0, z0, 1))
+    _prefetch_rows(grad, _corner(grid, x0, y0, z0, 4))
+
+
+@numba.njit(inline="always", cache=True)
+def _prefetch_rows(flat, corner):  # pragma: no cover - compiled
+    """Prefetch the four rows (along x) of a cell of ``flat``; ``corner`` is ``_corner``'s."""
+    index, sy, sz = corner
+    _prefetch(flat, index)
+    _prefetch(flat, index + sy)
+    _prefetch(flat, index + sz)
+    _prefetch(flat, index + sy + sz)
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)

@@ -26,11 +26,15 @@ from volvis.render.sampling import (
     inner_cell,
     next_segment,
     octant,
+    prefetch_cell,
     reciprocals,
     sample_count,
     trilinear_cell,
     walk_start,
 )
+
+#: Samples beyond the next one whose voxels and gradients a shading or 2-D march prefetches.
+_PREFETCH_SAMPLES = 4
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
@@ -106,10 +110,12 @@ def march_composite(
     rx, ry, rz = reciprocals(ix, iy, iz)
     s = first_sample(t_first, t_in, inv_step)
     ex, ey, ez = ix * step, iy * step, iz * step
+    lead_x, lead_y, lead_z = _PREFETCH_SAMPLES * ex, _PREFETCH_SAMPLES * ey, _PREFETCH_SAMPLES * ez
     t_start = t_in + s * step
     walk = walk_start(ox, oy, oz, ix, iy, iz, rx, ry, rz, t_start, nx, ny, nz, shift)
     ray = (ox, oy, oz, ix, iy, iz, rx, ry, rz, t_in)
     ahead = leaps[octant(ix, iy, iz)]
+    reads_gradient = use_2d or use_shading
     while s < n and acc_a < termination:
         s, s_end, walk = next_segment(walk, ahead, s, n, ray, step, inv_step, (nx, ny, nz), shift)
         taken += s_end - s
@@ -122,6 +128,8 @@ def march_composite(
             x += ex
             y += ey
             z += ez
+            if reads_gradient:
+                prefetch_cell(grid, grad, x + lead_x, y + lead_y, z + lead_z)
             if use_2d:
                 magnitude = channel_cell(grad, 3, grid, x0, y0, z0, wx, wy, wz)
                 if magnitude < g_low or magnitude > g_high:
