@@ -663,6 +663,12 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     """Command-line options."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--frames", type=int, default=5, help="timed frames per mode (default 5)")
+    parser.add_argument(
+        "--interactive-frames",
+        type=int,
+        default=30,
+        help="frames of each kind in the interactive line (default 30; they are quick)",
+    )
     parser.add_argument("--size", type=int, default=512, help="image width = height in pixels")
     parser.add_argument(
         "--datasets", nargs="+", choices=sorted(DATASETS), default=["pig8", "demo"], help="volumes"
@@ -675,8 +681,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     args = parser.parse_args(argv)
     if args.quick:
         args.frames, args.size = min(args.frames, 2), min(args.size, 256)
-    if args.frames < 1 or args.size < 8:
-        parser.error("--frames must be at least 1 and --size at least 8")
+        args.interactive_frames = min(args.interactive_frames, 4)
+    if args.frames < 1 or args.interactive_frames < 1 or args.size < 8:
+        parser.error("--frames and --interactive-frames must be at least 1, --size at least 8")
     return args
 
 
@@ -684,7 +691,12 @@ def main(argv: list[str] | None = None) -> dict:
     """Run the benchmark, print the table and write the JSON report."""
     args = parse_args(argv)
     RESULTS_DIR.mkdir(parents=True, exist_ok=True)
-    report: dict = {"machine": machine_info(), "frames": args.frames, "size_px": args.size}
+    report: dict = {
+        "machine": machine_info(),
+        "frames": args.frames,
+        "interactive_frames": args.interactive_frames,
+        "size_px": args.size,
+    }
     report["load_average_start"] = os.getloadavg()[0]
     records = []
     for name in args.datasets:
@@ -707,7 +719,7 @@ def main(argv: list[str] | None = None) -> dict:
             print(table(records[-1:]).splitlines()[-1], flush=True)
         if name == "pig8":
             report["gradient"] = gradient_timing(PIG8_PATH)
-            report["interactive"] = interactive_timing(dataset, args.size, args.frames)
+            report["interactive"] = interactive_timing(dataset, args.size, args.interactive_frames)
             first = settings_for(dataset, MODES[2], args.size)
             report["first_render"] = first_render_timing(PIG8_PATH, first, 1 if args.quick else 3)
     report["modes"] = records
