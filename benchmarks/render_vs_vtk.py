@@ -644,9 +644,10 @@ def extra_lines(report: dict) -> str:
     if "interactive" in report:
         i = report["interactive"]
         lines.append(
-            f"interactive k={i['k']} frame (pig8, composite+shading): {i['interactive_s']:.3f} s "
-            f"vs full {i['full_s']:.3f} s = {i['fraction']:.3f} of the full frame; in a drag "
-            f"(interactive frames in a row) {i['drag_s']:.3f} s = {i['drag_fraction']:.3f}"
+            f"interactive k={i['k']} frame in a drag (pig8, composite+shading, interactive frames "
+            f"in a row): {i['drag_s'] * 1e3:.2f} ms vs full {i['full_s'] * 1e3:.2f} ms = "
+            f"{i['drag_fraction']:.3f} of the full frame; the first one after a full frame "
+            f"{i['interactive_s'] * 1e3:.2f} ms = {i['fraction']:.3f}"
         )
     if "first_render" in report:
         f = report["first_render"]
