@@ -1,8 +1,9 @@
-"""``volvis warmup``: every kernel is compiled for the voxel type asked for."""
+"""``volvis warmup``: every kernel is compiled for the voxel type asked for, and the conversion
+of frames to 8 bits."""
 
 from __future__ import annotations
 
-from volvis.render import KERNELS
+from volvis.render import KERNELS, engine
 
 #: Position of the voxel array among a kernel's arguments (image, counts, frame, data, params).
 _DATA_ARGUMENT = 3
@@ -20,6 +21,7 @@ def test_warmup_compiles_every_kernel_for_the_dtype(volvis):
     assert "rendered 7 warm-up frames" in result.out
     for mode, entry in KERNELS.items():
         assert _compiled_for(entry.kernel, "int8"), mode
+    assert engine._rgba8.signatures, "the 8-bit conversion of frames is compiled too"
 
 
 def test_warmup_refuses_an_unknown_dtype(volvis):

@@ -11,6 +11,25 @@ from tests.render.helpers import blob_volume, settings_for
 from volvis.model import RenderMode
 
 
+def test_rgba8_rounds_like_numpy_at_every_half_step_and_clips_out_of_range_values(engine):
+    halves = ((np.arange(256) + 0.5) / 255.0).astype(np.float32)
+    values = np.concatenate(
+        [
+            halves,
+            np.nextafter(halves, np.float32(0.0)),
+            np.nextafter(halves, np.float32(1.0)),
+            np.array([-2.0, -1e-9, 0.0, 1.0, 1.0 + 1e-6, 3.0], dtype=np.float32),
+            np.random.default_rng(0).random(3 * 97, dtype=np.float32),
+        ]
+    )
+    image = np.resize(values, (7, values.size // 21 + 1, 3)).astype(np.float32)
+    result = engine.RenderResult(image, None, elapsed_s=0.0, samples=0, interactive_factor=1)
+    expected = np.rint(np.clip(image, 0.0, 1.0) * np.float32(255.0)).astype(np.uint8)
+    rgba = result.rgba8()
+    np.testing.assert_array_equal(rgba[..., :3], expected)
+    assert np.all(rgba[..., 3] == 255)
+
+
 def test_every_mode_has_a_registered_kernel(engine):
     assert set(engine.registry.KERNELS) == set(RenderMode)
 

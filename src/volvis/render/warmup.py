@@ -32,8 +32,8 @@ def _tiny_volume(dtype: str) -> Volume:
 def warm_up(
     dtypes: tuple[str, ...] = COMMON_DTYPES, progress: Callable[[float], None] | None = None
 ) -> int:
-    """Render a tiny volume of each dtype in every mode (one distinct kernel each); returns the
-    number of renders. ``progress`` gets the fraction done after each."""
+    """Render a tiny volume of each dtype in every mode (one distinct kernel each) and convert
+    it to 8 bits; returns the number of renders. ``progress`` gets the fraction done after each."""
     modes = list(dict.fromkeys(KERNELS))  # every mode; tf2d shares compositing's kernel
     total = len(dtypes) * len(modes)
     for index, (dtype, mode) in enumerate((d, m) for d in dtypes for m in modes):
@@ -44,7 +44,7 @@ def warm_up(
             image=ImageSettings(width=8, height=8),
             shading=Shading(enabled=True),
         )
-        render(volume, settings)
+        render(volume, settings).rgba8()  # the 8-bit conversion is compiled too
         if progress is not None:
             progress((index + 1) / total)
     return total
