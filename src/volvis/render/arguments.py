@@ -56,7 +56,8 @@ def _window(volume: Volume, settings: RenderSettings) -> tuple[float, float]:
     return low, 1.0 / (high - low)
 
 
-def _background(settings: RenderSettings) -> np.ndarray:
+def background_rgb(settings: RenderSettings) -> np.ndarray:
+    """The background colour as the kernels read it: float64 (r, g, b)."""
     return np.asarray(settings.image.background, dtype=np.float64)
 
 
@@ -80,7 +81,7 @@ def _projection_arguments(volume: Volume, settings: RenderSettings, sign: float)
     )
     level_scale = PROJECTION_LEVELS / (vmax - vmin) if vmax > vmin else 0.0
     return (
-        step_world(volume, settings), *_window(volume, settings), _background(settings),
+        step_world(volume, settings), *_window(volume, settings), background_rgb(settings),
         bounds, leaps, vmin, level_scale, PROJECTION_SHIFT, GUESS_MARGIN * (vmax - vmin),
     )  # fmt: skip
 
@@ -97,7 +98,7 @@ def minimum_arguments(volume: Volume, settings: RenderSettings) -> tuple:
 
 def mean_arguments(volume: Volume, settings: RenderSettings) -> tuple:
     """Average: step, window, background."""
-    return (step_world(volume, settings), *_window(volume, settings), _background(settings))
+    return (step_world(volume, settings), *_window(volume, settings), background_rgb(settings))
 
 
 def slice_arguments(volume: Volume, settings: RenderSettings) -> tuple:
@@ -109,7 +110,7 @@ def slice_arguments(volume: Volume, settings: RenderSettings) -> tuple:
     t_min = -np.inf if settings.camera.projection == "orthographic" else 0.0
     return (
         settings.slicer.offset, settings.slicer.use_tf, table.rgba, table.low, table.scale,
-        *_window(volume, settings), _background(settings), plane, t_min,
+        *_window(volume, settings), background_rgb(settings), plane, t_min,
     )  # fmt: skip
 
 
@@ -175,7 +176,7 @@ def _composite(use_2d: bool):
             kernel_gradient(volume).reshape(-1) if needs_gradient else _NO_GRADIENT,
             step_world(volume, settings), step_voxels, use_2d, table.rgba, table.low, table.scale,
             widgets, g_low, g_high, settings.shading.enabled, _shade(volume, settings),
-            termination if termination < 1.0 else np.inf, _background(settings), leaps,
+            termination if termination < 1.0 else np.inf, background_rgb(settings), leaps,
             SURFACE_SHIFT,
         )  # fmt: skip
 
@@ -208,7 +209,7 @@ def isosurface_arguments(volume: Volume, settings: RenderSettings) -> tuple:
     colour = np.asarray(settings.isosurface.color, dtype=np.float64)
     return (
         kernel_gradient(volume).reshape(-1), step_world(volume, settings), iso_value, colour,
-        _shade(volume, settings), _background(settings), leaps, SURFACE_SHIFT,
+        _shade(volume, settings), background_rgb(settings), leaps, SURFACE_SHIFT,
     )  # fmt: skip
 
 

@@ -12,7 +12,7 @@ import numpy as np
 
 from volvis.model.settings import RenderSettings
 from volvis.model.volume import Volume
-from volvis.render.arguments import START_SHIFT
+from volvis.render.arguments import START_SHIFT, background_rgb
 from volvis.render.derived import kernel_data
 from volvis.render.ray_starts import NO_STARTS, ray_starts
 from volvis.render.rays import ray_parameters
@@ -127,7 +127,7 @@ def render(
     block_rows = -(-height // k)
     counts = np.zeros(block_rows, dtype=np.int64)
     threads = numba.get_num_threads()
-    background = np.asarray(settings.image.background, dtype=np.float64)
+    background = background_rgb(settings)
     for row_start, row_stop in _bands(block_rows, _BANDS if k == 1 else _INTERACTIVE_BANDS):
         if cancel is not None and cancel():
             raise RenderCancelled("render cancelled")
