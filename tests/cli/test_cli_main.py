@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import json
 import subprocess
 import sys
@@ -10,6 +11,7 @@ import types
 import pytest
 from tests.cli.conftest import SIZE
 
+from volvis.cli.main import main
 from volvis.model import RenderSettings
 from volvis.model.scene import SCHEMA_VERSION, Scene
 
@@ -103,6 +105,19 @@ def test_without_pyside6_the_app_says_how_to_install_it(volvis, monkeypatch):
     assert (
         result.err == "volvis: error: the desktop app needs PySide6 (pip install 'volvis[gui]')\n"
     )
+
+
+class _ClosedPipe(io.StringIO):
+    """A stdout whose reader has gone, as under ``volvis schema | head -1``."""
+
+    def write(self, text: str) -> int:
+        raise BrokenPipeError(32, "Broken pipe")
+
+
+def test_a_reader_that_stops_reading_ends_the_command_quietly(monkeypatch, capsys):
+    monkeypatch.setattr(sys, "stdout", _ClosedPipe())
+    assert main(["schema"]) == 141
+    assert capsys.readouterr().err == ""
 
 
 def test_schema_prints_the_scene_json_schema(volvis):

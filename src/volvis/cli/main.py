@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import difflib
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -92,6 +93,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             _with_command(list(sys.argv[1:] if argv is None else argv), _command_names(parser))
         )
         return int(args.handler(args))
+    except BrokenPipeError:  # the reader of our output (`volvis info x | head`) stopped reading
+        _discard_stdout()
+        return 141  # 128 + SIGPIPE, as a shell tool killed by the closed pipe would end
     except USER_ERRORS as error:
         return _fail(_message(error))
     except ValidationError as error:
@@ -108,6 +112,18 @@ def _message(error: BaseException) -> str:
     if isinstance(error, OSError) and error.filename is not None and error.strerror:
         return f"{error.filename}: {error.strerror}"
     return str(error)
+
+
+def _discard_stdout() -> None:
+    """Point the process's stdout at the null device, so that flushing it at exit does not raise
+    the broken pipe again (a stand-in stdout without a file descriptor is left alone)."""
+    try:
+        descriptor = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):
+        return
+    null = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(null, descriptor)
+    os.close(null)
 
 
 def _fail(message: str) -> int:
