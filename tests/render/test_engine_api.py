@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from tests.render.helpers import blob_volume, settings_for
 
-from volvis.model import RenderMode
+from volvis.model import ImageSettings, RenderMode, RenderSettings, Shading
 
 
 def test_rgba8_rounds_like_numpy_at_every_half_step_and_clips_out_of_range_values(engine):
@@ -30,8 +30,35 @@ def test_rgba8_rounds_like_numpy_at_every_half_step_and_clips_out_of_range_value
     assert np.all(rgba[..., 3] == 255)
 
 
-def test_every_mode_has_a_registered_kernel(engine):
-    assert set(engine.registry.KERNELS) == set(RenderMode)
+def test_every_mode_has_a_registry_entry_and_a_reference_implementation(engine):
+    from tests.render.reference import _MODES as REFERENCE_MODES
+
+    assert set(engine.MODES) == set(RenderMode)
+    assert set(REFERENCE_MODES) == set(RenderMode)
+
+
+def test_every_entry_names_settings_sections_that_exist(engine):
+    sections = set(RenderSettings.model_fields) - {"mode", "camera", "image"}
+    for mode, entry in engine.MODES.items():
+        assert entry.label, mode
+        assert entry.sections <= sections, mode
+        assert entry.uses_grey_window == ("window" in entry.sections)
+    labels = [entry.label for entry in engine.MODES.values()]
+    assert len(set(labels)) == len(labels)
+
+
+@pytest.mark.parametrize("mode", list(RenderMode))
+@pytest.mark.parametrize("shaded", [False, True])
+def test_a_frame_computes_the_gradient_exactly_when_its_entry_says_it_reads_it(
+    engine, mode, shaded
+):
+    volume = blob_volume()
+    settings = RenderSettings(
+        mode=mode, image=ImageSettings(width=12, height=10), shading=Shading(enabled=shaded)
+    )
+    engine.render(volume, settings)
+    assert volume.has_gradient == engine.MODES[mode].reads_gradient(settings)
+    assert engine.registry.reads_gradient(settings) == volume.has_gradient
 
 
 def test_result_carries_image_rgba8_samples_and_factor(engine):

@@ -77,21 +77,35 @@ def test_starting_rays_at_their_first_block_changes_no_pixel(
     volume = blob_volume(shape_zyx=SHAPE_ZYX, spacing=spacing)
     settings = _settings(volume, mode, CAMERAS[camera], shaded)
     with_starts = engine.render(volume, settings, interactive=interactive)
-    entry = engine.KERNELS[mode]
+    entry = engine.MODES[mode]
     assert entry.start_blocks is not None
-    monkeypatch.setitem(engine.KERNELS, mode, dataclasses.replace(entry, start_blocks=None))
+    monkeypatch.setitem(engine.MODES, mode, dataclasses.replace(entry, start_blocks=None))
     walked = engine.render(volume, settings, interactive=interactive)
     assert np.array_equal(with_starts.image, walked.image)
     assert with_starts.samples == walked.samples
     assert with_starts.samples > 0
 
 
+def _vec(rays: np.ndarray, name: str) -> np.ndarray:
+    """Field ``name`` of the ``RAYS`` record as a float64 (x, y, z) array."""
+    return np.array(rays[0][name].tolist())
+
+
 def _python_rays(rays: np.ndarray, rows: np.ndarray, cols: np.ndarray):
     """Index-space origins, directions and unit world directions of the pixels (as the kernels)."""
-    origin = rays[0:3] + cols[:, None] * rays[3:6] + rows[:, None] * rays[6:9]
-    direction = rays[9:12] + cols[:, None] * rays[12:15] + rows[:, None] * rays[15:18]
+    origin = (
+        _vec(rays, "origin")
+        + cols[:, None] * _vec(rays, "origin_per_column")
+        + rows[:, None] * _vec(rays, "origin_per_row")
+    )
+    direction = (
+        _vec(rays, "direction")
+        + cols[:, None] * _vec(rays, "direction_per_column")
+        + rows[:, None] * _vec(rays, "direction_per_row")
+    )
     direction /= np.linalg.norm(direction, axis=1, keepdims=True)
-    return origin * rays[18:21] + rays[21:24], direction * rays[18:21]
+    scale = _vec(rays, "inverse_spacing")
+    return origin * scale + _vec(rays, "centre_index"), direction * scale
 
 
 def _first_block_t(blocks, shift, shape_zyx, rays, rows, cols) -> np.ndarray:
@@ -99,7 +113,8 @@ def _first_block_t(blocks, shift, shape_zyx, rays, rows, cols) -> np.ndarray:
     ``blocks`` that must be sampled (0), inside the box of voxel centres; inf if none."""
     n_xyz = np.asarray(shape_zyx[::-1], dtype=np.float64)
     t = np.arange(-120.0, 200.0, 0.04)
-    t = t[t >= rays[24]] if math.isfinite(rays[24]) else t
+    t_min = float(rays[0]["t_min"])
+    t = t[t >= t_min] if math.isfinite(t_min) else t
     first = np.full(len(rows), np.inf)
     for chunk in range(0, len(rows), 32):
         part = slice(chunk, chunk + 32)

@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 import time
 
-from volvis.cli.common import add_command, progress_bar
+from volvis.cli.arguments import add_command
+from volvis.cli.progress import progress_bar
 
 WARMUP_EXAMPLES = """\
 examples:
@@ -35,11 +36,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run_warmup(args: argparse.Namespace) -> int:
     """Render tiny volumes in every mode; Numba caches what it compiles."""
+    from volvis.render.kernel_cache import cache_folder
     from volvis.render.warmup import COMMON_DTYPES, warm_up
 
     start = time.perf_counter()
     with progress_bar("compiling kernels") as update:
         renders = warm_up(tuple(args.dtype or COMMON_DTYPES), progress=update)
     elapsed_s = time.perf_counter() - start
-    print(f"rendered {renders} warm-up frames in {elapsed_s:.0f} s; kernels cached")
+    print(f"rendered {renders} warm-up frames in {elapsed_s:.0f} s; kernels cached in")
+    print(f"  {cache_folder()}")
     return 0

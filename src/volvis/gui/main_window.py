@@ -28,7 +28,6 @@ from volvis.gui.export import ExportDialog, export_png, scene_at_size
 from volvis.gui.frames import IDLE_DELAY_MS, FrameScheduler
 from volvis.gui.loading import Loaded
 from volvis.gui.panels import RendererPanel, VolumeInfoPanel
-from volvis.gui.panels.renderer import MODE_LABELS
 from volvis.gui.render_view import RenderView
 from volvis.gui.render_worker import FrameRequest, RenderWorker
 from volvis.gui.tasks import Task, TaskRunner
@@ -39,6 +38,7 @@ from volvis.io import supported_formats
 from volvis.io.scenes import save_scene
 from volvis.model.camera import Projection
 from volvis.model.settings import ImageSettings
+from volvis.render.registry import MODES
 
 #: Entries kept in File ▸ Open recent.
 RECENT_LIMIT = 10
@@ -217,9 +217,7 @@ class MainWindow(QMainWindow):
         doc.modified_changed.connect(lambda _modified: self._update_title())
         doc.scene_path_changed.connect(lambda _path: self._update_title())
         doc.volume_changed.connect(self._on_volume)
-        doc.mode_changed.connect(
-            lambda mode: self.mode_label.setText(MODE_LABELS.get(mode, str(mode)))
-        )
+        doc.mode_changed.connect(lambda mode: self.mode_label.setText(MODES[mode].label))
         doc.camera_changed.connect(
             lambda camera: self.perspective_action.setChecked(
                 camera.projection is Projection.PERSPECTIVE
@@ -233,7 +231,7 @@ class MainWindow(QMainWindow):
         self.tasks.ended.connect(self._on_task_ended)
         self.renderer_panel.fit_requested.connect(self.fit_image_to_view)
         self.renderer_panel.idle_delay_changed.connect(self._set_idle_delay)
-        self.mode_label.setText(MODE_LABELS.get(doc.settings.mode, str(doc.settings.mode)))
+        self.mode_label.setText(MODES[doc.settings.mode].label)
 
     def _restore_preferences(self) -> None:
         geometry = self.preferences.value("geometry")

@@ -1,5 +1,9 @@
-"""Settings → the tuple of arrays and scalars each march function takes (the only place that
-reads the model for the kernels)."""
+"""Settings → the named tuple of arrays and scalars each march function takes (the only place
+that reads the model for the kernels).
+
+Each builder is ``(volume, settings, gradient) -> params``; ``gradient`` is the flat gradient
+volume when the registry entry says the frame reads it, else a small stand-in.
+"""
 
 from __future__ import annotations
 
@@ -22,13 +26,13 @@ from volvis.render.blocks import (
     projection_leaps,
 )
 from volvis.render.derived import derived, kernel_data, kernel_gradient
-from volvis.render.kernels.common import shade_vector
-from volvis.render.lut import bake_1d, widget_rows
-
-#: Stand-in (flat) gradient for frames that do not read it; read-only like a volume's, so the
-#: kernels' compiled type is the same either way. Kernels read gradients flat (C order).
-_NO_GRADIENT = np.zeros(2 * 2 * 2 * 4, dtype=np.float32)
-_NO_GRADIENT.flags.writeable = False
+from volvis.render.kernels.common import shade_of
+from volvis.render.kernels.composite import CompositeParams
+from volvis.render.kernels.isosurface import IsosurfaceParams
+from volvis.render.kernels.projection import MeanParams, ProjectionParams
+from volvis.render.kernels.slicer import PLANE, SliceParams
+from volvis.render.lut import W_G_MAX, W_G_MIN, W_OPACITY, bake_1d, widget_rows
+from volvis.render.rays import record
 
 
 def step_world(volume: Volume, settings: RenderSettings) -> float:
@@ -62,17 +66,17 @@ def background_rgb(settings: RenderSettings) -> np.ndarray:
 
 
 def _shade(volume: Volume, settings: RenderSettings) -> np.ndarray:
-    return shade_vector(settings.shading, volume.value_range, volume.spacing)
+    return shade_of(settings.shading, volume.value_range, volume.spacing)
 
 
 #: A MIP ray guesses its maximum as the previous ray's less this fraction of the value range.
 GUESS_MARGIN = 0.02
 
 
-def _projection_arguments(volume: Volume, settings: RenderSettings, sign: float) -> tuple:
-    """MIP (sign 1) or MinIP (sign −1, on negated values): step, window, background, the
-    blocks' bound on ``sign · value``, its leap maps, their thresholds, block shift, margin
-    of the guess (value units)."""
+def _projection_arguments(
+    volume: Volume, settings: RenderSettings, sign: float
+) -> ProjectionParams:
+    """MIP (sign 1) or MinIP (sign −1, on negated values)."""
     low, high = value_blocks(volume, PROJECTION_SHIFT)
     bounds = high if sign > 0 else -low
     vmin, vmax = sorted(sign * np.asarray(volume.value_range))
@@ -80,35 +84,37 @@ def _projection_arguments(volume: Volume, settings: RenderSettings, sign: float)
         volume, f"projection_leaps{sign:+.0f}", lambda: projection_leaps(bounds, vmin, vmax)
     )
     level_scale = PROJECTION_LEVELS / (vmax - vmin) if vmax > vmin else 0.0
-    return (
+    return ProjectionParams(
         step_world(volume, settings), *_window(volume, settings), background_rgb(settings),
         bounds, leaps, vmin, level_scale, PROJECTION_SHIFT, GUESS_MARGIN * (vmax - vmin),
     )  # fmt: skip
 
 
-def maximum_arguments(volume: Volume, settings: RenderSettings) -> tuple:
+def maximum_arguments(volume: Volume, settings: RenderSettings, _gradient) -> ProjectionParams:
     """MIP: see ``_projection_arguments``."""
     return _projection_arguments(volume, settings, 1.0)
 
 
-def minimum_arguments(volume: Volume, settings: RenderSettings) -> tuple:
+def minimum_arguments(volume: Volume, settings: RenderSettings, _gradient) -> ProjectionParams:
     """MinIP: see ``_projection_arguments``."""
     return _projection_arguments(volume, settings, -1.0)
 
 
-def mean_arguments(volume: Volume, settings: RenderSettings) -> tuple:
-    """Average: step, window, background."""
-    return (step_world(volume, settings), *_window(volume, settings), background_rgb(settings))
+def mean_arguments(volume: Volume, settings: RenderSettings, _gradient) -> MeanParams:
+    """Average."""
+    return MeanParams(
+        step_world(volume, settings), *_window(volume, settings), background_rgb(settings)
+    )
 
 
-def slice_arguments(volume: Volume, settings: RenderSettings) -> tuple:
-    """Slicer: offset, TF table, window, background, plane geometry, smallest ray parameter."""
+def slice_arguments(volume: Volume, settings: RenderSettings, _gradient) -> SliceParams:
+    """Slicer."""
     table = bake_1d(settings.tf1d, volume, 1.0)
     _right, _up, view = settings.camera.basis()
     centre = (np.asarray(kernel_data(volume).shape[::-1], dtype=np.float64) - 1) / 2.0
-    plane = np.concatenate([view, centre, np.asarray(volume.spacing, dtype=np.float64)])
     t_min = -np.inf if settings.camera.projection == "orthographic" else 0.0
-    return (
+    plane = record(PLANE, normal=view, centre_index=centre, spacing=volume.spacing)
+    return SliceParams(
         settings.slicer.offset, settings.slicer.use_tf, table.rgba, table.low, table.scale,
         *_window(volume, settings), background_rgb(settings), plane, t_min,
     )  # fmt: skip
@@ -116,10 +122,10 @@ def slice_arguments(volume: Volume, settings: RenderSettings) -> tuple:
 
 def _magnitude_reach(widgets: np.ndarray) -> tuple[float, float]:
     """Smallest g_min and largest g_max of the visible widgets: outside, every sample is clear."""
-    visible = widgets[widgets[:, 2] > 0]
+    visible = widgets[widgets[:, W_OPACITY] > 0]
     if len(visible) == 0:
         return np.inf, -np.inf
-    return float(visible[:, 7].min()), float(visible[:, 8].max())
+    return float(visible[:, W_G_MIN].min()), float(visible[:, W_G_MAX].max())
 
 
 def _latest(volume: Volume, name: str, key: object, compute: Callable[[], Any]) -> Any:
@@ -165,19 +171,17 @@ def _composite_classification(volume: Volume, settings: RenderSettings, use_2d: 
 
 
 def _composite(use_2d: bool):
-    def arguments(volume: Volume, settings: RenderSettings) -> tuple:
+    def arguments(volume: Volume, settings: RenderSettings, gradient) -> CompositeParams:
         step_voxels = settings.sampling.step_voxels
         table, widgets, (g_low, g_high), leaps, _starts = _composite_classification(
             volume, settings, use_2d
         )
-        needs_gradient = use_2d or settings.shading.enabled
         termination = settings.sampling.early_termination
-        return (
-            kernel_gradient(volume).reshape(-1) if needs_gradient else _NO_GRADIENT,
-            step_world(volume, settings), step_voxels, use_2d, table.rgba, table.low, table.scale,
-            widgets, g_low, g_high, settings.shading.enabled, _shade(volume, settings),
-            termination if termination < 1.0 else np.inf, background_rgb(settings), leaps,
-            SURFACE_SHIFT,
+        return CompositeParams(
+            gradient, step_world(volume, settings), step_voxels, use_2d, table.rgba, table.low,
+            table.scale, widgets, g_low, g_high, settings.shading.enabled,
+            _shade(volume, settings), termination if termination < 1.0 else np.inf,
+            background_rgb(settings), leaps, SURFACE_SHIFT,
         )  # fmt: skip
 
     return arguments
@@ -202,14 +206,14 @@ composite_start_blocks = _composite_starts(use_2d=False)
 tf2d_start_blocks = _composite_starts(use_2d=True)
 
 
-def isosurface_arguments(volume: Volume, settings: RenderSettings) -> tuple:
-    """Isosurface: gradient, step, iso value and colour, shading, background, leap map."""
+def isosurface_arguments(volume: Volume, settings: RenderSettings, gradient) -> IsosurfaceParams:
+    """Isosurface."""
     iso_value = settings.isosurface.value
     leaps, _starts = _isosurface_leaps(volume, iso_value)
     colour = np.asarray(settings.isosurface.color, dtype=np.float64)
-    return (
-        kernel_gradient(volume).reshape(-1), step_world(volume, settings), iso_value, colour,
-        _shade(volume, settings), background_rgb(settings), leaps, SURFACE_SHIFT,
+    return IsosurfaceParams(
+        gradient, step_world(volume, settings), iso_value, colour, _shade(volume, settings),
+        background_rgb(settings), leaps, SURFACE_SHIFT,
     )  # fmt: skip
 
 

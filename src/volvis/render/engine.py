@@ -14,9 +14,10 @@ from volvis.model.settings import RenderSettings
 from volvis.model.volume import Volume
 from volvis.render.arguments import START_SHIFT, background_rgb
 from volvis.render.derived import kernel_data
+from volvis.render.kernels.cast import Frame
 from volvis.render.ray_starts import NO_STARTS, ray_starts
 from volvis.render.rays import ray_parameters
-from volvis.render.registry import KERNELS
+from volvis.render.registry import MODES
 
 #: A frame is cast in about this many bands of rows; cancel() and progress() run in between.
 _BANDS = 12
@@ -113,12 +114,12 @@ def render(
         The image and how it was made.
     """
     start = time.perf_counter()
-    entry = KERNELS[settings.mode]
+    entry = MODES[settings.mode]
     k = settings.sampling.interactive_factor if interactive else 1
     width, height = settings.image.width, settings.image.height
     data = kernel_data(volume)
     rays = ray_parameters(volume, data.shape, settings.camera, width, height)
-    params = entry.arguments(volume, settings)
+    params = entry.arguments(volume, settings, entry.gradient_of(volume, settings))
     starts = NO_STARTS
     if entry.start_blocks is not None:
         blocks = entry.start_blocks(volume, settings)
@@ -131,7 +132,7 @@ def render(
     for row_start, row_stop in _bands(block_rows, _BANDS if k == 1 else _INTERACTIVE_BANDS):
         if cancel is not None and cancel():
             raise RenderCancelled("render cancelled")
-        frame = (row_start, row_stop, k, rays, starts, threads, background)
+        frame = Frame(row_start, row_stop, threads, k, rays, starts, background)
         entry.kernel(image, counts, frame, data, params)
         if progress is not None:
             progress(row_stop / block_rows)

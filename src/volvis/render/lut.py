@@ -20,8 +20,10 @@ from volvis.model.volume import Volume
 FLOAT_TABLE_SIZE = 4096
 MAX_TABLE_SIZE = 65536
 
-#: Columns of a widget row: fv, r (= radius / (g_max − g_base)), opacity, red, green, blue,
-#: g_base, g_min, g_max.
+#: Columns of a widget row (``widget_rows``), as the kernels index them: the apex value fv, the
+#: reach per unit of |∇f| above g_base (radius / (g_max − g_base)), the opacity αv, the colour,
+#: g_base (the apex's gradient magnitude) and the accepted range [g_min, g_max].
+W_INTENSITY, W_REACH, W_OPACITY, W_RED, W_GREEN, W_BLUE, W_G_BASE, W_G_MIN, W_G_MAX = range(9)
 WIDGET_COLUMNS = 9
 
 
@@ -63,16 +65,14 @@ def bake_1d(tf: TransferFunction1D, volume: Volume, step_voxels: float) -> Table
 
 
 def widget_rows(tf: TransferFunction2D) -> np.ndarray:
-    """The widgets of ``tf`` as a float64 ``(n, WIDGET_COLUMNS)`` array (see WIDGET_COLUMNS)."""
+    """The widgets of ``tf`` as a float64 ``(n, WIDGET_COLUMNS)`` array (columns ``W_*``)."""
     rows = np.zeros((len(tf.widgets), WIDGET_COLUMNS))
     for row, w in zip(rows, tf.widgets, strict=True):
-        row[:] = (
-            w.intensity,
-            w.radius / (w.g_max - w.g_base),
-            w.opacity,
-            *w.color,
-            w.g_base,
-            w.g_min,
-            w.g_max,
-        )
+        row[W_INTENSITY] = w.intensity
+        row[W_REACH] = w.radius / (w.g_max - w.g_base)
+        row[W_OPACITY] = w.opacity
+        row[[W_RED, W_GREEN, W_BLUE]] = w.color
+        row[W_G_BASE] = w.g_base
+        row[W_G_MIN] = w.g_min
+        row[W_G_MAX] = w.g_max
     return rows

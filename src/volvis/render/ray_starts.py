@@ -26,6 +26,7 @@ import numpy as np
 from volvis.render.sampling import parallel_rays
 
 #: Columns of a footprint row: first and last slot column, first and last slot row, t_near.
+_FIRST_COL, _LAST_COL, _FIRST_ROW, _LAST_ROW, _T_NEAR = range(5)
 _FOOTPRINT_COLUMNS = 5
 #: Pixels a projected rectangle is widened by, against rounding.
 _MARGIN_PX = 0.01
@@ -35,9 +36,10 @@ NO_STARTS.flags.writeable = False
 
 
 @numba.njit(inline="always", cache=True)
-def _world(index, axis, rays):  # pragma: no cover - compiled
-    """World coordinate along ``axis`` of an index-space coordinate."""
-    return (index - rays[21 + axis]) / rays[18 + axis]
+def _world(x, y, z, rays):  # pragma: no cover - compiled
+    """World position of an index-space position."""
+    centre, scale = rays.centre_index, rays.inverse_spacing
+    return (x - centre.x) / scale.x, (y - centre.y) / scale.y, (z - centre.z) / scale.z
 
 
 @numba.njit(inline="always", cache=True)
@@ -85,19 +87,24 @@ def _slot_range(low_px, high_px, k, pixels, slots):  # pragma: no cover - compil
 def _project(wx, wy, wz, rays):  # pragma: no cover - compiled
     """Pixel (column, row) of a world point seen from the eye of perspective rays, and whether
     the point lies in front of the eye."""
-    rx, ry, rz = wx - rays[0], wy - rays[1], wz - rays[2]
-    depth = rx * rays[25] + ry * rays[26] + rz * rays[27]
+    eye, view, first = rays.origin, rays.view_direction, rays.direction  # first: pixel (0, 0)'s ray
+    rx, ry, rz = wx - eye.x, wy - eye.y, wz - eye.z
+    depth = rx * view.x + ry * view.y + rz * view.z
     if depth <= 1e-9:
         return 0.0, 0.0, False
-    scale = (rays[9] * rays[25] + rays[10] * rays[26] + rays[11] * rays[27]) / depth
-    px, py, pz = rx * scale - rays[9], ry * scale - rays[10], rz * scale - rays[11]
-    return _along(px, py, pz, rays, 12), _along(px, py, pz, rays, 15), True
+    scale = (first.x * view.x + first.y * view.y + first.z * view.z) / depth
+    px, py, pz = rx * scale - first.x, ry * scale - first.y, rz * scale - first.z
+    return (
+        _along(px, py, pz, rays.direction_per_column),
+        _along(px, py, pz, rays.direction_per_row),
+        True,
+    )
 
 
 @numba.njit(inline="always", cache=True)
-def _along(x, y, z, rays, at):  # pragma: no cover - compiled
-    """Coordinate of (x, y, z) in units of the vector ``rays[at : at + 3]`` (a pixel step)."""
-    vx, vy, vz = rays[at], rays[at + 1], rays[at + 2]
+def _along(x, y, z, unit):  # pragma: no cover - compiled
+    """Coordinate of (x, y, z) in units of the vector ``unit`` (a pixel step)."""
+    vx, vy, vz = unit.x, unit.y, unit.z
     return (x * vx + y * vy + z * vz) / (vx * vx + vy * vy + vz * vz)
 
 
@@ -110,12 +117,12 @@ def _linear_range(base, extents, vx, vy, vz):  # pragma: no cover - compiled
 
 
 @numba.njit(inline="always", cache=True)
-def _pixel_range(rx, ry, rz, extents, rays, at):  # pragma: no cover - compiled
-    """Orthographic: smallest and largest coordinate in units of the pixel step
-    ``rays[at : at + 3]`` over the box ``(rx, ry, rz) + [0, extents]`` (relative to pixel 0)."""
-    vx, vy, vz = rays[at], rays[at + 1], rays[at + 2]
+def _pixel_range(rx, ry, rz, extents, unit):  # pragma: no cover - compiled
+    """Orthographic: smallest and largest coordinate in units of the pixel step ``unit`` over
+    the box ``(rx, ry, rz) + [0, extents]`` (relative to pixel 0)."""
+    vx, vy, vz = unit.x, unit.y, unit.z
     scale = 1.0 / (vx * vx + vy * vy + vz * vz)
-    return _linear_range(_along(rx, ry, rz, rays, at), extents, vx * scale, vy * scale, vz * scale)
+    return _linear_range(_along(rx, ry, rz, unit), extents, vx * scale, vy * scale, vz * scale)
 
 
 @numba.njit(inline="always", cache=True)
@@ -124,12 +131,13 @@ def _footprint(wlo, whi, rays, parallel):  # pragma: no cover - compiled
     infinite when part of the box lies behind the eye."""
     if parallel:
         # Orthographic: column, row and depth are linear in the position.
-        rx, ry, rz = wlo[0] - rays[0], wlo[1] - rays[1], wlo[2] - rays[2]
+        origin, view = rays.origin, rays.view_direction
+        rx, ry, rz = wlo[0] - origin.x, wlo[1] - origin.y, wlo[2] - origin.z
         extents = (whi[0] - wlo[0], whi[1] - wlo[1], whi[2] - wlo[2])
-        col_lo, col_hi = _pixel_range(rx, ry, rz, extents, rays, 3)
-        row_lo, row_hi = _pixel_range(rx, ry, rz, extents, rays, 6)
-        depth = rx * rays[25] + ry * rays[26] + rz * rays[27]
-        t_near = _linear_range(depth, extents, rays[25], rays[26], rays[27])[0]
+        col_lo, col_hi = _pixel_range(rx, ry, rz, extents, rays.origin_per_column)
+        row_lo, row_hi = _pixel_range(rx, ry, rz, extents, rays.origin_per_row)
+        depth = rx * view.x + ry * view.y + rz * view.z
+        t_near = _linear_range(depth, extents, view.x, view.y, view.z)[0]
         return col_lo, col_hi, row_lo, row_hi, t_near
     col_lo, col_hi, row_lo, row_hi = math.inf, -math.inf, math.inf, -math.inf
     for corner in range(8):
@@ -144,10 +152,11 @@ def _footprint(wlo, whi, rays, parallel):  # pragma: no cover - compiled
             break
         col_lo, col_hi = min(col_lo, col), max(col_hi, col)
         row_lo, row_hi = min(row_lo, row), max(row_hi, row)
+    eye = rays.origin
     t_near = math.sqrt(
-        _box_distance(wlo[0], whi[0], rays[0]) ** 2
-        + _box_distance(wlo[1], whi[1], rays[1]) ** 2
-        + _box_distance(wlo[2], whi[2], rays[2]) ** 2
+        _box_distance(wlo[0], whi[0], eye.x) ** 2
+        + _box_distance(wlo[1], whi[1], eye.y) ** 2
+        + _box_distance(wlo[2], whi[2], eye.z) ** 2
     )
     return col_lo, col_hi, row_lo, row_hi, t_near
 
@@ -162,47 +171,57 @@ def _box_distance(low, high, eye):  # pragma: no cover - compiled
 def _footprints(leaps, shift, grid_xyz, rays, k, width, height, out, counts):  # pragma: no cover
     """Rows ``0 .. counts[bz] − 1`` of ``out[bz]``: the slot footprints of the blocks of block
     slab ``bz`` that must be sampled and are neither hidden (see the module notes) nor off the
-    image."""
-    nbz, nby, nbx = leaps.shape
+    image; ``rays`` is the one-element ``RAYS`` array."""
+    for bz in numba.prange(leaps.shape[0]):
+        counts[bz] = _slab_footprints(leaps, bz, shift, grid_xyz, rays, k, width, height, out[bz])
+
+
+@numba.njit(nogil=True, cache=True)
+def _slab_footprints(
+    leaps, bz, shift, grid_xyz, ray_array, k, width, height, out
+):  # pragma: no cover - compiled
+    """Block slab ``bz`` of ``_footprints``: fills rows of ``out``, returns how many.
+
+    (A function of its own: a record read in a parallel loop's body would be hoisted out of
+    it, and Numba's parallel loops take no records.)"""
+    rays = ray_array[0]
+    _nbz, nby, nbx = leaps.shape
     nx, ny, nz = grid_xyz
     parallel = parallel_rays(rays)
     slot_cols, slot_rows = -(-width // k), -(-height // k)
     size = 1 << shift
-    for bz in numba.prange(nbz):
-        count = 0
-        for by in range(nby):
-            for bx in range(nbx):
-                if leaps[bz, by, bx] != 0:
-                    continue
-                wlo = (
-                    _world(float(bx * size), 0, rays),
-                    _world(float(by * size), 1, rays),
-                    _world(float(bz * size), 2, rays),
-                )
-                whi = (
-                    _world(float(min((bx + 1) * size, nx - 1)), 0, rays),
-                    _world(float(min((by + 1) * size, ny - 1)), 1, rays),
-                    _world(float(min((bz + 1) * size, nz - 1)), 2, rays),
-                )
-                sides = (
-                    _entry_side(wlo[2], whi[2], rays[2], rays[11], parallel),
-                    _entry_side(wlo[1], whi[1], rays[1], rays[10], parallel),
-                    _entry_side(wlo[0], whi[0], rays[0], rays[9], parallel),
-                )
-                if _hidden(leaps, bz, by, bx, sides):
-                    continue
-                col_lo, col_hi, row_lo, row_hi, t_near = _footprint(wlo, whi, rays, parallel)
-                first_col, last_col = _slot_range(col_lo, col_hi, k, width, slot_cols)
-                first_row, last_row = _slot_range(row_lo, row_hi, k, height, slot_rows)
-                if first_row > last_row or first_col > last_col:
-                    continue
-                out[bz, count, 0] = first_col
-                out[bz, count, 1] = last_col
-                out[bz, count, 2] = first_row
-                out[bz, count, 3] = last_row
-                out[bz, count, 4] = t_near
-                count += 1
-        counts[bz] = count
+    count = 0
+    for by in range(nby):
+        for bx in range(nbx):
+            if leaps[bz, by, bx] != 0:
+                continue
+            wlo = _world(float(bx * size), float(by * size), float(bz * size), rays)
+            whi = _world(
+                float(min((bx + 1) * size, nx - 1)),
+                float(min((by + 1) * size, ny - 1)),
+                float(min((bz + 1) * size, nz - 1)),
+                rays,
+            )
+            eye, direction = rays.origin, rays.direction
+            sides = (
+                _entry_side(wlo[2], whi[2], eye.z, direction.z, parallel),
+                _entry_side(wlo[1], whi[1], eye.y, direction.y, parallel),
+                _entry_side(wlo[0], whi[0], eye.x, direction.x, parallel),
+            )
+            if _hidden(leaps, bz, by, bx, sides):
+                continue
+            col_lo, col_hi, row_lo, row_hi, t_near = _footprint(wlo, whi, rays, parallel)
+            first_col, last_col = _slot_range(col_lo, col_hi, k, width, slot_cols)
+            first_row, last_row = _slot_range(row_lo, row_hi, k, height, slot_rows)
+            if first_row > last_row or first_col > last_col:
+                continue
+            out[count, _FIRST_COL] = first_col
+            out[count, _LAST_COL] = last_col
+            out[count, _FIRST_ROW] = first_row
+            out[count, _LAST_ROW] = last_row
+            out[count, _T_NEAR] = t_near
+            count += 1
+    return count
 
 
 @numba.njit(parallel=True, nogil=True, cache=True)
@@ -215,11 +234,12 @@ def _raster(footprints, counts, starts, bands):  # pragma: no cover - compiled
         for slab in range(footprints.shape[0]):
             for f in range(counts[slab]):
                 footprint = footprints[slab, f]
-                first_row = max(band_lo, int(footprint[2]))
-                last_row = min(band_hi - 1, int(footprint[3]))
-                first_col, last_col = int(footprint[0]), int(footprint[1])
+                first_row = max(band_lo, int(footprint[_FIRST_ROW]))
+                last_row = min(band_hi - 1, int(footprint[_LAST_ROW]))
+                first_col, last_col = int(footprint[_FIRST_COL]), int(footprint[_LAST_COL])
                 # float32 halves the map's memory; lowered by far more than its rounding error.
-                t_near = np.float32(footprint[4] - 1e-5 * (abs(footprint[4]) + 1.0))
+                exact = footprint[_T_NEAR]
+                t_near = np.float32(exact - 1e-5 * (abs(exact) + 1.0))
                 for row in range(first_row, last_row + 1):
                     for col in range(first_col, last_col + 1):
                         starts[row, col] = min(starts[row, col], t_near)
@@ -234,9 +254,9 @@ def ray_starts(
     width: int,
     height: int,
 ) -> np.ndarray:
-    """float32 ``(ceil(height / k), ceil(width / k))``: per ray slot, a ray parameter before
-    which it meets only skippable blocks of the leap map ``leaps`` (0 = must sample); ``inf``
-    where it meets none."""
+    """float32 ``(ceil(height / k), ceil(width / k))``: per ray slot of ``rays`` (a ``RAYS``
+    array, see ``ray_parameters``), a ray parameter before which it meets only skippable blocks
+    of the leap map ``leaps`` (0 = must sample); ``inf`` where it meets none."""
     nz, ny, nx = grid_shape_zyx
     slabs = leaps.shape[0]
     footprints = np.empty((slabs, leaps[0].size, _FOOTPRINT_COLUMNS))

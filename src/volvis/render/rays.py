@@ -9,18 +9,48 @@ import numpy as np
 from volvis.model.camera import Camera, Projection
 from volvis.model.volume import Volume
 
-#: Layout of the ray-parameter vector the kernels read (all float64).
-#: 0:3 origin of pixel (0, 0), 3:6 origin step per column, 6:9 per row (world);
-#: 9:12 direction of pixel (0, 0), 12:15 per column, 15:18 per row (world, not normalised);
-#: 18:21 1 / spacing, 21:24 index of the world origin ((n - 1) / 2), 24 smallest t (−inf or 0),
-#: 25:28 unit view direction (world).
-RAY_PARAMS = 28
+#: Three float64 components along x, y, z (a NumPy record: compiled code reads ``v.x``).
+VEC3 = np.dtype([("x", "f8"), ("y", "f8"), ("z", "f8")])
+
+#: Every ray of an image, as the kernels read it (world units unless said otherwise): the ray
+#: of pixel (row, column) starts at ``origin + column·origin_per_column + row·origin_per_row``
+#: and runs along ``direction + column·direction_per_column + row·direction_per_row`` (not
+#: normalised). Orthographic rays share one direction (the per-column and per-row direction
+#: steps are zero) and start on the image plane; perspective rays start at the eye.
+#: ``inverse_spacing`` is 1 / voxel spacing (world → index-space scale), ``centre_index`` the
+#: index-space position of the world origin, ``(n − 1) / 2``; ``t_min`` the smallest ray
+#: parameter sampled (−inf orthographic, 0 perspective: at the eye). A NumPy record, not a
+#: named tuple: Numba's parallel loops take arrays and flat tuples only.
+RAYS = np.dtype(
+    [
+        ("origin", VEC3),
+        ("origin_per_column", VEC3),
+        ("origin_per_row", VEC3),
+        ("direction", VEC3),
+        ("direction_per_column", VEC3),
+        ("direction_per_row", VEC3),
+        ("inverse_spacing", VEC3),
+        ("centre_index", VEC3),
+        ("t_min", "f8"),
+        ("view_direction", VEC3),
+    ]
+)
+
+
+def record(dtype: np.dtype, **fields) -> np.ndarray:
+    """A read-only one-element array of the record ``dtype`` with ``fields`` set (vectors as
+    three numbers); compiled code reads ``array[0].field``."""
+    out = np.zeros(1, dtype=dtype)
+    for name, value in fields.items():
+        out[0][name] = tuple(value) if np.ndim(value) else value
+    out.flags.writeable = False
+    return out
 
 
 def ray_parameters(
     volume: Volume, grid_shape_zyx: tuple[int, ...], camera: Camera, width: int, height: int
 ) -> np.ndarray:
-    """Pack the rays of a ``width × height`` image seen by ``camera`` into one float64 vector.
+    """The rays (a one-element ``RAYS`` array) of a ``width × height`` image seen by ``camera``.
 
     ``grid_shape_zyx`` is the shape of the array the kernels sample (see ``kernel_data``).
     """
@@ -30,24 +60,31 @@ def ray_parameters(
     centre = camera.pan[0] * right + camera.pan[1] * up
     # Pixel (row i, column j) has image-plane coordinates u' = j + 0.5 - W/2, v' = H/2 - i - 0.5.
     u0, v0 = 0.5 - width / 2.0, height / 2.0 - 0.5
-    params = np.zeros(RAY_PARAMS)
+    common = {
+        "inverse_spacing": 1.0 / np.asarray(volume.spacing),
+        "centre_index": (np.asarray(grid_shape_zyx[::-1], dtype=np.float64) - 1) / 2.0,
+        "view_direction": view,
+    }
     if camera.projection is Projection.ORTHOGRAPHIC:
         pixel = diagonal / (camera.zoom * shorter)
-        params[0:3] = centre + pixel * (u0 * right + v0 * up)
-        params[3:6] = pixel * right
-        params[6:9] = -pixel * up
-        params[9:12] = view
-        params[24] = -math.inf
-    else:
-        half_fov = math.radians(camera.fov_deg) / 2.0
-        distance = diagonal / (2.0 * math.tan(half_fov))
-        scale = (math.tan(half_fov) / camera.zoom) * 2.0 / shorter
-        params[0:3] = centre - distance * view
-        params[9:12] = view + scale * (u0 * right + v0 * up)
-        params[12:15] = scale * right
-        params[15:18] = -scale * up
-        params[24] = 0.0
-    params[18:21] = 1.0 / np.asarray(volume.spacing)
-    params[21:24] = (np.asarray(grid_shape_zyx[::-1], dtype=np.float64) - 1) / 2.0
-    params[25:28] = view
-    return params
+        return record(
+            RAYS,
+            origin=centre + pixel * (u0 * right + v0 * up),
+            origin_per_column=pixel * right,
+            origin_per_row=-pixel * up,
+            direction=view,
+            t_min=-math.inf,
+            **common,
+        )
+    half_fov = math.radians(camera.fov_deg) / 2.0
+    distance = diagonal / (2.0 * math.tan(half_fov))
+    scale = (math.tan(half_fov) / camera.zoom) * 2.0 / shorter
+    return record(
+        RAYS,
+        origin=centre - distance * view,
+        direction=view + scale * (u0 * right + v0 * up),
+        direction_per_column=scale * right,
+        direction_per_row=-scale * up,
+        t_min=0.0,
+        **common,
+    )

@@ -1,44 +1,138 @@
-"""One registry maps every render mode to its kernel and the builder of the kernel's parameters."""
+"""The render modes' registry: every fact about a technique, on one entry per mode.
+
+A new technique needs its kernel (``kernels/``), its parameter builder (``arguments.py``), an
+entry here, its reference implementation (``tests/render/reference.py``) and its section in
+``docs/rendering.md``; the GUI, the CLI and the engine read everything else from the entry.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from enum import StrEnum
 
 import numpy as np
 
 from volvis.model.settings import RenderMode, RenderSettings
 from volvis.model.volume import Volume
 from volvis.render import arguments
+from volvis.render.derived import kernel_gradient
 from volvis.render.kernels.composite import composite_kernel
 from volvis.render.kernels.isosurface import isosurface_kernel
 from volvis.render.kernels.projection import maximum_kernel, mean_kernel, minimum_kernel
 from volvis.render.kernels.slicer import slice_kernel
 
 
-@dataclass(frozen=True)
-class KernelEntry:
-    """A mode's parallel kernel, the function building its parameter tuple and, for techniques
-    that start each ray at the first block it must sample (``ray_starts``), the function giving
-    that block map (0 = must sample; blocks of ``2**arguments.START_SHIFT`` cells)."""
+class GradientUse(StrEnum):
+    """When a technique reads the gradient volume (16 bytes a voxel, computed on first need)."""
 
+    NEVER = "never"
+    WHEN_SHADED = "when shaded"
+    ALWAYS = "always"
+
+
+#: Stand-in (flat) gradient for frames that do not read it; read-only like a volume's, so the
+#: kernels' compiled type is the same either way. Kernels read gradients flat (C order).
+NO_GRADIENT = np.zeros(2 * 2 * 2 * 4, dtype=np.float32)
+NO_GRADIENT.flags.writeable = False
+
+
+@dataclass(frozen=True)
+class ModeEntry:
+    """One technique: what it is called, what it reads, and how it is cast.
+
+    Attributes
+    ----------
+    label
+        What the GUI's mode box and status bar say.
+    kernel
+        The parallel kernel (see ``volvis.render.kernels``).
+    arguments
+        ``(volume, settings, gradient) -> params``: the kernel's parameter tuple; ``gradient``
+        is the flat gradient volume when the frame reads it, else ``NO_GRADIENT``.
+    sections
+        The settings sections the technique reads besides camera and image (``"sampling"``,
+        ``"window"``, ``"tf1d"``, ``"tf2d"``, ``"shading"``, ``"slicer"``, ``"isosurface"``):
+        the GUI greys out the others' fields.
+    gradient
+        When frames read the gradient volume.
+    start_blocks
+        For techniques that start each ray at the first block it must sample (``ray_starts``):
+        ``(volume, settings) -> map`` (0 = must sample; blocks of ``2**arguments.START_SHIFT``
+        cells); None: rays start where they enter the volume.
+    """
+
+    label: str
     kernel: Callable[..., None]
-    arguments: Callable[[Volume, RenderSettings], tuple]
+    arguments: Callable[[Volume, RenderSettings, np.ndarray], tuple]
+    sections: frozenset[str]
+    gradient: GradientUse = GradientUse.NEVER
     start_blocks: Callable[[Volume, RenderSettings], np.ndarray] | None = None
 
+    @property
+    def uses_grey_window(self) -> bool:
+        """Whether the technique draws values grey through the value window."""
+        return "window" in self.sections
 
-KERNELS: dict[RenderMode, KernelEntry] = {
-    RenderMode.SLICER: KernelEntry(slice_kernel, arguments.slice_arguments),
-    RenderMode.MIP: KernelEntry(maximum_kernel, arguments.maximum_arguments),
-    RenderMode.MINIP: KernelEntry(minimum_kernel, arguments.minimum_arguments),
-    RenderMode.AVERAGE: KernelEntry(mean_kernel, arguments.mean_arguments),
-    RenderMode.COMPOSITE: KernelEntry(
-        composite_kernel, arguments.composite_arguments, arguments.composite_start_blocks
+    @property
+    def can_be_shaded(self) -> bool:
+        """Whether Phong's constants apply (``shading.enabled`` turns it on where optional)."""
+        return "shading" in self.sections
+
+    def reads_gradient(self, settings: RenderSettings) -> bool:
+        """Whether a frame with ``settings`` reads the gradient volume."""
+        return self.gradient is GradientUse.ALWAYS or (
+            self.gradient is GradientUse.WHEN_SHADED and settings.shading.enabled
+        )
+
+    def gradient_of(self, volume: Volume, settings: RenderSettings) -> np.ndarray:
+        """The flat gradient volume the kernel reads, or ``NO_GRADIENT``."""
+        if self.reads_gradient(settings):
+            return kernel_gradient(volume).reshape(-1)
+        return NO_GRADIENT
+
+
+_GREY = frozenset({"sampling", "window"})
+
+MODES: dict[RenderMode, ModeEntry] = {
+    RenderMode.SLICER: ModeEntry(
+        "Slicer", slice_kernel, arguments.slice_arguments, frozenset({"window", "tf1d", "slicer"})
     ),
-    RenderMode.TF2D: KernelEntry(
-        composite_kernel, arguments.tf2d_arguments, arguments.tf2d_start_blocks
+    RenderMode.MIP: ModeEntry(
+        "Maximum intensity projection (MIP)", maximum_kernel, arguments.maximum_arguments, _GREY
     ),
-    RenderMode.ISOSURFACE: KernelEntry(
-        isosurface_kernel, arguments.isosurface_arguments, arguments.isosurface_start_blocks
+    RenderMode.MINIP: ModeEntry(
+        "Minimum intensity projection", minimum_kernel, arguments.minimum_arguments, _GREY
+    ),
+    RenderMode.AVERAGE: ModeEntry("Average (X-ray)", mean_kernel, arguments.mean_arguments, _GREY),
+    RenderMode.COMPOSITE: ModeEntry(
+        "Compositing (1-D transfer function)",
+        composite_kernel,
+        arguments.composite_arguments,
+        frozenset({"sampling", "tf1d", "shading"}),
+        GradientUse.WHEN_SHADED,
+        arguments.composite_start_blocks,
+    ),
+    RenderMode.TF2D: ModeEntry(
+        "2-D transfer function (Levoy)",
+        composite_kernel,
+        arguments.tf2d_arguments,
+        frozenset({"sampling", "tf2d", "shading"}),
+        GradientUse.ALWAYS,
+        arguments.tf2d_start_blocks,
+    ),
+    RenderMode.ISOSURFACE: ModeEntry(
+        "Isosurface",
+        isosurface_kernel,
+        arguments.isosurface_arguments,
+        frozenset({"sampling", "isosurface", "shading"}),
+        GradientUse.ALWAYS,
+        arguments.isosurface_start_blocks,
     ),
 }
+
+
+def reads_gradient(settings: RenderSettings) -> bool:
+    """Whether rendering ``settings`` reads the gradient volume (so front ends can compute it
+    first, with progress)."""
+    return MODES[settings.mode].reads_gradient(settings)

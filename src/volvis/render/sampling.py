@@ -16,6 +16,7 @@ samples ahead (``prefetch_cell``).
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -31,37 +32,41 @@ FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
-def parallel_rays(rp):  # pragma: no cover - compiled
-    """Whether every ray has the same direction (orthographic: no change per row or column)."""
+def parallel_rays(rays):  # pragma: no cover - compiled
+    """Whether every ray of ``rays`` (a ``volvis.render.rays.Rays``) has the same direction
+    (orthographic: no change per row or column)."""
+    per_column, per_row = rays.direction_per_column, rays.direction_per_row
     return (
-        rp[12] == 0.0
-        and rp[13] == 0.0
-        and rp[14] == 0.0
-        and rp[15] == 0.0
-        and rp[16] == 0.0
-        and rp[17] == 0.0
+        per_column.x == 0.0
+        and per_column.y == 0.0
+        and per_column.z == 0.0
+        and per_row.x == 0.0
+        and per_row.y == 0.0
+        and per_row.z == 0.0
     )
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
-def ray_direction(row, col, rp):  # pragma: no cover - compiled
+def ray_direction(row, col, rays):  # pragma: no cover - compiled
     """Unit world direction (dx, dy, dz), index-space direction (ix, iy, iz) of the pixel's ray
     and the slab test's reciprocals of the latter (0 where an axis is parallel)."""
-    dx = rp[9] + col * rp[12] + row * rp[15]
-    dy = rp[10] + col * rp[13] + row * rp[16]
-    dz = rp[11] + col * rp[14] + row * rp[17]
+    base, per_column, per_row = rays.direction, rays.direction_per_column, rays.direction_per_row
+    dx = base.x + col * per_column.x + row * per_row.x
+    dy = base.y + col * per_column.y + row * per_row.y
+    dz = base.z + col * per_column.z + row * per_row.z
     inv_norm = 1.0 / math.sqrt(dx * dx + dy * dy + dz * dz)
     dx *= inv_norm
     dy *= inv_norm
     dz *= inv_norm
-    ix = dx * rp[18]
-    iy = dy * rp[19]
-    iz = dz * rp[20]
+    scale = rays.inverse_spacing
+    ix = dx * scale.x
+    iy = dy * scale.y
+    iz = dz * scale.z
     return dx, dy, dz, ix, iy, iz, _slab_inverse(ix), _slab_inverse(iy), _slab_inverse(iz)
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
-def setup_ray(row, col, rp, nx, ny, nz, parallel, direction):  # pragma: no cover - compiled
+def setup_ray(row, col, rays, nx, ny, nz, parallel, direction):  # pragma: no cover - compiled
     """Index-space origin and direction of the pixel's ray and its [t_in, t_out] inside the box.
 
     When the rays are ``parallel`` (see ``parallel_rays``), ``direction`` is every ray's
@@ -70,11 +75,13 @@ def setup_ray(row, col, rp, nx, ny, nz, parallel, direction):  # pragma: no cove
     if parallel:
         dx, dy, dz, ix, iy, iz, jx, jy, jz = direction
     else:
-        dx, dy, dz, ix, iy, iz, jx, jy, jz = ray_direction(row, col, rp)
-    ox = (rp[0] + col * rp[3] + row * rp[6]) * rp[18] + rp[21]
-    oy = (rp[1] + col * rp[4] + row * rp[7]) * rp[19] + rp[22]
-    oz = (rp[2] + col * rp[5] + row * rp[8]) * rp[20] + rp[23]
-    t_in = rp[24]
+        dx, dy, dz, ix, iy, iz, jx, jy, jz = ray_direction(row, col, rays)
+    base, per_column, per_row = rays.origin, rays.origin_per_column, rays.origin_per_row
+    scale, centre = rays.inverse_spacing, rays.centre_index
+    ox = (base.x + col * per_column.x + row * per_row.x) * scale.x + centre.x
+    oy = (base.y + col * per_column.y + row * per_row.y) * scale.y + centre.y
+    oz = (base.z + col * per_column.z + row * per_row.z) * scale.z + centre.z
+    t_in = rays.t_min
     t_out = math.inf
     t_in, t_out = _slab(ox, ix, jx, nx - 1.0, t_in, t_out)
     t_in, t_out = _slab(oy, iy, jy, ny - 1.0, t_in, t_out)
@@ -153,11 +160,21 @@ def inner_cell(position, n):  # pragma: no cover - compiled
     return i, position - i
 
 
+class Grid(NamedTuple):
+    """The voxels as the march functions read them (``grid_of``)."""
+
+    flat: np.ndarray
+    """The ``data[z, y, x]`` array as a flat C-order view."""
+    nx: int
+    ny: int
+    nz: int
+
+
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def grid_of(data):  # pragma: no cover - compiled
-    """The voxels as the march functions read them: ``(flat C-order view, nx, ny, nz)``."""
+    """The :class:`Grid` of a ``data[z, y, x]`` array."""
     nz, ny, nx = data.shape
-    return data.reshape(-1), nx, ny, nz
+    return Grid(data.reshape(-1), nx, ny, nz)
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
@@ -166,7 +183,7 @@ def _corner(grid, x0, y0, z0, channels):  # pragma: no cover - compiled
 
     Unsigned, so that Numba does not check the indices for wrap-around.
     """
-    nx, ny = grid[1], grid[2]
+    nx, ny = grid.nx, grid.ny
     index = np.uint64(((z0 * ny + y0) * nx + x0) * channels)
     return index, np.uint64(nx * channels), np.uint64(nx * ny * channels)
 
@@ -174,9 +191,9 @@ def _corner(grid, x0, y0, z0, channels):  # pragma: no cover - compiled
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def trilinear(grid, x, y, z):  # pragma: no cover - compiled
     """Trilinearly interpolated value of the grid (see ``grid_of``) at index position (x, y, z)."""
-    x0, a = cell(x, grid[1])
-    y0, b = cell(y, grid[2])
-    z0, c = cell(z, grid[3])
+    x0, a = cell(x, grid.nx)
+    y0, b = cell(y, grid.ny)
+    z0, c = cell(z, grid.nz)
     return trilinear_cell(grid, x0, y0, z0, a, b, c)
 
 
@@ -184,7 +201,7 @@ def trilinear(grid, x, y, z):  # pragma: no cover - compiled
 def trilinear_cell(grid, x0, y0, z0, a, b, c):  # pragma: no cover - compiled
     """Trilinear value in the cell with lower corner (x0, y0, z0) at weights (a, b, c)."""
     index, sy, sz = _corner(grid, x0, y0, z0, 1)
-    return _interpolate(grid[0], index, np.uint64(1), sy, sz, a, b, c)
+    return _interpolate(grid.flat, index, np.uint64(1), sy, sz, a, b, c)
 
 
 #: float64 value of each byte: for 8-bit voxels a table look-up is cheaper than a conversion
@@ -228,9 +245,9 @@ def _interpolate(flat, i, sx, sy, sz, a, b, c):  # pragma: no cover - compiled
 def trilinear_gradient(grad, grid, x, y, z):  # pragma: no cover - compiled
     """Interpolated ``(gx, gy, gz, |g|)`` of the flat gradient volume (``[z, y, x, 4]`` in C
     order) of the grid's shape, at index position (x, y, z)."""
-    x0, a = cell(x, grid[1])
-    y0, b = cell(y, grid[2])
-    z0, c = cell(z, grid[3])
+    x0, a = cell(x, grid.nx)
+    y0, b = cell(y, grid.ny)
+    z0, c = cell(z, grid.nz)
     gx, gy, gz = gradient_cell(grad, grid, x0, y0, z0, a, b, c)
     return gx, gy, gz, channel_cell(grad, 3, grid, x0, y0, z0, a, b, c)
 
@@ -283,11 +300,11 @@ def prefetch_cell(grid, grad, x, y, z):  # pragma: no cover - compiled
     their neighbours loaded: a shaded sample waited for its gradients. On pig8 (512², two
     threads) prefetching four samples ahead made a k = 3 shaded frame 7 % faster, a full one 3 %.
     """
-    nx, ny, nz = grid[1], grid[2], grid[3]
+    nx, ny, nz = grid.nx, grid.ny, grid.nz
     x0 = min(max(int(x), 0), nx - 2)
     y0 = min(max(int(y), 0), ny - 2)
     z0 = min(max(int(z), 0), nz - 2)
-    _prefetch_rows(grid[0], _corner(grid, x0, y0, z0, 1))
+    _prefetch_rows(grid.flat, _corner(grid, x0, y0, z0, 1))
     _prefetch_rows(grad, _corner(grid, x0, y0, z0, 4))
 
 
@@ -342,7 +359,7 @@ def walk_block(walk, blocks_shape):  # pragma: no cover - compiled
 
     Returns the block and ``t_exit``: the ray leaves the block at ``t_exit``.
     """
-    bx, by, bz, tx, ty, tz = walk[0], walk[1], walk[2], walk[3], walk[4], walk[5]
+    bx, by, bz, tx, ty, tz, _dtx, _dty, _dtz, _sx, _sy, _sz = walk
     nbz, nby, nbx = blocks_shape
     return (
         min(max(bz, 0), nbz - 1),

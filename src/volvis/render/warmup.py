@@ -15,7 +15,8 @@ from volvis.model.settings import ImageSettings, RenderMode, RenderSettings
 from volvis.model.shading import Shading
 from volvis.model.volume import Volume
 from volvis.render.engine import render
-from volvis.render.registry import KERNELS
+from volvis.render.kernel_cache import prune_other_versions
+from volvis.render.registry import MODES
 
 #: The voxel types of the scans volvis meets most (CT/MRI: 8-bit, 16-bit signed and unsigned,
 #: float data); other types compile on first use.
@@ -32,9 +33,11 @@ def _tiny_volume(dtype: str) -> Volume:
 def warm_up(
     dtypes: tuple[str, ...] = COMMON_DTYPES, progress: Callable[[float], None] | None = None
 ) -> int:
-    """Render a tiny volume of each dtype in every mode (one distinct kernel each) and convert
-    it to 8 bits; returns the number of renders. ``progress`` gets the fraction done after each."""
-    modes = list(dict.fromkeys(KERNELS))  # every mode; tf2d shares compositing's kernel
+    """Remove other source versions' cached kernels, then render a tiny volume of each dtype in
+    every mode and convert it to 8 bits; returns the number of renders. ``progress`` gets the
+    fraction done after each."""
+    prune_other_versions()
+    modes = list(MODES)
     total = len(dtypes) * len(modes)
     for index, (dtype, mode) in enumerate((d, m) for d in dtypes for m in modes):
         volume = _tiny_volume(dtype)

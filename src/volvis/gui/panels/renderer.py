@@ -32,24 +32,25 @@ from volvis.gui.widgets import (
 from volvis.model.camera import Projection
 from volvis.model.settings import GreyWindow, RenderMode, SlicerSettings
 from volvis.model.volume import Volume
+from volvis.render.registry import MODES
 
-#: What the mode box says for each technique.
-MODE_LABELS: dict[RenderMode, str] = {
-    RenderMode.SLICER: "Slicer",
-    RenderMode.MIP: "Maximum intensity projection (MIP)",
-    RenderMode.MINIP: "Minimum intensity projection",
-    RenderMode.AVERAGE: "Average (X-ray)",
-    RenderMode.COMPOSITE: "Compositing (1-D transfer function)",
-    RenderMode.TF2D: "2-D transfer function (Levoy)",
-    RenderMode.ISOSURFACE: "Isosurface",
+#: The groups of fields that edit one settings section each, by section: a group is greyed out
+#: in the modes whose registry entry does not read its section.
+SECTION_GROUPS = {
+    "shading": "Shading (Phong)",
+    "slicer": "Slicer",
+    "window": "Grey window",
+    "isosurface": "Isosurface",
 }
-#: Which groups of fields matter in which modes (the others are greyed out).
-GREY_MODES = {RenderMode.SLICER, RenderMode.MIP, RenderMode.MINIP, RenderMode.AVERAGE}
-SHADED_MODES = {RenderMode.COMPOSITE, RenderMode.TF2D, RenderMode.ISOSURFACE}
 #: Slider positions from the centre to either end of the slicer's offset range.
 SLIDER_STEPS = 1000
 #: Coalesce key of the slicer offset slider.
 OFFSET_KEY = "slicer.offset"
+
+
+def _modes_reading(section: str) -> list[str]:
+    """Labels of the modes whose registry entry reads ``section``."""
+    return [entry.label for entry in MODES.values() if section in entry.sections]
 
 
 class RendererPanel(QWidget):
@@ -66,22 +67,25 @@ class RendererPanel(QWidget):
         self._bindings: list[FieldBinding] = []
         self._half_range = 1.0
         self.groups: dict[str, QGroupBox] = {}
+        """Group boxes by settings section (``SECTION_GROUPS``) or title."""
         content = QWidget()
         column = QVBoxLayout(content)
-        for title, build in (
+        for key, build in (
             ("Technique", self._technique),
             ("Sampling", self._sampling),
             ("Image", self._image),
-            ("Shading (Phong)", self._shading),
-            ("Slicer", self._slicer),
-            ("Grey window (slicer, MIP, MinIP, average)", self._window),
-            ("Isosurface", self._isosurface),
+            ("shading", self._shading),
+            ("slicer", self._slicer),
+            ("window", self._window),
+            ("isosurface", self._isosurface),
         ):
-            group = QGroupBox(title)
+            group = QGroupBox(SECTION_GROUPS.get(key, key))
+            if key in SECTION_GROUPS:
+                group.setToolTip(f"Used by: {', '.join(_modes_reading(key))}")
             form = QFormLayout(group)
             build(form)
             column.addWidget(group)
-            self.groups[title.split(" (")[0]] = group
+            self.groups[key] = group
         column.addStretch(1)
         scroll = QScrollArea()
         scroll.setWidgetResizable(True)
@@ -105,8 +109,8 @@ class RendererPanel(QWidget):
     def _technique(self, form: QFormLayout) -> None:
         doc = self._document
         self.mode_box = QComboBox()
-        for mode in RenderMode:
-            self.mode_box.addItem(MODE_LABELS.get(mode, mode.value), mode.value)
+        for mode, entry in MODES.items():
+            self.mode_box.addItem(entry.label, mode.value)
         self._bind(bind_combo(doc, "mode", None, self.mode_box))
         self.projection_box = QComboBox()
         for projection in Projection:
@@ -232,11 +236,10 @@ class RendererPanel(QWidget):
         self._on_window(self._document.settings.window)
 
     def _on_mode(self, mode: RenderMode) -> None:
-        self.groups["Shading"].setEnabled(mode in SHADED_MODES)
-        self.groups["Slicer"].setEnabled(mode is RenderMode.SLICER)
-        self.groups["Grey window"].setEnabled(mode in GREY_MODES)
-        self.groups["Isosurface"].setEnabled(mode is RenderMode.ISOSURFACE)
-        self.step_field.setEnabled(mode is not RenderMode.SLICER)
+        sections = MODES[mode].sections
+        for section in SECTION_GROUPS:
+            self.groups[section].setEnabled(section in sections)
+        self.step_field.setEnabled("sampling" in sections)
 
     def _offset_moved(self, position: int) -> None:
         offset = position / SLIDER_STEPS * self._half_range

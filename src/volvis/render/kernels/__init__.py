@@ -1,4 +1,6 @@
-"""Numba kernels, one module per technique; kernels take arrays and scalars only.
+"""Numba kernels, one module per technique; kernels take arrays, scalars and flat named tuples of
+them (records, ``rays.record``, where a group of numbers must travel inside one: Numba's
+parallel loops take no nested tuple).
 
 Each technique has a per-ray *march* function,
 ``march(grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint)
@@ -7,9 +9,9 @@ origin and direction, its interval inside the box, the ray parameter before whic
 visible (``ray_starts``), the unit world direction, a tuple of the arrays and scalars the
 technique needs, and a hint passed on from the previous ray of the row, see ``cast``), a row
 function ``row(image, block_row, view, data, params)`` that casts one block row with it, and a
-parallel kernel ``kernel(image, counts, frame, data, params)`` with
-``frame = (row_start, row_stop, k, rays, starts, threads, background)`` that casts block rows
-``row_start .. row_stop - 1`` of the float32 ``image (H, W, 3)`` with it on ``threads`` threads
-(Numba's thread count; block size ``k``, ``k = 1`` is a full frame) and writes the samples taken
-per block row into ``counts``.
+parallel kernel ``kernel(image, counts, frame, data, params)`` (``frame`` a ``cast.Frame``) that
+casts block rows ``frame.row_start .. frame.row_stop - 1`` of the float32 ``image (H, W, 3)`` with
+it on ``frame.threads`` threads (block size ``frame.k``, ``k = 1`` is a full frame) and
+writes the samples taken per block row into ``counts``. ``params`` is the technique's own named
+tuple (``CompositeParams`` …), built by ``volvis.render.arguments``.
 """

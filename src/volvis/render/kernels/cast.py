@@ -9,9 +9,9 @@ colour fills the block (specification §2.1.5), so a frame costs about ``1/k²``
 Each technique has a *row function*, ``x_row(image, block_row, view, data, params) =
 cast_row(image, block_row, view, data, march_x, params)``, and a kernel written out as ``for slot
 in prange(frame_slots(frame)): cast_slot(image, counts, frame, slot, data, x_row, params)``,
-where ``frame`` is ``(row_start, row_stop, k, rays, starts, threads, background)`` (see
-``volvis.render.engine``; the arrays written stay arguments of their own, as Numba's parallel
-loops did not write back to an array held in a tuple). The march function is inlined into the
+where ``frame`` is a :class:`Frame` and ``view`` its :class:`View` (the arrays written stay
+arguments of their own, as Numba's parallel loops did not write back to an array held in a
+tuple). The march function is inlined into the
 row function, which is compiled once; the parallel loop only calls it: when the march code sat
 in the loop body, Numba's parfor passes compiled it twice and took 42 s instead of 18 s for
 MIP. A cached kernel may call jitted functions, but must not take one as an argument, because
@@ -31,18 +31,48 @@ result must not depend on it.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba
+import numpy as np
 
 from volvis.render.sampling import FASTMATH, grid_of, parallel_rays, ray_direction, setup_ray
+
+
+class View(NamedTuple):
+    """What every row of a frame shares."""
+
+    k: int
+    """Block size: each k×k block of pixels shows its centre pixel's ray (1: a full frame)."""
+    rays: np.ndarray
+    """The rays (a one-element ``rays.RAYS`` array)."""
+    starts: np.ndarray
+    """float32 start map (``ray_starts``): per ray slot, the ray parameter before which nothing
+    is visible (inf: the background; a 1×1 map of −inf for techniques without one)."""
+    background: np.ndarray
+    """float64 (r, g, b) behind the volume."""
+
+
+class Frame(NamedTuple):
+    """One kernel call: block rows ``row_start .. row_stop − 1`` of a frame, on ``threads``
+    threads (Numba's thread count: a kernel asking Numba for it cannot be cached), and the
+    fields of its :class:`View` (flat: Numba's parallel loops take no tuple holding a tuple
+    of arrays)."""
+
+    row_start: int
+    row_stop: int
+    threads: int
+    k: int
+    rays: np.ndarray
+    starts: np.ndarray
+    background: np.ndarray
 
 
 @numba.njit(inline="always", cache=True)
 def frame_slots(frame):  # pragma: no cover - compiled
     """Number of ``prange`` slots for the frame's block rows ``row_start .. row_stop - 1`` (see
     spread_row)."""
-    row_start, row_stop, _k, _rays, _starts, threads, _background = frame
-    return -(-(row_stop - row_start) // threads) * threads
+    return -(-(frame.row_stop - frame.row_start) // frame.threads) * frame.threads
 
 
 @numba.njit(inline="always", cache=True)
@@ -51,7 +81,7 @@ def spread_row(slot, row_start, row_stop, threads):  # pragma: no cover - compil
 
     ``prange`` hands each of its ``threads`` threads one contiguous run of slots; slot runs are
     mapped to every n-th row, so the threads share the costly and the cheap rows of a band
-    evenly. (The thread count is an argument: a kernel asking Numba for it cannot be cached.)
+    evenly.
     """
     per_thread = -(-(row_stop - row_start) // threads)
     return row_start + (slot % per_thread) * threads + slot // per_thread
@@ -61,18 +91,17 @@ def spread_row(slot, row_start, row_stop, threads):  # pragma: no cover - compil
 def cast_slot(image, counts, frame, slot, data, row, params):  # pragma: no cover - compiled
     """Cast the block row of ``prange`` slot ``slot`` (see ``spread_row``), if it has one, with
     the technique's row function ``row`` and store its samples taken in ``counts``."""
-    row_start, row_stop, k, rays, starts, threads, background = frame
-    block_row = spread_row(slot, row_start, row_stop, threads)
-    if block_row < row_stop:
-        counts[block_row] = row(image, block_row, (k, rays, starts, background), data, params)
+    block_row = spread_row(slot, frame.row_start, frame.row_stop, frame.threads)
+    if block_row < frame.row_stop:
+        view = View(frame.k, frame.rays, frame.starts, frame.background)
+        counts[block_row] = row(image, block_row, view, data, params)
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def cast_row(image, block_row, view, data, march, params):  # pragma: no cover
-    """Cast one row of k×k blocks of ``image`` with ``march``; returns the samples taken.
-
-    ``view`` is ``(k, rays, starts, background)`` of the frame."""
-    k, rays, starts, background = view
+    """Cast one row of k×k blocks of ``image`` with ``march``; returns the samples taken."""
+    k, starts, background = view.k, view.starts, view.background
+    rays = view.rays[0]
     nz, ny, nx = data.shape
     height, width, _ = image.shape
     row = min(block_row * k + k // 2, height - 1)

@@ -13,7 +13,25 @@ import math
 import numba
 import numpy as np
 
+from volvis.render.rays import VEC3, record
 from volvis.render.sampling import FASTMATH
+
+#: Phong's constants as the kernels read them (a NumPy record, see ``rays.record``; built by
+#: ``shade_of`` from a :class:`volvis.model.Shading`): gradients shorter than
+#: ``flat_gradient`` (value units per voxel) keep the sample's colour; ``inverse_spacing``
+#: (1 / voxel spacing) turns index-space gradients into world-space normals.
+SHADE = np.dtype(
+    [
+        ("ambient", "f8"),
+        ("light_intensity", "f8"),
+        ("diffuse", "f8"),
+        ("specular", "f8"),
+        ("shininess", "f8"),
+        ("two_sided", "?"),
+        ("flat_gradient", "f8"),
+        ("inverse_spacing", VEC3),
+    ]
+)
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
@@ -24,20 +42,25 @@ def grey(value, window_low, window_scale):  # pragma: no cover - compiled
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def phong(gx, gy, gz, dx, dy, dz, shade):  # pragma: no cover - compiled
-    """Phong intensity for an index-space gradient and unit world ray direction (d); 1 if flat."""
-    wx = gx * shade[7]
-    wy = gy * shade[8]
-    wz = gz * shade[9]
+    """Phong intensity for an index-space gradient and unit world ray direction (d), with the
+    constants ``shade`` (a ``SHADE`` record); 1 if flat."""
+    wx = gx * shade.inverse_spacing.x
+    wy = gy * shade.inverse_spacing.y
+    wz = gz * shade.inverse_spacing.z
     norm = math.sqrt(wx * wx + wy * wy + wz * wz)
-    if norm < shade[6]:
+    if norm < shade.flat_gradient:
         return 1.0
     # N·L with N = -g/|g| and L = -d.
     cosine = (wx * dx + wy * dy + wz * dz) / norm
-    if shade[5] > 0.5:
+    if shade.two_sided:
         cosine = abs(cosine)
     elif cosine < 0.0:
         cosine = 0.0
-    return shade[0] + shade[1] * shade[2] * cosine + shade[3] * power(cosine, shade[4])
+    return (
+        shade.ambient
+        + shade.light_intensity * shade.diffuse * cosine
+        + shade.specular * power(cosine, shade.shininess)
+    )
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
@@ -56,20 +79,17 @@ def power(base, exponent):  # pragma: no cover - compiled
     return result
 
 
-def shade_vector(shading, value_range: tuple[float, float], spacing) -> np.ndarray:
-    """Pack a :class:`volvis.model.Shading` into the kernels' shading vector: ambient, light
-    intensity, diffuse, specular, shininess, two-sided (0/1), the smallest gradient magnitude
-    that is shaded, then 1 / spacing (x, y, z)."""
-    flat_gradient = 1e-6 * (value_range[1] - value_range[0] + 1.0)
-    return np.array(
-        [
-            shading.ambient,
-            shading.light_intensity,
-            shading.diffuse,
-            shading.specular,
-            shading.shininess,
-            1.0 if shading.two_sided else 0.0,
-            flat_gradient,
-            *(1.0 / np.asarray(spacing, dtype=np.float64)),
-        ]
+def shade_of(shading, value_range: tuple[float, float], spacing) -> np.ndarray:
+    """The kernels' ``SHADE`` record (a one-element array) of a :class:`volvis.model.Shading`
+    for a volume with this value range and spacing."""
+    return record(
+        SHADE,
+        ambient=shading.ambient,
+        light_intensity=shading.light_intensity,
+        diffuse=shading.diffuse,
+        specular=shading.specular,
+        shininess=shading.shininess,
+        two_sided=shading.two_sided,
+        flat_gradient=1e-6 * (value_range[1] - value_range[0] + 1.0),
+        inverse_spacing=1.0 / np.asarray(spacing, dtype=np.float64),
     )

@@ -1,6 +1,6 @@
 """Front-to-back compositing through the 1-D transfer function or Levoy's 2-D triangle widgets.
 
-About this technique (specification §2.1.4, §2.2; DESIGN.md §3): along each ray, from the eye
+About this technique (specification §2.1.4, §2.2; docs/rendering.md): along each ray, from the eye
 away, every sample is classified to a colour c and opacity a — by the baked 1-D table
 (value → premultiplied, step-corrected RGBA) or by the triangle widgets in (value, |∇f|) space,
 ``α = αv·(1 − |fv − f| / (r·(|∇f| − g_base)))`` inside ``[g_min, g_max]``, combined as
@@ -13,11 +13,24 @@ function makes fully transparent. The background shows through ``1 − A``.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba
+import numpy as np
 
 from volvis.render.kernels.cast import cast_row, cast_slot, frame_slots
 from volvis.render.kernels.common import phong
+from volvis.render.lut import (
+    W_BLUE,
+    W_G_BASE,
+    W_G_MAX,
+    W_G_MIN,
+    W_GREEN,
+    W_INTENSITY,
+    W_OPACITY,
+    W_REACH,
+    W_RED,
+)
 from volvis.render.sampling import (
     FASTMATH,
     channel_cell,
@@ -35,6 +48,40 @@ from volvis.render.sampling import (
 
 #: Samples beyond the next one whose voxels and gradients a shading or 2-D march prefetches.
 _PREFETCH_SAMPLES = 4
+
+
+class CompositeParams(NamedTuple):
+    """What a compositing march reads besides the voxels (built by ``arguments``)."""
+
+    gradient: np.ndarray
+    """Flat float32 gradient volume ``[z, y, x, (gx, gy, gz, |g|)]`` (a stand-in if unread)."""
+    step: float
+    """Distance between samples, world units."""
+    step_voxels: float
+    """The same in units of the smallest spacing (the opacity correction's exponent)."""
+    use_2d: bool
+    """Classify by the triangle widgets (else by the 1-D table)."""
+    table: np.ndarray
+    """Baked 1-D table: premultiplied, step-corrected RGBA (``lut.Table1D``)."""
+    table_low: float
+    table_scale: float
+    widgets: np.ndarray
+    """Triangle widgets, one row each (columns ``lut.W_*``)."""
+    g_low: float
+    """Smallest |∇f| some visible widget accepts."""
+    g_high: float
+    """Largest |∇f| some visible widget accepts."""
+    use_shading: bool
+    shade: np.ndarray
+    """Phong's constants (a one-element ``common.SHADE`` array)."""
+    termination: float
+    """Opacity at which a ray stops (inf: never)."""
+    background: np.ndarray
+    """float64 (r, g, b)."""
+    leaps: np.ndarray
+    """Leap maps per octant of ray directions of the blocks the TF makes transparent."""
+    shift: int
+    """Blocks of the leap maps are ``2**shift`` cells a side."""
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
@@ -61,24 +108,24 @@ def classify_2d(value, magnitude, widgets, step_voxels):  # pragma: no cover - c
     g = 0.0
     b = 0.0
     for w in range(widgets.shape[0]):
-        if magnitude < widgets[w, 7] or magnitude > widgets[w, 8]:
+        if magnitude < widgets[w, W_G_MIN] or magnitude > widgets[w, W_G_MAX]:
             continue
-        g_rel = magnitude - widgets[w, 6]
-        distance = abs(widgets[w, 0] - value)
+        g_rel = magnitude - widgets[w, W_G_BASE]
+        distance = abs(widgets[w, W_INTENSITY] - value)
         if g_rel > 0.0:
-            reach = widgets[w, 1] * g_rel
+            reach = widgets[w, W_REACH] * g_rel
             if distance > reach:
                 continue
-            alpha = widgets[w, 2] * (1.0 - distance / reach)
+            alpha = widgets[w, W_OPACITY] * (1.0 - distance / reach)
         elif g_rel == 0.0 and distance == 0.0:
-            alpha = widgets[w, 2]
+            alpha = widgets[w, W_OPACITY]
         else:
             continue
         transparency *= 1.0 - alpha
         total += alpha
-        r += alpha * widgets[w, 3]
-        g += alpha * widgets[w, 4]
-        b += alpha * widgets[w, 5]
+        r += alpha * widgets[w, W_RED]
+        g += alpha * widgets[w, W_GREEN]
+        b += alpha * widgets[w, W_BLUE]
     if total <= 0.0:
         return 0.0, 0.0, 0.0, 0.0
     alpha = 1.0 - transparency
@@ -92,12 +139,9 @@ def classify_2d(value, magnitude, widgets, step_voxels):  # pragma: no cover - c
 def march_composite(
     grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint
 ):  # pragma: no cover
-    """params: gradient (flat), step, step_voxels, use 2-D TF, table, table low, table scale,
-    widgets, the range of gradient magnitudes some widget accepts (low, high), use shading, shading
-    vector, termination, background, leap maps (per octant) of empty blocks, block shift."""
-    (grad, step, step_voxels, use_2d, table, table_low, table_scale, widgets, g_low, g_high,
-     use_shading, shade, termination, background, leaps, shift) = params  # fmt: skip
-    nx, ny, nz = grid[1], grid[2], grid[3]
+    """Composite one ray; ``params`` is a :class:`CompositeParams`."""
+    grad, step, shift, background = params.gradient, params.step, params.shift, params.background
+    nx, ny, nz = grid.nx, grid.ny, grid.nz
     n = sample_count(t_in, t_out, step)
     acc_r = 0.0
     acc_g = 0.0
@@ -114,8 +158,10 @@ def march_composite(
     t_start = t_in + s * step
     walk = walk_start(ox, oy, oz, ix, iy, iz, rx, ry, rz, t_start, nx, ny, nz, shift)
     ray = (ox, oy, oz, ix, iy, iz, rx, ry, rz, t_in)
-    ahead = leaps[octant(ix, iy, iz)]
+    ahead = params.leaps[octant(ix, iy, iz)]
+    use_2d, use_shading, shade = params.use_2d, params.use_shading, params.shade[0]
     reads_gradient = use_2d or use_shading
+    termination = params.termination
     while s < n and acc_a < termination:
         s, s_end, walk = next_segment(walk, ahead, s, n, ray, step, inv_step, (nx, ny, nz), shift)
         taken += s_end - s
@@ -132,13 +178,13 @@ def march_composite(
                 prefetch_cell(grid, grad, x + lead_x, y + lead_y, z + lead_z)
             if use_2d:
                 magnitude = channel_cell(grad, 3, grid, x0, y0, z0, wx, wy, wz)
-                if magnitude < g_low or magnitude > g_high:
+                if magnitude < params.g_low or magnitude > params.g_high:
                     continue
                 value = trilinear_cell(grid, x0, y0, z0, wx, wy, wz)
-                r, g, b, a = classify_2d(value, magnitude, widgets, step_voxels)
+                r, g, b, a = classify_2d(value, magnitude, params.widgets, params.step_voxels)
             else:
                 value = trilinear_cell(grid, x0, y0, z0, wx, wy, wz)
-                r, g, b, a = classify_1d(value, table, table_low, table_scale)
+                r, g, b, a = classify_1d(value, params.table, params.table_low, params.table_scale)
             if a <= 0.0:
                 continue
             if use_shading:

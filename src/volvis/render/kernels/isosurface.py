@@ -9,7 +9,10 @@ are jumped over. Rays without a crossing show the background.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numba
+import numpy as np
 
 from volvis.render.kernels.cast import cast_row, cast_slot, frame_slots
 from volvis.render.kernels.common import phong
@@ -28,14 +31,34 @@ from volvis.render.sampling import (
 )
 
 
+class IsosurfaceParams(NamedTuple):
+    """What an isosurface march reads besides the voxels (built by ``arguments``)."""
+
+    gradient: np.ndarray
+    """Flat float32 gradient volume ``[z, y, x, (gx, gy, gz, |g|)]``."""
+    step: float
+    """Distance between samples, world units."""
+    iso_value: float
+    colour: np.ndarray
+    """float64 (r, g, b) of the surface before shading."""
+    shade: np.ndarray
+    """Phong's constants (a one-element ``common.SHADE`` array)."""
+    background: np.ndarray
+    """float64 (r, g, b)."""
+    leaps: np.ndarray
+    """Leap maps per octant of the blocks whose largest value is below the iso value."""
+    shift: int
+    """Blocks of the leap maps are ``2**shift`` cells a side."""
+
+
 @numba.njit(cache=True, fastmath=FASTMATH)
 def march_isosurface(
     grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint
 ):  # pragma: no cover
-    """params: gradient (flat), step, iso value, colour, shading vector, background, leap maps (per
-    octant) of the blocks whose largest value is below the iso value, block shift."""
-    grad, step, iso_value, colour, shade, background, leaps, shift = params
-    nx, ny, nz = grid[1], grid[2], grid[3]
+    """The first iso crossing of one ray; ``params`` is an :class:`IsosurfaceParams`."""
+    grad, step, iso_value, colour = params.gradient, params.step, params.iso_value, params.colour
+    shift, background = params.shift, params.background
+    nx, ny, nz = grid.nx, grid.ny, grid.nz
     n = sample_count(t_in, t_out, step)
     taken = 0
     if n == 0:
@@ -46,7 +69,7 @@ def march_isosurface(
     t_start = t_in + s * step
     walk = walk_start(ox, oy, oz, ix, iy, iz, rx, ry, rz, t_start, nx, ny, nz, shift)
     ray = (ox, oy, oz, ix, iy, iz, rx, ry, rz, t_in)
-    ahead = leaps[octant(ix, iy, iz)]
+    ahead = params.leaps[octant(ix, iy, iz)]
     while s < n:
         s, s_end, walk = next_segment(walk, ahead, s, n, ray, step, inv_step, (nx, ny, nz), shift)
         t = t_in + s * step
@@ -69,7 +92,7 @@ def march_isosurface(
                 gx, gy, gz, _ = trilinear_gradient(
                     grad, grid, ox + t * ix, oy + t * iy, oz + t * iz
                 )
-                intensity = phong(gx, gy, gz, dx, dy, dz, shade)
+                intensity = phong(gx, gy, gz, dx, dy, dz, params.shade[0])
                 return (
                     min(max(intensity * colour[0], 0.0), 1.0),
                     min(max(intensity * colour[1], 0.0), 1.0),

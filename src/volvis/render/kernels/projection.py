@@ -10,8 +10,10 @@ its minimum), which leaves the result unchanged.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba
+import numpy as np
 
 from volvis.render.kernels.cast import cast_row, cast_slot, frame_slots
 from volvis.render.kernels.common import grey
@@ -30,6 +32,41 @@ from volvis.render.sampling import (
 )
 
 
+class ProjectionParams(NamedTuple):
+    """What a MIP or MinIP march reads besides the voxels (built by ``arguments``); MinIP
+    maximises ``−value``, so its bounds and thresholds are negated."""
+
+    step: float
+    """Distance between samples, world units."""
+    window_low: float
+    window_scale: float
+    """1 / (window high − window low)."""
+    background: np.ndarray
+    """float64 (r, g, b)."""
+    bounds: np.ndarray
+    """Per block, the largest ``sign · value`` of its cells."""
+    leaps: np.ndarray
+    """Leap maps ``[octant, level, bz, by, bx]``: per value threshold (level), the leap
+    distances of the blocks whose bound is at most the threshold."""
+    level_low: float
+    """The lowest threshold (value units)."""
+    level_scale: float
+    """Thresholds per value unit."""
+    shift: int
+    """Blocks are ``2**shift`` cells a side."""
+    guess_margin: float
+    """A ray guesses its result as the previous ray's less this (value units)."""
+
+
+class MeanParams(NamedTuple):
+    """What an average march reads besides the voxels."""
+
+    step: float
+    window_low: float
+    window_scale: float
+    background: np.ndarray
+
+
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def _extreme(grid, ox, oy, oz, ix, iy, iz, t_in, t_out, params, sign, hint):  # pragma: no cover
     """Largest of ``sign * value`` along the ray, its sample count and the samples taken.
@@ -39,14 +76,13 @@ def _extreme(grid, ox, oy, oz, ix, iy, iz, t_in, t_out, params, sign, hint):  # 
     finds reaches the guess, no block passed over could have beaten it, so it is the result;
     else a second pass, starting from what the first found, takes every block that can beat it.
     """
-    step = params[0]
-    n = sample_count(t_in, t_out, step)
+    n = sample_count(t_in, t_out, params.step)
     if n == 0:
         return -math.inf, n, 0
-    guess = sign * hint - params[9]
+    guess = sign * hint - params.guess_margin
     rx, ry, rz = reciprocals(ix, iy, iz)
     ray = (ox, oy, oz, ix, iy, iz, rx, ry, rz, t_in, n)
-    leaps = params[5][octant(ix, iy, iz)]
+    leaps = params.leaps[octant(ix, iy, iz)]
     best, taken = _extreme_pass(grid, ray, params, leaps, sign, -math.inf, guess)
     if best < guess:
         best, more = _extreme_pass(grid, ray, params, leaps, sign, best, -math.inf)
@@ -60,9 +96,10 @@ def _extreme_pass(grid, ray, params, leaps, sign, best, floor):  # pragma: no co
     ``max(best, floor)``, passing over the others (leaping where the leap map of the highest
     threshold below that, ``leaps`` of the ray's octant, says a whole cube of blocks can be passed
     over); returns it and the samples taken."""
-    step, _low, _scale, _background, blocks, _leaps, level_low, level_scale, shift = params[:9]
+    step, blocks, shift = params.step, params.bounds, params.shift
+    level_low, level_scale = params.level_low, params.level_scale
     ox, oy, oz, ix, iy, iz, rx, ry, rz, t_in, n = ray
-    nx, ny, nz = grid[1], grid[2], grid[3]
+    nx, ny, nz = grid.nx, grid.ny, grid.nz
     inv_step = 1.0 / step
     levels = leaps.shape[0]
     taken = 0
@@ -101,7 +138,7 @@ def _extreme_pass(grid, ray, params, leaps, sign, best, floor):  # pragma: no co
 def _segment_extreme(grid, ray, step, s, s_end, sign, best):  # pragma: no cover - compiled
     """``best`` raised to the largest ``sign * value`` of samples ``s .. s_end − 1``."""
     ox, oy, oz, ix, iy, iz, _rx, _ry, _rz, t_in, _n = ray
-    nx, ny, nz = grid[1], grid[2], grid[3]
+    nx, ny, nz = grid.nx, grid.ny, grid.nz
     t = t_in + s * step
     x, y, z = ox + t * ix, oy + t * iy, oz + t * iz
     ex, ey, ez = ix * step, iy * step, iz * step
@@ -120,8 +157,7 @@ def _segment_extreme(grid, ray, step, s, s_end, sign, best):  # pragma: no cover
 def march_maximum(
     grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint
 ):  # pragma: no cover
-    """MIP. params: step, window low, window scale, background, block maxima, leap maps per
-    octant and threshold, lowest threshold, thresholds per value unit, block shift, guess margin."""
+    """MIP of one ray; ``params`` is a :class:`ProjectionParams`."""
     value, n, taken = _extreme(grid, ox, oy, oz, ix, iy, iz, t_in, t_out, params, 1.0, hint)
     return _grey_or_background(value, n, taken, params, hint)
 
@@ -130,7 +166,7 @@ def march_maximum(
 def march_minimum(
     grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint
 ):  # pragma: no cover
-    """MinIP. params as for MIP with negated block minima and thresholds (−value is maximised)."""
+    """MinIP of one ray; ``params`` is a :class:`ProjectionParams` of negated values."""
     value, n, taken = _extreme(grid, ox, oy, oz, ix, iy, iz, t_in, t_out, params, -1.0, hint)
     return _grey_or_background(value, n, taken, params, hint)
 
@@ -138,10 +174,10 @@ def march_minimum(
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def _grey_or_background(value, n, taken, params, hint):  # pragma: no cover - compiled
     """The pixel of a projection and the hint for the next ray (``value``; kept on a miss)."""
-    background = params[3]
+    background = params.background
     if n == 0:
         return background[0], background[1], background[2], 0, hint
-    level = grey(value, params[1], params[2])
+    level = grey(value, params.window_low, params.window_scale)
     return level, level, level, taken, value
 
 
@@ -149,9 +185,9 @@ def _grey_or_background(value, n, taken, params, hint):  # pragma: no cover - co
 def march_mean(
     grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint
 ):  # pragma: no cover
-    """Average. params: step, window low, window scale, background."""
+    """Average of one ray; ``params`` is a :class:`MeanParams`."""
     step, low, scale, background = params
-    nx, ny, nz = grid[1], grid[2], grid[3]
+    nx, ny, nz = grid.nx, grid.ny, grid.nz
     n = sample_count(t_in, t_out, step)
     if n == 0:
         return background[0], background[1], background[2], 0, hint

@@ -8,36 +8,67 @@ the background with its opacity. Pixels whose point lies outside the volume show
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numba
+import numpy as np
 
 from volvis.render.kernels.cast import cast_row, cast_slot, frame_slots
 from volvis.render.kernels.common import grey
 from volvis.render.kernels.composite import classify_1d
+from volvis.render.rays import VEC3
 from volvis.render.sampling import FASTMATH, trilinear
 
 _INSIDE = 1e-6
+
+#: The slicer's plane: its normal (the unit view direction, world), the index-space position of
+#: the world origin (the volume centre) and the voxel spacing (a NumPy record, ``rays.record``).
+PLANE = np.dtype([("normal", VEC3), ("centre_index", VEC3), ("spacing", VEC3)])
+
+
+class SliceParams(NamedTuple):
+    """What the slicer reads besides the voxels (built by ``arguments``)."""
+
+    offset: float
+    """The plane's distance from the volume centre along the view direction, world units."""
+    use_tf: bool
+    """Colour through the 1-D table (else grey through the window)."""
+    table: np.ndarray
+    """Baked 1-D table (``lut.Table1D``), for samples one voxel apart."""
+    table_low: float
+    table_scale: float
+    window_low: float
+    window_scale: float
+    """1 / (window high − window low)."""
+    background: np.ndarray
+    """float64 (r, g, b)."""
+    plane: np.ndarray
+    """The plane's geometry (a one-element ``PLANE`` array)."""
+    t_min: float
+    """Smallest ray parameter: −inf (orthographic) or 0 (perspective: not behind the eye)."""
 
 
 @numba.njit(cache=True, fastmath=FASTMATH)
 def march_slice(
     grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint
 ):  # pragma: no cover
-    """params: offset, use TF, table, table low, table scale, window low, window scale,
-    background, plane (view direction, index of the world origin, spacing: 9 floats), t_min."""
-    offset, use_tf, table, table_low, table_scale, low, scale, background, plane, t_min = params
-    nx, ny, nz = grid[1], grid[2], grid[3]
+    """The plane's sample on one ray; ``params`` is a :class:`SliceParams`."""
+    plane = params.plane[0]
+    normal, centre, spacing = plane.normal, plane.centre_index, plane.spacing
+    background = params.background
+    nx, ny, nz = grid.nx, grid.ny, grid.nz
     # World position of the ray origin along the view direction, then the plane crossing.
     along = (
-        (ox - plane[3]) * plane[6] * plane[0]
-        + (oy - plane[4]) * plane[7] * plane[1]
-        + (oz - plane[5]) * plane[8] * plane[2]
+        (ox - centre.x) * spacing.x * normal.x
+        + (oy - centre.y) * spacing.y * normal.y
+        + (oz - centre.z) * spacing.z * normal.z
     )
-    t = (offset - along) / (dx * plane[0] + dy * plane[1] + dz * plane[2])
+    t = (params.offset - along) / (dx * normal.x + dy * normal.y + dz * normal.z)
     x = ox + t * ix
     y = oy + t * iy
     z = oz + t * iz
     inside = (
-        t >= t_min
+        t >= params.t_min
         and -_INSIDE <= x <= nx - 1 + _INSIDE
         and -_INSIDE <= y <= ny - 1 + _INSIDE
         and -_INSIDE <= z <= nz - 1 + _INSIDE
@@ -45,11 +76,11 @@ def march_slice(
     if not inside:
         return background[0], background[1], background[2], 0, hint
     value = trilinear(grid, x, y, z)
-    if use_tf:
-        r, g, b, a = classify_1d(value, table, table_low, table_scale)
+    if params.use_tf:
+        r, g, b, a = classify_1d(value, params.table, params.table_low, params.table_scale)
         rest = 1.0 - a
         return r + rest * background[0], g + rest * background[1], b + rest * background[2], 1, hint
-    level = grey(value, low, scale)
+    level = grey(value, params.window_low, params.window_scale)
     return level, level, level, 1, hint
 
 
