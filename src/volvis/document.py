@@ -20,6 +20,7 @@ from typing import Any
 
 from psygnal import Signal
 
+from volvis.model.overrides import apply_changes
 from volvis.model.scene import Scene, VolumeReference
 from volvis.model.settings import RenderSettings
 from volvis.model.volume import Volume
@@ -193,8 +194,9 @@ class Document:
             raise KeyError(
                 f"unknown settings section(s) {sorted(unknown)}; known: {', '.join(SECTIONS)}"
             )
-        fields = {name: getattr(self._settings, name) for name in SECTIONS} | sections
-        return self.replace_settings(RenderSettings.model_validate(fields), coalesce=coalesce)
+        return self.replace_settings(
+            apply_changes(self._settings, sections.items()), coalesce=coalesce
+        )
 
     def replace_settings(self, settings: RenderSettings, *, coalesce: str | None = None) -> bool:
         """Make ``settings`` the current snapshot (one undo step, or merged into the gesture)."""

@@ -9,8 +9,8 @@ os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 import numpy as np
 import pytest
 
+from volvis.data import nested_shells
 from volvis.document import Document
-from volvis.io.phantoms import nested_shells
 from volvis.model import RenderSettings, Volume
 from volvis.model.scene import VolumeReference
 from volvis.model.settings import ImageSettings

@@ -122,10 +122,10 @@ def test_library_errors_are_wrapped(tmp_path, files, monkeypatch):
     assert isinstance(caught.value.__cause__, KeyError)
 
 
-def test_importing_io_loads_neither_phantoms_nor_heavy_libraries():
+def test_importing_io_loads_neither_the_builtin_volumes_nor_heavy_libraries():
     code = (
         "import sys, volvis.io; "
-        "print(sorted(m for m in ('volvis.io.phantoms', 'nibabel', 'pydicom', 'tifffile', 'nrrd')"
+        "print(sorted(m for m in ('volvis.data', 'nibabel', 'pydicom', 'tifffile', 'nrrd')"
         " if m in sys.modules))"
     )
     result = subprocess.run(

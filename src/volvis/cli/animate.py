@@ -8,15 +8,10 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from volvis.cli.common import (
-    add_command,
-    add_scene_source_arguments,
-    add_view_arguments,
-    check_output,
-    ensure_gradient,
-    needs_gradient,
-    scene_and_volume,
-)
+from volvis.cli.arguments import add_command, check_output
+from volvis.cli.progress import ensure_gradient_for
+from volvis.cli.sources import add_scene_source_arguments, scene_and_volume
+from volvis.cli.view import add_view_arguments
 from volvis.io.scenes import atomic_output
 from volvis.model import RenderSettings, Volume
 
@@ -119,8 +114,7 @@ def run_animate(args: argparse.Namespace) -> int:
     """Render the turntable and write the movie."""
     check_output(args.output, (".mp4", ".gif"))
     source, settings = scene_and_volume(args)
-    if needs_gradient(settings):
-        ensure_gradient(source.volume)
+    ensure_gradient_for(source.volume, settings)
     write_movie(
         args.output,
         source.volume,

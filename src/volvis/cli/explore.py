@@ -4,16 +4,11 @@ from __future__ import annotations
 
 import argparse
 
-from volvis.cli.common import (
-    add_command,
-    add_source_arguments,
-    add_view_arguments,
-    apply_assignments,
-    ensure_gradient,
-    load_source,
-    progress_bar,
-    view_assignments,
-)
+from volvis.cli.arguments import add_command
+from volvis.cli.errors import CliError
+from volvis.cli.progress import ensure_gradient, progress_bar
+from volvis.cli.sources import add_source_arguments, load_source
+from volvis.cli.view import add_view_arguments, apply_assignments, view_assignments
 from volvis.model import RenderSettings
 
 EXPLORE_EXAMPLES = """\
@@ -55,7 +50,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run_explore(args: argparse.Namespace) -> int:
     """Explore the volume and write the report."""
-    from volvis.cli.common import CliError
     from volvis.report.explore import explore, write_report
 
     if args.repeats < 1:

@@ -6,7 +6,8 @@ import argparse
 import os
 import sys
 
-from volvis.cli.common import CliError, add_command
+from volvis.cli.arguments import add_command
+from volvis.cli.errors import CliError
 
 GUI_EXAMPLES = """\
 examples:

@@ -6,7 +6,8 @@ import argparse
 import json
 from typing import Any
 
-from volvis.cli.common import add_command, add_source_arguments, load_source
+from volvis.cli.arguments import add_command
+from volvis.cli.sources import add_source_arguments, load_source
 from volvis.report.facts import volume_facts
 
 INFO_EXAMPLES = """\

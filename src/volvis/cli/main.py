@@ -13,7 +13,8 @@ from pydantic import ValidationError
 
 from volvis import __version__
 from volvis.cli import animate, explore, gui, info, render, scenes, warmup
-from volvis.cli.common import CliError, HelpFormatter
+from volvis.cli.arguments import HelpFormatter
+from volvis.cli.errors import CliError
 from volvis.io.errors import VolumeReadError
 from volvis.io.png import PngError
 from volvis.io.scenes import SceneFileError, describe_validation_error

@@ -12,11 +12,10 @@ from pathlib import Path
 
 from volvis.gui.stats import VolumeStats, compute_stats
 from volvis.gui.tasks import Task
-from volvis.io import read_volume
-from volvis.io.phantoms import demo_volume
 from volvis.io.png import read_png_scene
 from volvis.io.references import open_reference
 from volvis.io.scenes import load_scene
+from volvis.io.sources import Source, open_source
 from volvis.model.scene import Scene, VolumeReference
 from volvis.model.settings import RenderSettings
 from volvis.model.volume import Volume
@@ -64,24 +63,26 @@ def _prepare(volume: Volume, task: Task) -> VolumeStats:
     return stats
 
 
+def _with_defaults(source: Source, task: Task) -> Loaded:
+    """``source`` ready to show with the defaults for its volume."""
+    volume = source.volume
+    stats = _prepare(volume, task)
+    return Loaded(volume, source.reference, RenderSettings.for_volume(volume), stats)
+
+
 def load_volume(path: str | os.PathLike[str], task: Task) -> Loaded:
     """Read the volume file or DICOM folder ``path`` and its defaults."""
     text = f"Reading {Path(path).name}"
     task.progress(None, text)
-    volume = read_volume(path, progress=lambda fraction: task.progress(fraction, text))
+    source = open_source(path, progress=lambda fraction: task.progress(fraction, text))
     task.check()
-    stats = _prepare(volume, task)
-    reference = VolumeReference(path=os.fspath(path), sha256=volume.sha256)
-    return Loaded(volume, reference, RenderSettings.for_volume(volume), stats)
+    return _with_defaults(source, task)
 
 
 def load_demo(task: Task) -> Loaded:
     """Build the built-in demo volume and its defaults."""
     task.progress(None, "Building the demo volume")
-    volume = demo_volume()
-    stats = _prepare(volume, task)
-    reference = VolumeReference(demo=True, sha256=volume.sha256)
-    return Loaded(volume, reference, RenderSettings.for_volume(volume), stats)
+    return _with_defaults(open_source(demo=True), task)
 
 
 def read_scene(path: str | os.PathLike[str]) -> Scene:

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from volvis.analysis.histograms import JointHistogram, joint_histogram
 from volvis.model.volume import Volume
-from volvis.report.auto_tf import JointHistogram, joint_histogram
 
 #: Bins of the value histogram behind the 1-D TF editor.
 VALUE_BINS = 256

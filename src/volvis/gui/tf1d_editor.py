@@ -23,13 +23,13 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from volvis.analysis.auto_tf import auto_tf1d
 from volvis.document import Document
 from volvis.gui.plot import Axis, ColourBar, plot_area, value_range_with
 from volvis.gui.tf_canvas import HIT_RADIUS_PX, TFCanvas, TFEditor
 from volvis.gui.widgets import ColourButton, ask_colour, float_spin, to_qcolor
 from volvis.model.transfer import ControlPoint, TransferFunction1D
 from volvis.model.volume import Volume
-from volvis.report.auto_tf import auto_tf1d
 
 #: Coalesce keys: one undo step per drag and per run of edits of one field.
 DRAG_KEY = "tf1d.drag"

@@ -32,6 +32,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from volvis.analysis.auto_tf import auto_tf2d
 from volvis.document import Document
 from volvis.gui.plot import Axis, format_value, plot_area, value_range_with
 from volvis.gui.stats import VolumeStats
@@ -39,7 +40,6 @@ from volvis.gui.tf_canvas import HIT_RADIUS_PX, TFCanvas, TFEditor
 from volvis.gui.widgets import ColourButton, float_spin, to_qcolor
 from volvis.model.transfer import TransferFunction2D, TriangleWidget
 from volvis.model.volume import Volume
-from volvis.report.auto_tf import auto_tf2d
 
 #: Horizontal distance of the gradient rail from the triangle's top corner, pixels.
 RAIL_OFFSET_PX = 16.0

@@ -7,7 +7,6 @@ problem with the input is one :class:`VolumeReadError` naming the file and the p
 
 from __future__ import annotations
 
-import importlib
 import os
 from pathlib import Path
 from typing import Any
@@ -109,13 +108,6 @@ class _GuardedProgress:
         except BaseException as exc:
             self.raised = exc
             raise
-
-
-def __getattr__(name: str) -> Any:
-    """Import :mod:`volvis.io.phantoms` on first use (it is not needed to read files)."""
-    if name == "phantoms":
-        return importlib.import_module("volvis.io.phantoms")
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 __all__ = ["FormatInfo", "VolumeReadError", "VolumeReadWarning", "read_volume", "supported_formats"]

@@ -9,9 +9,9 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from volvis.io import read_volume
 from volvis.io.common import Progress
 from volvis.io.errors import VolumeReadError
+from volvis.io.sources import open_source
 from volvis.model.scene import VolumeReference
 from volvis.model.volume import Volume
 
@@ -57,18 +57,15 @@ def open_reference(
             f"needs the volume {reference.path} (sha256 {reference.sha256}), which is missing "
             f"(looked for {looked})",
         )
-    return read_volume(existing, progress=progress, **reference.options)
+    return open_source(existing, options=reference.options, progress=progress).volume
 
 
 def _build(reference: VolumeReference, scene_path: str | os.PathLike[str]) -> Volume:
     """The demo volume or the phantom of ``reference``, with its options."""
-    from volvis.io.phantoms import demo_volume, make_phantom
-
     try:
-        if reference.demo:
-            return demo_volume(**reference.options)
-        assert reference.phantom is not None
-        return make_phantom(reference.phantom, **reference.options)
+        return open_source(
+            demo=reference.demo, phantom=reference.phantom, options=reference.options
+        ).volume
     except (TypeError, ValueError) as error:
         raise VolumeReadError(
             scene_path, f"cannot build {reference.describe()} it names: {error}"

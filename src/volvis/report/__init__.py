@@ -1,4 +1,5 @@
-"""Reports on a volume: automatic transfer functions, histogram plots, the exploration page.
+"""Reports on a volume: the exploration of every technique, its HTML page and histogram plots.
 
-:mod:`volvis.report.auto_tf` needs only the model (the GUI reuses it); the exploration renders.
+The analysis they draw on (histograms, materials, automatic transfer functions) is
+:mod:`volvis.analysis`, which the GUI reuses; the exploration renders.
 """

@@ -1,7 +1,7 @@
 """The specification's data exploration (§3) for any volume: every technique, measured.
 
 :func:`explore` renders the slicer, MIP, compositing, 2-D TF and shaded 2-D TF images from
-automatic defaults (:mod:`volvis.report.auto_tf`) and times full-resolution and interactive
+automatic defaults (:mod:`volvis.analysis.auto_tf`) and times full-resolution and interactive
 frames of each; :func:`write_report` writes them as one HTML page with the PNGs beside it.
 """
 
@@ -9,137 +9,29 @@ from __future__ import annotations
 
 import os
 import platform
-import statistics
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from volvis.analysis.auto_tf import auto_tf1d, auto_tf2d
+from volvis.analysis.histograms import JointHistogram, joint_histogram
+from volvis.analysis.materials import volume_materials
 from volvis.io.png import encode_png
 from volvis.io.scenes import write_atomically
 from volvis.model import RenderMode, RenderSettings, Volume
 from volvis.model.scene import Scene, VolumeReference
-from volvis.report import auto_tf
-from volvis.report.auto_tf import JointHistogram, Material
-
-
-@dataclass(frozen=True)
-class Technique:
-    """One row of the specification's Table 4.1 and how its image is made.
-
-    Attributes
-    ----------
-    key
-        File-name friendly name (``mip``).
-    title
-        Name in the report.
-    description
-        What the image shows, one sentence.
-    ratings
-        The specification's ratings (visibility of surface, distinguishable items, showing
-        bigger picture, responsiveness, view control); None where the table has no row.
-    """
-
-    key: str
-    title: str
-    description: str
-    ratings: tuple[str, str, str, str, str] | None
-
-
-#: The techniques in the order of the specification (its Table 4.1 calls the slicer "Scanner").
-TECHNIQUES: tuple[Technique, ...] = (
-    Technique(
-        "slicer",
-        "Slicer",
-        "The view-aligned plane through the volume centre, grey by value.",
-        ("Low", "Medium", "Low", "High", "Low"),
-    ),
-    Technique(
-        "mip",
-        "MIP",
-        "Maximum intensity along each ray: the densest parts, seen through everything.",
-        ("Low", "High", "Medium", "Medium/high", "Medium/high"),
-    ),
-    Technique(
-        "composite",
-        "Compositing",
-        "Front-to-back compositing through the automatic 1-D TF (one tent per histogram peak).",
-        ("Medium/high", "High", "High", "Low/medium", "High"),
-    ),
-    Technique(
-        "tf2d",
-        "2-D transfer function",
-        "Levoy's 2-D TF with triangle widgets on the arches of the 2-D histogram, unshaded.",
-        ("High", "Medium/high", "High", "Low", "Medium/high"),
-    ),
-    Technique(
-        "tf2d_shaded",
-        "2-D transfer function, Phong shaded",
-        "The same widgets with Phong shading (light at the eye).",
-        None,
-    ),
-)
-
-#: Column titles of the specification's Table 4.1, in its order.
-RATING_COLUMNS = (
-    "Visibility of surface",
-    "Distinguishable items",
-    "Showing bigger picture",
-    "Responsiveness",
-    "View control",
-)
-
-
-@dataclass(frozen=True)
-class Timing:
-    """Measured frame times of one technique, seconds."""
-
-    full_s: tuple[float, ...]
-    interactive_s: tuple[float, ...]
-    interactive_factor: int
-
-    @property
-    def median_full_s(self) -> float:
-        """Median full-resolution frame time."""
-        return statistics.median(self.full_s)
-
-    @property
-    def median_interactive_s(self) -> float:
-        """Median interactive (every k-th pixel) frame time."""
-        return statistics.median(self.interactive_s)
-
-
-@dataclass(frozen=True)
-class Result:
-    """One technique's image (a PNG carrying its scene) and its timing."""
-
-    technique: Technique
-    scene: Scene
-    png: bytes
-    timing: Timing
-
-
-@dataclass(frozen=True)
-class Exploration:
-    """Everything the report shows."""
-
-    facts: dict
-    counts: np.ndarray
-    edges: np.ndarray
-    materials: tuple[Material, ...]
-    joint: JointHistogram
-    results: tuple[Result, ...]
-    machine: dict[str, str] = field(default_factory=dict)
+from volvis.report.page import render_page
+from volvis.report.results import TECHNIQUES, Exploration, Result, Timing
 
 
 def technique_settings(
     base: RenderSettings, volume: Volume, joint: JointHistogram
 ) -> dict[str, RenderSettings]:
     """The settings of each technique's image: ``base`` with its mode and automatic TFs."""
-    tf1d = auto_tf.auto_tf1d(volume, joint=joint)
-    tf2d = auto_tf.auto_tf2d(volume, joint=joint)
+    tf1d = auto_tf1d(volume, joint=joint)
+    tf2d = auto_tf2d(volume, joint=joint)
     unshaded = base.shading.model_copy(update={"enabled": False})
     shaded = base.shading.model_copy(update={"enabled": True})
     updates = {
@@ -214,9 +106,10 @@ def explore(
     """
     if repeats < 1:
         raise ValueError(f"repeats must be at least 1, got {repeats}")
+    from volvis.render.build import current_build
     from volvis.report.facts import volume_facts
 
-    joint = auto_tf.joint_histogram(volume)
+    joint = joint_histogram(volume)
     counts, edges = volume.histogram()
     settings = technique_settings(base, volume, joint)
     total, done = len(TECHNIQUES) * (1 + 2 * repeats), 0
@@ -229,14 +122,14 @@ def explore(
 
     results = []
     for technique in TECHNIQUES:
-        scene = Scene(volume=reference, settings=settings[technique.key])
+        scene = Scene(volume=reference, settings=settings[technique.key], build=current_build())
         pixels, timing = measure(volume, scene.settings, repeats, tick)
         results.append(Result(technique, scene, encode_png(pixels, scene), timing))
     return Exploration(
         facts=volume_facts(volume, reference.describe()),
         counts=counts,
         edges=edges,
-        materials=tuple(auto_tf.volume_materials(volume, joint)),
+        materials=tuple(volume_materials(volume, joint)),
         joint=joint,
         results=tuple(results),
         machine=machine_facts(),
@@ -248,8 +141,6 @@ def write_report(exploration: Exploration, directory: str | os.PathLike[str]) ->
 
     Returns the path of the HTML page, which is self-contained (the images are inline too).
     """
-    from volvis.report.page import render_page
-
     folder = Path(directory)
     folder.mkdir(parents=True, exist_ok=True)
     for result in exploration.results:

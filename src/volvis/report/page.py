@@ -6,9 +6,9 @@ import base64
 from collections.abc import Iterable
 from html import escape
 
-from volvis.report.auto_tf import material_histogram
-from volvis.report.explore import RATING_COLUMNS, TECHNIQUES, Exploration, Result
+from volvis.analysis.materials import material_histogram
 from volvis.report.plots import histogram_svg, joint_histogram_svg
+from volvis.report.results import RATING_COLUMNS, TECHNIQUES, Exploration, Result
 
 _STYLE = """
 body { font-family: sans-serif; max-width: 1100px; margin: 2em auto; padding: 0 1em; color: #222; }

@@ -13,8 +13,9 @@ from html import escape
 import numpy as np
 from PIL import Image
 
+from volvis.analysis.histograms import JointHistogram
+from volvis.analysis.materials import Material
 from volvis.model import TransferFunction1D, TransferFunction2D, TriangleWidget
-from volvis.report.auto_tf import JointHistogram, Material
 
 #: Plot margins in pixels: left, right, top, bottom.
 _MARGIN = (56, 48, 12, 40)

@@ -1,14 +1,15 @@
-"""Automatic transfer functions from the histograms, and the report's plots (volvis.report)."""
+"""Materials and automatic transfer functions from a volume's histograms (volvis.analysis)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from volvis.io.phantoms import nested_shells, sphere
+from volvis.analysis.auto_tf import auto_tf1d, auto_tf2d
+from volvis.analysis.histograms import joint_histogram
+from volvis.analysis.materials import find_materials, split_background, volume_materials
+from volvis.data import nested_shells, sphere
 from volvis.model import Volume
-from volvis.report import auto_tf
-from volvis.report.plots import clip_polygon, histogram_svg, joint_histogram_svg, nice_ticks
 
 
 def _three_peaks() -> tuple[np.ndarray, np.ndarray]:
@@ -24,12 +25,12 @@ def _three_peaks() -> tuple[np.ndarray, np.ndarray]:
 
 def test_materials_are_the_prominent_peaks_with_valleys_between():
     counts, edges = _three_peaks()
-    materials = auto_tf.find_materials(counts, edges)
+    materials = find_materials(counts, edges)
     assert [m.value for m in materials] == pytest.approx([0, 100, 200], abs=2)
     assert materials[0].low == -0.5 and materials[-1].high == 255.5
     assert 20 < materials[0].high < 95 and 110 < materials[1].high < 190
     assert sum(m.voxels for m in materials) == counts.sum()
-    background, rest = auto_tf.split_background(materials, counts)
+    background, rest = split_background(materials, counts)
     assert background is materials[0] and rest == materials[1:]
 
 
@@ -37,7 +38,7 @@ def test_the_1d_tf_puts_a_tent_on_each_material_and_hides_the_background():
     volume = nested_shells(
         48, radius_fractions=(0.15, 0.3, 0.45), values=(250, 170, 90), soft=False
     )
-    tf = auto_tf.auto_tf1d(volume)
+    tf = auto_tf1d(volume)
     rgba = tf.evaluate(np.array([0.0, 90.0, 170.0, 250.0, 130.0]))
     air, outer, middle, inner, between = rgba
     assert air[3] == 0.0 and between[3] == 0.0
@@ -54,14 +55,14 @@ def _noisy_sphere() -> Volume:
 def test_materials_come_from_flat_voxels_not_from_boundaries():
     volume = _noisy_sphere()
     counts, edges = volume.histogram()
-    assert len(auto_tf.find_materials(counts, edges)) > 2, "boundary values add spurious peaks"
-    materials = auto_tf.volume_materials(volume)
+    assert len(find_materials(counts, edges)) > 2, "boundary values add spurious peaks"
+    materials = volume_materials(volume)
     assert [m.value for m in materials] == pytest.approx([0, 200], abs=3)
 
 
 def test_the_2d_tf_widget_sits_on_the_boundary_arch():
     volume = _noisy_sphere()
-    tf = auto_tf.auto_tf2d(volume)
+    tf = auto_tf2d(volume)
     assert len(tf.widgets) == 1
     widget = tf.widgets[0]
     assert 60 < widget.intensity < 140, "near the middle between air (0) and the ball (200)"
@@ -76,7 +77,7 @@ def test_the_2d_tf_widget_sits_on_the_boundary_arch():
 
 def test_the_joint_histogram_counts_every_voxel_once():
     volume = sphere(24)
-    joint = auto_tf.joint_histogram(volume, value_bins=64, gradient_bins=32)
+    joint = joint_histogram(volume, value_bins=64, gradient_bins=32)
     assert joint.counts.shape == (32, 64)
     assert joint.counts.sum() == volume.data.size
     assert joint.counts[0].sum() > joint.counts[-1].sum(), "most voxels lie in flat regions"
@@ -85,32 +86,6 @@ def test_the_joint_histogram_counts_every_voxel_once():
 def test_a_volume_with_one_class_falls_back_to_the_template():
     rng = np.random.default_rng(4)
     volume = Volume(rng.normal(100.0, 1.0, (16, 16, 16)).astype(np.float32))
-    tf2d = auto_tf.auto_tf2d(volume)
+    tf2d = auto_tf2d(volume)
     assert len(tf2d.widgets) >= 1
-    assert auto_tf.auto_tf1d(volume).evaluate(np.array([volume.value_range[1]]))[0, 3] > 0
-
-
-def test_nice_ticks_are_round_and_inside():
-    assert nice_ticks(0, 255) == [0, 50, 100, 150, 200, 250]
-    assert nice_ticks(-1000, 3000, 5) == [-1000, 0, 1000, 2000, 3000]
-    assert nice_ticks(0.0, 0.8, 4) == pytest.approx([0.0, 0.25, 0.5, 0.75])
-
-
-def test_polygons_are_clipped_to_the_plot():
-    clipped = clip_polygon([(-10.0, 5.0), (20.0, 5.0), (5.0, 30.0)], (0.0, 0.0, 10.0, 10.0))
-    xs, ys = zip(*clipped, strict=True)
-    assert min(xs) == 0.0 and max(xs) == 10.0 and min(ys) == 5.0 and max(ys) == 10.0
-    assert clip_polygon([(20.0, 20.0), (30.0, 20.0), (25.0, 30.0)], (0.0, 0.0, 10.0, 10.0)) == []
-
-
-def test_plots_are_svg_with_the_transfer_functions_drawn():
-    volume = sphere(24)
-    counts, edges = volume.histogram()
-    tf1d = auto_tf.auto_tf1d(volume)
-    svg = histogram_svg(counts, edges, tf1d=tf1d, materials=auto_tf.volume_materials(volume))
-    assert svg.startswith("<svg") and svg.endswith("</svg>")
-    assert svg.count("<circle") == len(tf1d.points)
-    tf2d = auto_tf.auto_tf2d(volume)
-    joint_svg = joint_histogram_svg(auto_tf.joint_histogram(volume), tf2d=tf2d)
-    assert joint_svg.count("<polygon") == len(tf2d.widgets)
-    assert 'href="data:image/png;base64,' in joint_svg
+    assert auto_tf1d(volume).evaluate(np.array([volume.value_range[1]]))[0, 3] > 0

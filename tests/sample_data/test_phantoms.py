@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from volvis.io.phantoms import (
+from volvis.data import (
     PHANTOMS,
     demo_volume,
     make_phantom,

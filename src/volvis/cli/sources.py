@@ -1,0 +1,160 @@
+"""The volume a subcommand works on: PATH, --demo or --phantom with the reader options, or a scene.
+
+What to open is checked here in the command line's terms (its messages name the options);
+:func:`volvis.io.sources.open_source` opens it, as it does for the app.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from volvis.cli.arguments import key_value, parse_value
+from volvis.cli.errors import CliError, warn
+from volvis.cli.progress import ensure_gradient, progress_bar
+from volvis.cli.view import apply_assignments, view_assignments
+from volvis.io.references import open_reference
+from volvis.io.scenes import load_scene
+from volvis.io.sources import Source, open_source
+from volvis.model import RenderSettings, Volume
+from volvis.model.scene import Scene, VolumeReference
+
+
+def add_source_arguments(parser: argparse.ArgumentParser, *, required: bool = True) -> None:
+    """PATH | --demo | --phantom NAME [--phantom-param KEY=VALUE ...], plus the reader options."""
+    group = parser.add_mutually_exclusive_group(required=required)
+    group.add_argument("path", nargs="?", metavar="PATH", help="volume file or DICOM folder")
+    group.add_argument("--demo", action="store_true", help="use the built-in demo volume")
+    group.add_argument(
+        "--phantom",
+        metavar="NAME",
+        help="use an analytic phantom (demo, sphere, nested_shells, ramp, marschner_lobb)",
+    )
+    parser.add_argument(
+        "--phantom-param",
+        metavar="KEY=VALUE",
+        type=key_value,
+        action="append",
+        default=[],
+        help="parameter of --phantom, e.g. n=24 (repeatable; values in JSON)",
+    )
+    add_reader_options(parser)
+
+
+def add_reader_options(parser: argparse.ArgumentParser) -> None:
+    """The reader options every subcommand that reads a volume takes (for raw files mostly)."""
+    group = parser.add_argument_group(
+        "reader options (headerless raw files need --shape and --dtype)"
+    )
+    group.add_argument(
+        "--shape", nargs=3, type=int, metavar=("X", "Y", "Z"), help="voxels along x, y, z"
+    )
+    group.add_argument(
+        "--dtype", metavar="TYPE", help="voxel type, e.g. uint8, int16, <u2, float32"
+    )
+    group.add_argument(
+        "--spacing", nargs=3, type=float, metavar=("X", "Y", "Z"), help="voxel size along x, y, z"
+    )
+    group.add_argument("--format", metavar="NAME", help="force a reader (e.g. raw, fld, nrrd)")
+
+
+def add_scene_source_arguments(parser: argparse.ArgumentParser, scene_help: str) -> None:
+    """What :func:`scene_and_volume` reads: an optional source, --scene FILE and --force."""
+    add_source_arguments(parser, required=False)
+    parser.add_argument("--scene", metavar="FILE", help=scene_help)
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="with --scene alone: warn instead of failing on a digest mismatch",
+    )
+
+
+def reader_options(args: argparse.Namespace) -> dict[str, Any]:
+    """The reader options given on the command line (only those given)."""
+    options: dict[str, Any] = {}
+    if getattr(args, "shape", None):
+        options["shape"] = list(args.shape)
+    if getattr(args, "dtype", None):
+        options["dtype"] = args.dtype
+    if getattr(args, "spacing", None):
+        options["spacing"] = list(args.spacing)
+    if getattr(args, "format", None):
+        options["format"] = args.format
+    return options
+
+
+def has_source(args: argparse.Namespace) -> bool:
+    """Whether PATH, --demo or --phantom was given."""
+    return bool(args.path or args.demo or args.phantom)
+
+
+def load_source(args: argparse.Namespace) -> Source:
+    """The volume named by PATH / --demo / --phantom and the reader options."""
+    options = reader_options(args)
+    if args.phantom_param and not args.phantom:
+        raise CliError("--phantom-param needs --phantom NAME")
+    if (args.demo or args.phantom) and options:
+        raise CliError(
+            f"reader options ({', '.join('--' + k for k in options)}) apply to files only"
+        )
+    if args.demo:
+        return open_source(demo=True)
+    if args.phantom:
+        params = {key: parse_value(text) for key, text in args.phantom_param}
+        try:
+            return open_source(phantom=args.phantom, options=params)
+        except (TypeError, ValueError) as error:
+            raise CliError(f"--phantom {args.phantom}: {error}") from None
+    with progress_bar(f"reading {Path(args.path).name}") as update:
+        return open_source(args.path, options=options, progress=update)
+
+
+def load_reference(reference: VolumeReference, *, scene_path: str, force: bool) -> Volume:
+    """Load the volume a scene names (see :func:`volvis.io.references.open_reference`).
+
+    Parameters
+    ----------
+    reference
+        The scene's volume reference.
+    scene_path
+        The file the scene came from: named in messages; a relative volume path is also looked
+        for beside it.
+    force
+        Turn a digest mismatch into a warning.
+    """
+    with progress_bar(f"reading {reference.describe()}") as update:
+        volume = open_reference(reference, scene_path, progress=update)
+    if volume.sha256 != reference.sha256:
+        message = (
+            f"{reference.describe()} has sha256 {volume.sha256}, but {scene_path} was made from "
+            f"the volume with sha256 {reference.sha256}"
+        )
+        if not force:
+            raise CliError(f"{message}; pass --force to render it anyway")
+        warn(f"{message}; rendering it anyway (--force)")
+    return volume
+
+
+def scene_and_volume(args: argparse.Namespace) -> tuple[Source, RenderSettings]:
+    """The volume and base settings of render / animate: from the source, the scene, or both.
+
+    With ``--scene`` and no source the scene's own volume is loaded (digest checked, see
+    ``--force``); with a source the scene's settings are applied to that volume; with neither
+    settings the volume's defaults (:meth:`RenderSettings.for_volume`) are used.
+    """
+    assignments = view_assignments(args)
+    scene: Scene | None = load_scene(args.scene) if getattr(args, "scene", None) else None
+    if has_source(args):
+        source = load_source(args)
+    elif scene is not None:
+        volume = load_reference(scene.volume, scene_path=str(args.scene), force=args.force)
+        source = Source(volume, scene.volume.model_dump(exclude={"sha256"}))
+    else:
+        raise CliError("give a volume (PATH, --demo or --phantom NAME) or --scene FILE")
+    if scene is not None:
+        settings = scene.settings
+    else:
+        ensure_gradient(source.volume)
+        settings = RenderSettings.for_volume(source.volume)
+    return source, apply_assignments(settings, assignments)

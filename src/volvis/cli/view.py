@@ -1,0 +1,111 @@
+"""The view options (``--mode``, ``--size``, camera shortcuts, ``--set KEY=VALUE``) as settings.
+
+The options become dotted-key changes (:mod:`volvis.model.overrides`), applied in the order of
+the help text, ``--set`` last; a wrong key or value is a :class:`CliError` naming the option.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Sequence
+from typing import Any
+
+from pydantic import ValidationError
+
+from volvis.cli.arguments import key_value, parse_value
+from volvis.cli.errors import CliError
+from volvis.io.scenes import describe_validation_error
+from volvis.model import Camera, RenderMode, RenderSettings
+from volvis.model.overrides import UnknownSettingError, apply_changes, check_keys
+
+#: A view option as a change: ``(option, dotted_key, value)``, the option as the user gave it.
+Assignment = tuple[str, str, Any]
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    """``"WxH"`` (or ``W×H``) as positive integers (width, height)."""
+    parts = text.lower().replace("×", "x").split("x")
+    try:
+        width, height = (int(p) for p in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"size must be WIDTHxHEIGHT, e.g. 640x480, got {text!r}"
+        ) from None
+    if width < 1 or height < 1:
+        raise argparse.ArgumentTypeError(f"size must be positive, got {text!r}")
+    return width, height
+
+
+def add_view_arguments(parser: argparse.ArgumentParser, *, with_mode: bool = True) -> None:
+    """--mode, --set, --size and the camera shortcuts shared by render, animate and explore."""
+    group = parser.add_argument_group("view (applied in this order, --set last)")
+    if with_mode:
+        group.add_argument(
+            "--mode", choices=[m.value for m in RenderMode], help="rendering technique"
+        )
+    group.add_argument(
+        "--size", type=parse_size, metavar="WxH", help="image size in pixels, e.g. 640x480"
+    )
+    group.add_argument("--azimuth", type=float, metavar="DEG", help="camera turned about world y")
+    group.add_argument(
+        "--elevation", type=float, metavar="DEG", help="camera tilted up (after azimuth)"
+    )
+    group.add_argument(
+        "--roll", type=float, metavar="DEG", help="camera rolled about the view axis"
+    )
+    group.add_argument(
+        "--zoom", type=float, metavar="Z", help="1 = the volume diagonal fills the image"
+    )
+    group.add_argument(
+        "--set",
+        dest="assignments",
+        metavar="KEY=VALUE",
+        type=key_value,
+        action="append",
+        default=[],
+        help="any setting by its dotted path, value in JSON: camera.zoom=2, "
+        "shading.enabled=true, image.background=[0,0,0.2] (repeatable, applied last)",
+    )
+
+
+def view_assignments(args: argparse.Namespace) -> list[Assignment]:
+    """The overrides given on the command line as ``(option, dotted_key, value)``, in order.
+
+    Unknown setting names are refused here, before any volume is read.
+    """
+    found: list[Assignment] = []
+    if getattr(args, "mode", None):
+        found.append(("--mode", "mode", args.mode))
+    if getattr(args, "size", None):
+        found += [("--size", "image.width", args.size[0]), ("--size", "image.height", args.size[1])]
+    angles = [getattr(args, name, None) for name in ("azimuth", "elevation", "roll")]
+    if any(a is not None for a in angles):
+        azimuth, elevation, roll = (a or 0.0 for a in angles)
+        rotation = Camera.from_angles(azimuth, elevation, roll).rotation
+        found.append(("--azimuth/--elevation/--roll", "camera.rotation", list(rotation)))
+    if getattr(args, "zoom", None) is not None:
+        found.append(("--zoom", "camera.zoom", args.zoom))
+    for key, text in getattr(args, "assignments", []):
+        found.append((f"--set {key}={text}", key, parse_value(text)))
+    try:
+        check_keys(key for _, key, _ in found)
+    except UnknownSettingError as error:
+        raise _naming_option(error, found) from None
+    return found
+
+
+def apply_assignments(
+    settings: RenderSettings, assignments: Sequence[Assignment]
+) -> RenderSettings:
+    """``settings`` with each ``(option, dotted_key, value)`` applied, validated at the end."""
+    try:
+        return apply_changes(settings, [(key, value) for _, key, value in assignments])
+    except UnknownSettingError as error:
+        raise _naming_option(error, assignments) from None
+    except ValidationError as error:
+        raise CliError(f"invalid setting: {describe_validation_error(error)}") from None
+
+
+def _naming_option(error: UnknownSettingError, assignments: Sequence[Assignment]) -> CliError:
+    """``error`` as a :class:`CliError` that starts with the option that gave the key."""
+    return CliError(f"{assignments[error.position][0]}: {error}")

@@ -1,0 +1,77 @@
+"""A volume a user opens (a file or DICOM folder, the demo, a phantom) and how a scene names it.
+
+The command line (``PATH``, ``--demo``, ``--phantom``), the app (File ▸ Open, the demo) and a
+scene's volume reference (:mod:`volvis.io.references`) all open volumes with :func:`open_source`.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from volvis.data import demo_volume, make_phantom
+from volvis.io import read_volume
+from volvis.io.common import Progress
+from volvis.model.scene import VolumeReference
+from volvis.model.volume import Volume
+
+
+@dataclass(frozen=True, eq=False)
+class Source:
+    """A volume opened from what a user named, and the name a scene keeps for it.
+
+    Attributes
+    ----------
+    volume
+        The volume.
+    named
+        The fields of its :class:`~volvis.model.scene.VolumeReference` but the digest: ``path``
+        (as given), ``demo`` or ``phantom``, and ``options``.
+    """
+
+    volume: Volume
+    named: Mapping[str, Any]
+
+    @property
+    def reference(self) -> VolumeReference:
+        """How a scene refers to the volume (its SHA-256 is computed on first use)."""
+        return VolumeReference(sha256=self.volume.sha256, **self.named)
+
+
+def open_source(
+    path: str | os.PathLike[str] | None = None,
+    *,
+    demo: bool = False,
+    phantom: str | None = None,
+    options: Mapping[str, Any] | None = None,
+    progress: Progress = None,
+) -> Source:
+    """Read the file or DICOM folder ``path``, or build the demo or the phantom ``phantom``.
+
+    Parameters
+    ----------
+    path, demo, phantom
+        What to open: exactly one of them.
+    options
+        The reader's options for a path (``shape``, ``dtype``, …), the builder's parameters for
+        the demo or a phantom.
+    progress
+        Called with the fraction read (0..1) while a file is read.
+
+    Raises
+    ------
+    VolumeReadError
+        The file or folder cannot be read.
+    TypeError, ValueError
+        The phantom's name or a parameter is wrong (the message names it).
+    """
+    options = dict(options or {})
+    if demo:
+        return Source(demo_volume(**options), {"demo": True, "options": options})
+    if phantom is not None:
+        return Source(make_phantom(phantom, **options), {"phantom": phantom, "options": options})
+    path = os.fspath(path)
+    volume = read_volume(path, progress=progress, **options)
+    return Source(volume, {"path": path, "options": options})
