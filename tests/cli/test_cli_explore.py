@@ -110,7 +110,7 @@ def test_explore_images_render_again_bit_for_bit(volvis, npy_volume, tmp_path):
     folder = tmp_path / "report"
     assert volvis("explore", npy_volume, "--size", SIZE, "--repeats", "1", "-o", folder).code == 0
     result = volvis("rerender", folder / "composite.png", "-o", tmp_path / "again.png")
-    assert result.code == 0 and "pixels identical" in result.out
+    assert result.code == 0 and "bit for bit (same build and CPU)" in result.out
 
 
 def test_explore_refuses_zero_repeats(volvis, npy_volume, tmp_path):

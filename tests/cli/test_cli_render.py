@@ -1,4 +1,5 @@
-"""``volvis render`` / ``rerender``: PNGs carry their scene and render again bit for bit."""
+"""``volvis render`` / ``rerender``: PNGs carry their scene and the build that rendered them, and
+render again bit for bit on the same build (a difference says how large it is)."""
 
 from __future__ import annotations
 
@@ -8,9 +9,10 @@ import numpy as np
 import pytest
 from tests.cli.conftest import PHANTOM, SIZE, blob
 
-from volvis.io.png import read_png, read_png_scene
+from volvis.io.png import read_png, read_png_scene, write_png
 from volvis.model import Camera
 from volvis.model.scene import Scene
+from volvis.render.build import current_build
 
 
 def test_render_writes_a_png_with_its_scene_and_rerender_gives_the_same_pixels(
@@ -25,10 +27,12 @@ def test_render_writes_a_png_with_its_scene_and_rerender_gives_the_same_pixels(
     assert scene.volume.path == str(npy_volume)
     assert len(scene.volume.sha256) == 64
     assert (scene.settings.image.width, scene.settings.image.height) == (48, 40)
+    assert scene.build == current_build()
 
     result = volvis("rerender", first, "-o", second)
     assert result.code == 0, result.err
-    assert "pixels identical" in result.out
+    assert f"identical to {first}: bit for bit (same build and CPU)" in result.out
+    assert result.out.count("\n") == 1
     pixels_first, _ = read_png(first)
     pixels_second, _ = read_png(second)
     assert pixels_first.shape == (40, 48, 4)
@@ -44,7 +48,7 @@ def test_the_demo_and_phantoms_are_referenced_by_name(volvis, tmp_path):
     assert (reference.phantom, reference.path, reference.demo) == ("nested_shells", None, False)
     assert reference.options["n"] == 24
     result = volvis("rerender", out, "-o", tmp_path / "again.png")
-    assert result.code == 0 and "pixels identical" in result.out
+    assert result.code == 0 and "bit for bit" in result.out
 
 
 @pytest.mark.parametrize(
@@ -154,7 +158,66 @@ def test_rerender_finds_a_relative_volume_beside_the_image(volvis, tmp_path, mon
     monkeypatch.chdir(tmp_path)
     result = volvis("rerender", "project/img.png", "-o", "again.png")
     assert result.code == 0, result.err
-    assert "pixels identical" in result.out
+    assert "bit for bit" in result.out
+
+
+def _altered(image, levels: int, pixels: list[tuple[int, int, int]]) -> None:
+    """Rewrite ``image`` with the given ``(row, col, channel)`` values moved by ``levels``, its
+    scene kept."""
+    original, _ = read_png(image)
+    altered = original.astype(np.int16)
+    for row, col, channel in pixels:
+        value = altered[row, col, channel]
+        altered[row, col, channel] = value + levels if value + levels <= 255 else value - levels
+    write_png(image, altered.astype(np.uint8), read_png_scene(image))
+
+
+WITHIN = "largest difference 1/255 in 2 pixels, within 1/255 (same build and CPU)"
+BEYOND = "largest difference 3/255 in 1 pixel, beyond the 1/255 that builds and CPUs may differ by"
+
+
+@pytest.mark.parametrize(
+    ("levels", "pixels", "code", "says"),
+    [(1, [(5, 7, 0), (20, 30, 2), (20, 30, 1)], 0, WITHIN), (3, [(12, 40, 1)], 1, BEYOND)],
+)
+def test_rerender_reports_how_far_altered_pixels_differ(
+    volvis, npy_volume, tmp_path, levels, pixels, code, says
+):
+    image = tmp_path / "img.png"
+    assert volvis("render", npy_volume, "--size", SIZE, "--mode", "mip", "-o", image).code == 0
+    _altered(image, levels, pixels)
+    result = volvis("rerender", image, "-o", tmp_path / "again.png")
+    assert result.code == code, result.err
+    assert f"differs from {image}: {says}" in result.out
+    assert read_png(tmp_path / "again.png")[0].shape == (40, 48, 4), "written either way"
+
+
+def test_rerender_cannot_compare_an_image_of_another_size(volvis, npy_volume, tmp_path):
+    image = tmp_path / "img.png"
+    assert volvis("render", npy_volume, "--size", SIZE, "--mode", "mip", "-o", image).code == 0
+    pixels, _ = read_png(image)
+    write_png(image, pixels[:, :47].copy(), read_png_scene(image))
+    result = volvis("rerender", image, "-o", tmp_path / "again.png")
+    assert result.code == 1
+    assert f"cannot compare with {image}: it is 47×40 pixels, the scene 48×40" in result.out
+
+
+def test_rerender_names_what_differs_in_the_build(volvis, npy_volume, tmp_path):
+    image = tmp_path / "img.png"
+    assert volvis("render", npy_volume, "--size", SIZE, "--mode", "mip", "-o", image).code == 0
+    pixels, _ = read_png(image)
+    scene = read_png_scene(image)
+    other = scene.build.model_copy(update={"cpu": "generic", "numba": "0.1"})
+    write_png(image, pixels, scene.model_copy(update={"build": other}))
+    result = volvis("rerender", image, "-o", tmp_path / "again.png")
+    assert result.code == 0
+    assert (
+        f"(another build or CPU: numba 0.1 → {scene.build.numba}, "
+        f"cpu generic → {scene.build.cpu})" in result.out
+    )
+    write_png(image, pixels, scene.model_copy(update={"build": None}))
+    result = volvis("rerender", image, "-o", tmp_path / "again.png")
+    assert result.code == 0 and "does not record its build" in result.out
 
 
 def test_render_from_a_scene_file_alone_uses_its_volume(volvis, npy_volume, tmp_path):

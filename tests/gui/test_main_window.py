@@ -182,6 +182,7 @@ def test_export_writes_a_png_of_the_chosen_size_with_its_scene(
     scene = read_png_scene(target)
     assert (scene.settings.image.width, scene.settings.image.height) == (64, 48)
     assert scene.settings.camera == window.document.settings.camera
+    assert scene.build is not None, "the PNG records the build that rendered it"
 
 
 def test_undo_and_redo_from_the_edit_menu(qtbot, window, volume_file):

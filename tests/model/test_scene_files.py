@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import jsonschema
 import numpy as np
 import pytest
 from pydantic import ValidationError
@@ -13,6 +14,7 @@ from volvis.model import Camera, ControlPoint, RenderMode, RenderSettings, Trans
 from volvis.model.scene import (
     MIGRATIONS,
     SCHEMA_VERSION,
+    RenderBuild,
     Scene,
     SceneFormatError,
     VolumeReference,
@@ -108,6 +110,7 @@ def test_schema_0_example_migrates_to_the_same_image_settings():
     assert settings.image.background == (0.0, 0.0, 0.2)
     assert settings.shading.enabled
     assert scene.volume.path == "../shared/data/pig8.fld"
+    assert scene.build is None, "a scene from before builds were recorded"
 
 
 def test_migration_leaves_its_input_alone_and_checks_rows():
@@ -138,7 +141,18 @@ def test_json_schema_describes_the_current_document():
     assert set(schema["required"]) == {"volume"}
     assert schema["properties"]["schema_version"]["const"] == SCHEMA_VERSION
     assert schema["additionalProperties"] is False
-    jsonschema = pytest.importorskip("jsonschema")
     jsonschema.validate(json.loads(_scene().to_json()), schema)
     with pytest.raises(jsonschema.ValidationError):
         jsonschema.validate({"schema_version": 1, "volume": {"sha256": DIGEST}, "extra": 1}, schema)
+
+
+def test_a_rendered_scene_records_its_build_and_round_trips():
+    build = RenderBuild(
+        volvis="0.1.0", sources="0123abcd", numba="0.68.1", llvmlite="0.50.0", cpu="znver3"
+    )
+    scene = _scene().model_copy(update={"build": build})
+    document = json.loads(scene.to_json())
+    assert document["build"]["cpu"] == "znver3"
+    jsonschema.validate(document, scene_json_schema())
+    assert Scene.from_json(scene.to_json()) == scene
+    assert json.loads(_scene().to_json())["build"] is None

@@ -12,7 +12,7 @@ import pytest
 from volvis.io.png import SCENE_KEY, PngError, read_png, read_png_scene, write_png
 from volvis.io.scenes import SceneFileError, atomic_output, load_scene, save_scene, write_atomically
 from volvis.model import RenderMode, RenderSettings
-from volvis.model.scene import Scene, VolumeReference
+from volvis.model.scene import SCHEMA_VERSION, Scene, VolumeReference
 
 SCENES = Path(__file__).resolve().parents[1] / "data" / "scenes"
 
@@ -35,8 +35,9 @@ def test_save_and_load_a_scene(tmp_path, scene):
     assert [p.name for p in tmp_path.iterdir()] == ["view.json"]
 
 
-def test_loading_an_old_scene_file_migrates_it():
-    assert load_scene(SCENES / "schema-v0.json").schema_version == 1
+@pytest.mark.parametrize("version", [0, 1])
+def test_loading_an_old_scene_file_migrates_it(version):
+    assert load_scene(SCENES / f"schema-v{version}.json").schema_version == SCHEMA_VERSION
 
 
 @pytest.mark.parametrize(

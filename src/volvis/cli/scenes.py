@@ -6,16 +6,10 @@ import argparse
 import json
 from pathlib import Path
 
-from volvis.cli.common import (
-    add_command,
-    add_source_arguments,
-    add_view_arguments,
-    apply_assignments,
-    ensure_gradient,
-    has_source,
-    load_source,
-    view_assignments,
-)
+from volvis.cli.arguments import add_command
+from volvis.cli.progress import ensure_gradient
+from volvis.cli.sources import add_source_arguments, has_source, load_source
+from volvis.cli.view import add_view_arguments, apply_assignments, view_assignments
 from volvis.io.png import read_png_scene
 from volvis.io.scenes import load_scene, write_atomically
 from volvis.model import RenderSettings

@@ -20,6 +20,7 @@ from volvis.io.png import write_png
 from volvis.model.scene import Scene
 from volvis.model.volume import Volume
 from volvis.render import RenderCancelled, render
+from volvis.render.build import current_build
 
 
 def scene_at_size(scene: Scene, width: int, height: int) -> Scene:
@@ -42,7 +43,7 @@ def export_png(volume: Volume, scene: Scene, path: str | os.PathLike[str], task:
     except RenderCancelled:
         raise TaskCancelled from None
     task.progress(None, "Writing the PNG")
-    write_png(path, result.rgba8(), scene)
+    write_png(path, result.rgba8(), scene.model_copy(update={"build": current_build()}))
     return os.fspath(path)
 
 

@@ -1,13 +1,16 @@
 """Scene: everything needed to reproduce an image — the volume reference and the render settings.
 
-A scene is stored as JSON (DESIGN.md §5). Older documents are brought up to date by a chain of
-migrations, one per schema version, before they are validated:
+A scene is stored as JSON, in scene files and in the PNGs volvis writes (docs/architecture.md).
+Older documents are brought up to date by a chain of migrations, one per schema version, before
+they are validated:
 
 - version 0 (pre-release): ``settings.tf1d`` was a flat list of ``[value, r, g, b, a]`` rows and
   ``settings.camera`` held ``azimuth_deg`` / ``elevation_deg`` (and optionally ``roll_deg``)
   instead of a rotation quaternion.
-- version 1 (current): ``settings.tf1d = {"points": [{"value", "r", "g", "b", "a"}, ...]}`` and
+- version 1: ``settings.tf1d = {"points": [{"value", "r", "g", "b", "a"}, ...]}`` and
   ``settings.camera.rotation = [w, x, y, z]``.
+- version 2 (current): the optional ``build``, the software and CPU that rendered the image a
+  scene came with (an older volvis then says the scene is newer instead of naming the field).
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ from volvis.model.camera import Camera
 from volvis.model.settings import RenderSettings
 
 #: The scene schema version this code writes.
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 
 ReaderOption = bool | int | float | str | list[int] | list[float]
 
@@ -45,9 +48,9 @@ class VolumeReference(Frozen):
         pattern=r"^[0-9a-f]{64}$",
         description="Volume.sha256 of the voxels (dtype, shape and bytes)",
     )
-    demo: bool = Field(default=False, description="the built-in demo volume (volvis.io.phantoms)")
+    demo: bool = Field(default=False, description="the built-in demo volume (volvis.data)")
     phantom: str | None = Field(
-        default=None, description="name of an analytic phantom (volvis.io.phantoms.make_phantom)"
+        default=None, description="name of an analytic phantom (volvis.data.make_phantom)"
     )
     options: dict[str, ReaderOption] = Field(
         default_factory=dict,
@@ -70,12 +73,32 @@ class VolumeReference(Frozen):
         return str(self.path)
 
 
-class Scene(Frozen):
-    """A reproducible image: schema version, volume reference and render settings."""
+class RenderBuild(Frozen):
+    """The software and CPU that rendered an image.
 
-    schema_version: Literal[1] = SCHEMA_VERSION
+    The same build on the same CPU renders a scene bit for bit; another one may differ in the
+    last bits of its float arithmetic (docs/rendering.md, "Reproducibility").
+    """
+
+    volvis: str = Field(description="volvis version")
+    sources: str = Field(description="hash of the renderer's sources (volvis.render)")
+    numba: str = Field(description="Numba version")
+    llvmlite: str = Field(description="llvmlite version (the LLVM that compiled the kernels)")
+    cpu: str = Field(description="the CPU the kernels were compiled for, as LLVM names it")
+
+
+class Scene(Frozen):
+    """A reproducible image: schema version, volume reference, render settings and, for a
+    rendered image, the build that rendered it."""
+
+    schema_version: Literal[2] = SCHEMA_VERSION
     volume: VolumeReference
     settings: RenderSettings = RenderSettings()
+    build: RenderBuild | None = Field(
+        default=None,
+        description="the build that rendered the image this scene came with (None in scene "
+        "files and in PNGs of older versions)",
+    )
 
     def to_json(self) -> str:
         """Readable JSON (indented, every field written) of this scene."""
@@ -148,8 +171,16 @@ def _control_point_from_row(row: Any) -> Any:
     return row
 
 
+def _migrate_1_to_2(document: dict[str, Any]) -> dict[str, Any]:
+    """Version 1 → 2: nothing to change (version 2 adds the optional ``build``)."""
+    return document
+
+
 #: ``MIGRATIONS[v]`` turns a version-``v`` document into a version ``v + 1`` document.
-MIGRATIONS: dict[int, Callable[[dict[str, Any]], dict[str, Any]]] = {0: _migrate_0_to_1}
+MIGRATIONS: dict[int, Callable[[dict[str, Any]], dict[str, Any]]] = {
+    0: _migrate_0_to_1,
+    1: _migrate_1_to_2,
+}
 
 
 def migrate(document: Any) -> dict[str, Any]:
