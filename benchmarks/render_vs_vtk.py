@@ -8,45 +8,21 @@ gradient-volume time, the interactive frame time and the first render in a fresh
 figures go to ``benchmarks/results/render_vs_vtk.json`` and PNGs of the first timed frame of each
 renderer to ``benchmarks/results/``.
 
-Offscreen VTK (no display): VTK >= 9.4 PyPI wheels choose the OpenGL window class at run time.
-This script sets ``VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow`` (unless already set) before VTK
-is imported and renders with ``SetOffScreenRendering(1)``; EGL comes from Mesa (Debian packages
-``libegl1 libegl-mesa0 libgl1-mesa-dri``; ``libosmesa6`` with ``vtkOSOpenGLRenderWindow`` is the
-fallback). The ray casting itself runs on the CPU; OpenGL only shows the finished image.
-
-Matching the two renderers (``docs/rendering.md``):
-
-- camera: orthographic, parallel scale = half the image height in world units (pixel size
-  ``D / (zoom * min(W, H))``), position/focal point/view-up from ``Camera.basis()``; the VTK
-  image data's origin is ``-(n - 1) / 2 * spacing`` so that the volume centre is the world origin;
-- sampling: ``SetSampleDistance(step_voxels * min(spacing))``, ``SetImageSampleDistance(1)``,
-  ``AutoAdjustSampleDistancesOff()``, linear interpolation, scalar opacity unit distance
-  ``min(spacing)`` (volvis corrects opacity per voxel step: ``1 - (1 - a) ** step_voxels``);
-- MIP: VTK maps the maximum through its transfer functions, so colour = the grey window ramp and
-  opacity = 1;
-- shading: ambient/diffuse/specular/specular power = volvis's constants; one headlight of volvis's
-  light intensity whose ambient colour is white (VTK's default light has a black ambient colour);
-  one-sided lighting. Known differences of the models: VTK adds the specular term in white where
-  volvis multiplies it by the sample colour (so the TFs here use near-white colours); VTK shades
-  per-voxel normals quantised by its direction encoder and interpolates the shading, volvis
-  interpolates the gradient; VTK lights zero-gradient samples with the ambient term only (its
-  mapper does not expose the zero-normal intensities), volvis leaves them unshaded; VTK truncates
-  interpolated values to its lookup table's integer steps.
+VTK's side (the offscreen pipeline and how it is matched to volvis) is ``vtk_pipeline.py``, imported
+only for a run. After a full run the results section of ``benchmarks/README.md`` (between the
+``results:begin`` and ``results:end`` marker comments) is rewritten from the JSON;
+``--update-readme`` does only that, from the JSON already there, without VTK.
 
 Run ``python benchmarks/render_vs_vtk.py [--frames N] [--size PX] [--datasets pig8 demo]
-[--quick]`` (``pip install -e '.[bench]'`` first).
+[--quick | --update-readme]`` (``pip install -e '.[bench]'`` first).
 """
 
 from __future__ import annotations
 
-import os
-
-os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
-
 import argparse
-import ctypes
 import datetime
 import json
+import os
 import platform
 import statistics
 import subprocess
@@ -56,28 +32,14 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import imageio.v3 as iio
 import numba
 import numpy as np
-import vtkmodules.vtkRenderingOpenGL2  # registers the OpenGL render window
-import vtkmodules.vtkRenderingVolumeOpenGL2  # noqa: F401  (shows the ray-cast image)
-from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
-from vtkmodules.vtkCommonCore import vtkMultiThreader, vtkVersion
-from vtkmodules.vtkCommonDataModel import vtkImageData, vtkPiecewiseFunction
-from vtkmodules.vtkRenderingCore import (
-    vtkColorTransferFunction,
-    vtkLight,
-    vtkRenderer,
-    vtkRenderWindow,
-    vtkVolume,
-    vtkVolumeProperty,
-    vtkWindowToImageFilter,
-)
-from vtkmodules.vtkRenderingVolume import vtkFixedPointVolumeRayCastMapper
 
+from volvis.data import demo_volume
 from volvis.io import read_volume
-from volvis.io.phantoms import demo_volume
 from volvis.model import (
     Camera,
     ControlPoint,
@@ -94,14 +56,21 @@ from volvis.model import (
 from volvis.model.camera import quaternion_from_axis_angle
 from volvis.render import render
 
+if TYPE_CHECKING:
+    from vtk_pipeline import VtkRayCaster
+
 REPO_ROOT = Path(__file__).resolve().parents[1]
 PIG8_PATH = REPO_ROOT.parent / "shared" / "data" / "pig8.fld"
 RESULTS_DIR = REPO_ROOT / "benchmarks" / "results"
+#: The full run's results, from which the README's results section is written.
+RESULTS_JSON = RESULTS_DIR / "render_vs_vtk.json"
+README = REPO_ROOT / "benchmarks" / "README.md"
+#: The README's results section lies between these two lines.
+RESULTS_BEGIN = "<!-- results:begin: written by render_vs_vtk.py from the JSON -->"
+RESULTS_END = "<!-- results:end -->"
 #: Degrees the camera turns about ``ROTATION_AXIS`` between two frames.
 ROTATION_STEP_DEG = 7.0
 ROTATION_AXIS = (0.2, 1.0, 0.1)
-#: The fixed-point ray caster's 1.0 (VTKKW_FP_SCALE).
-_FIXED_POINT_ONE = 32767.0
 #: Pixels that miss by more than this (per channel) count as differing.
 DIFF_THRESHOLD = 8.0 / 255.0
 
@@ -219,178 +188,6 @@ def turned(settings: RenderSettings, frame: int) -> RenderSettings:
     """``settings`` with the camera turned ``frame`` steps about the benchmark's axis."""
     camera = settings.camera.rotated(ROTATION_AXIS, frame * ROTATION_STEP_DEG)
     return settings.model_copy(update={"camera": camera})
-
-
-# ---------------------------------------------------------------------------------------------
-# VTK side
-# ---------------------------------------------------------------------------------------------
-
-
-def vtk_image_data(volume: Volume) -> vtkImageData:
-    """The volume as vtkImageData centred on the world origin (x fastest, as in ``data``)."""
-    image = vtkImageData()
-    image.SetDimensions(*volume.shape_xyz)
-    image.SetSpacing(*volume.spacing)
-    image.SetOrigin(
-        *(-(n - 1) / 2.0 * s for n, s in zip(volume.shape_xyz, volume.spacing, strict=True))
-    )
-    scalars = numpy_to_vtk(volume.data.ravel(order="C"), deep=True)
-    scalars.SetName("values")
-    image.GetPointData().SetScalars(scalars)
-    return image
-
-
-def vtk_transfer_functions(
-    settings: RenderSettings, volume: Volume
-) -> tuple[vtkColorTransferFunction, vtkPiecewiseFunction]:
-    """Colour and opacity functions equal to volvis's: the grey window for MIP, else ``tf1d``."""
-    colour, opacity = vtkColorTransferFunction(), vtkPiecewiseFunction()
-    if settings.mode is RenderMode.MIP:
-        low, high = settings.window.resolve(volume.value_range)
-        colour.AddRGBPoint(low, 0.0, 0.0, 0.0)
-        colour.AddRGBPoint(high, 1.0, 1.0, 1.0)
-        opacity.AddPoint(low, 1.0)
-        opacity.AddPoint(high, 1.0)
-        return colour, opacity
-    for point in settings.tf1d.points:
-        colour.AddRGBPoint(point.value, point.r, point.g, point.b)
-        opacity.AddPoint(point.value, point.a)
-    return colour, opacity
-
-
-def set_vtk_camera(renderer: vtkRenderer, settings: RenderSettings, volume: Volume) -> None:
-    """Point VTK's active camera exactly like volvis's orthographic camera."""
-    camera = settings.camera
-    right, up, view = camera.basis()
-    width, height = settings.image.width, settings.image.height
-    diagonal = volume.diagonal
-    pixel_size = diagonal / (camera.zoom * min(width, height))
-    focal = camera.pan[0] * right + camera.pan[1] * up
-    vtk_camera = renderer.GetActiveCamera()
-    vtk_camera.ParallelProjectionOn()
-    vtk_camera.SetFocalPoint(*focal)
-    vtk_camera.SetPosition(*(focal - diagonal * view))
-    vtk_camera.SetViewUp(*up)
-    vtk_camera.SetParallelScale(pixel_size * height / 2.0)
-    vtk_camera.SetClippingRange(0.25 * diagonal, 2.0 * diagonal)
-
-
-class VtkRayCaster:
-    """An offscreen VTK pipeline around one volume: fixed-point ray cast mapper, headlight."""
-
-    def __init__(self, volume: Volume, width: int, height: int) -> None:
-        self.volume = volume
-        self.mapper = vtkFixedPointVolumeRayCastMapper()
-        self.mapper.SetInputData(vtk_image_data(volume))
-        self.mapper.AutoAdjustSampleDistancesOff()
-        self.mapper.SetImageSampleDistance(1.0)
-        self.mapper.IntermixIntersectingGeometryOff()
-        self.property = vtkVolumeProperty()
-        self.property.SetInterpolationTypeToLinear()
-        self.property.SetScalarOpacityUnitDistance(min(volume.spacing))
-        self.actor = vtkVolume()
-        self.actor.SetMapper(self.mapper)
-        self.actor.SetProperty(self.property)
-        self.renderer = vtkRenderer()
-        self.renderer.AddVolume(self.actor)
-        self.renderer.TwoSidedLightingOff()
-        self.renderer.AutomaticLightCreationOff()
-        self.light = vtkLight()
-        self.light.SetLightTypeToHeadlight()
-        self.light.SetAmbientColor(1.0, 1.0, 1.0)
-        self.renderer.AddLight(self.light)
-        self.window = vtkRenderWindow()
-        self.window.SetOffScreenRendering(1)
-        self.window.SetSize(width, height)
-        self.window.AddRenderer(self.renderer)
-        self.grabber = vtkWindowToImageFilter()
-        self.grabber.SetInput(self.window)
-        self.grabber.SetInputBufferTypeToRGB()
-        self.grabber.ReadFrontBufferOff()
-
-    @property
-    def threads(self) -> int:
-        """Number of threads the mapper casts rays with."""
-        return int(self.mapper.GetNumberOfThreads())
-
-    @property
-    def window_class(self) -> str:
-        """The OpenGL render window class VTK chose (EGL, OSMesa, X)."""
-        return self.window.GetClassName()
-
-    def configure(self, settings: RenderSettings) -> None:
-        """Blend mode, transfer functions, sampling and shading of ``settings``."""
-        volume = self.volume
-        if settings.mode is RenderMode.MIP:
-            self.mapper.SetBlendModeToMaximumIntensity()
-        elif settings.mode is RenderMode.COMPOSITE:
-            self.mapper.SetBlendModeToComposite()
-        else:
-            raise ValueError(f"VTK's fixed-point ray caster has no mode {settings.mode.value!r}")
-        self.mapper.SetSampleDistance(settings.sampling.step_voxels * min(volume.spacing))
-        colour, opacity = vtk_transfer_functions(settings, volume)
-        self.property.SetColor(colour)
-        self.property.SetScalarOpacity(opacity)
-        self.configure_shading(settings.shading, settings.mode is RenderMode.COMPOSITE)
-        self.renderer.SetBackground(*settings.image.background)
-        self.window.SetSize(settings.image.width, settings.image.height)
-
-    def configure_shading(self, shading: Shading, composite: bool) -> None:
-        """Phong constants and a headlight equal to volvis's."""
-        self.property.SetShade(int(shading.enabled and composite))
-        self.property.SetAmbient(shading.ambient)
-        self.property.SetDiffuse(shading.diffuse)
-        self.property.SetSpecular(shading.specular)
-        self.property.SetSpecularPower(shading.shininess)
-        self.renderer.SetTwoSidedLighting(int(shading.two_sided))
-        self.light.SetIntensity(shading.light_intensity)
-
-    def render(self, settings: RenderSettings) -> tuple[float, np.ndarray, np.ndarray]:
-        """Render one frame of ``settings``.
-
-        Returns
-        -------
-        seconds, window_image, ray_cast_image
-            The wall time of ``Render()``, the RGB picture VTK shows (read back from the window)
-            and the mapper's own ray-cast image laid over the background, both in [0, 1].
-        """
-        set_vtk_camera(self.renderer, settings, self.volume)
-        start = time.perf_counter()
-        self.window.Render()
-        seconds = time.perf_counter() - start
-        return seconds, self.window_image(), self.ray_cast_image(settings.image.background)
-
-    def window_image(self) -> np.ndarray:
-        """The window's pixels as RGB in [0, 1], row 0 at the top."""
-        self.grabber.Modified()
-        self.grabber.Update()
-        output = self.grabber.GetOutput()
-        width, height, _ = output.GetDimensions()
-        pixels = vtk_to_numpy(output.GetPointData().GetScalars()).reshape(height, width, -1)
-        return pixels[::-1, :, :3].astype(np.float32) / 255.0
-
-    def ray_cast_image(self, background: tuple[float, float, float]) -> np.ndarray:
-        """The mapper's ray-cast image (before OpenGL shows it) over ``background``, RGB in [0, 1].
-
-        VTK shows this image as a linearly filtered texture whose coordinates run from the first
-        to the last texel centre across the whole footprint, which magnifies it by n / (n - 1)
-        and resamples it; this copy is what the ray caster itself computed. It is read from the
-        mapper's buffer: premultiplied RGBA, 15-bit fixed point, rows from the bottom.
-        """
-        image = self.mapper.GetRayCastImage()
-        mem_w, mem_h = image.GetImageMemorySize()
-        use_w, use_h = image.GetImageInUseSize()
-        x0, y0 = image.GetImageOrigin()
-        address = int(image.GetImage().split("_")[1], 16)
-        buffer = (ctypes.c_uint16 * (mem_w * mem_h * 4)).from_address(address)
-        rgba = np.ctypeslib.as_array(buffer).reshape(mem_h, mem_w, 4)[:use_h, :use_w]
-        rgba = rgba.astype(np.float32) / _FIXED_POINT_ONE
-        width, height = self.window.GetSize()
-        out = np.empty((height, width, 3), dtype=np.float32)
-        out[:] = background
-        footprint = out[y0 : y0 + use_h, x0 : x0 + use_w]
-        footprint[:] = rgba[..., :3] + (1.0 - rgba[..., 3:]) * footprint
-        return out[::-1].copy()
 
 
 # ---------------------------------------------------------------------------------------------
@@ -583,8 +380,9 @@ def first_render_timing(path: Path, settings: RenderSettings, runs: int) -> dict
 # ---------------------------------------------------------------------------------------------
 
 
-def machine_info() -> dict:
-    """CPU model, core count and memory of this machine, and the date of the run."""
+def machine_info(vtk_version: str) -> dict:
+    """CPU model, core count and memory of this machine, the date of the run and the versions
+    of Python, Numba and VTK (``vtk_version``)."""
     model = platform.processor() or "unknown"
     lscpu = subprocess.run(["lscpu"], capture_output=True, text=True, check=False).stdout
     for line in lscpu.splitlines():
@@ -601,7 +399,7 @@ def machine_info() -> dict:
         "date": datetime.date.today().isoformat(),
         "python": platform.python_version(),
         "numba": numba.__version__,
-        "vtk": vtkVersion.GetVTKVersion(),
+        "vtk": vtk_version,
     }
 
 
@@ -660,6 +458,41 @@ def extra_lines(report: dict) -> str:
     return "\n".join(lines)
 
 
+def results_section(report: dict) -> str:
+    """The README's results section (Markdown) of a run's JSON ``report``: when and on what it
+    ran, the per-mode table and the extra lines."""
+    machine, threads = report["machine"], report["threads"]
+    run = (
+        f"{machine['date']}: {report['frames']} timed frames per mode at {report['size_px']}² "
+        f"pixels ({report['interactive_frames']} of each kind in the interactive line), on "
+        f"{machine['cpu']}, {machine['cores']} cores, {machine['memory_gib']} GiB; Python "
+        f"{machine['python']}, Numba {machine['numba']} ({threads['volvis_numba']} threads), VTK "
+        f"{machine['vtk']} (mapper {threads['vtk_mapper']} threads, {threads['vtk_window']}). "
+        f"1-minute load average {report['load_average_start']:.2f} at the start, "
+        f"{report['load_average_end']:.2f} at the end."
+    )
+    bullets = [
+        textwrap.fill(line, width=100, initial_indent="- ", subsequent_indent="  ")
+        for line in extra_lines(report).splitlines()
+    ]
+    return "\n\n".join([textwrap.fill(run, width=100), table(report["modes"]), "\n".join(bullets)])
+
+
+def with_results(readme: str, report: dict) -> str:
+    """``readme`` with the text between :data:`RESULTS_BEGIN` and :data:`RESULTS_END` replaced
+    by :func:`results_section` of ``report``."""
+    begin, end = readme.find(RESULTS_BEGIN), readme.find(RESULTS_END)
+    if begin < 0 or end < begin:
+        raise ValueError(f"the README has no {RESULTS_BEGIN!r} ... {RESULTS_END!r} section")
+    head = readme[: begin + len(RESULTS_BEGIN)]
+    return f"{head}\n\n{results_section(report)}\n\n{readme[end:]}"
+
+
+def write_readme(report: dict) -> None:
+    """Rewrite the results section of ``benchmarks/README.md`` from ``report``."""
+    README.write_text(with_results(README.read_text(encoding="utf-8"), report), encoding="utf-8")
+
+
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     """Command-line options."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -677,7 +510,12 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument(
         "--quick",
         action="store_true",
-        help="smoke run: 2 frames at 256 px, result file *_quick.json",
+        help="smoke run: 2 frames at 256 px, result file *_quick.json (README left alone)",
+    )
+    parser.add_argument(
+        "--update-readme",
+        action="store_true",
+        help="run nothing: rewrite the README's results section from the existing JSON",
     )
     args = parser.parse_args(argv)
     if args.quick:
@@ -689,11 +527,19 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
 
 
 def main(argv: list[str] | None = None) -> dict:
-    """Run the benchmark, print the table and write the JSON report."""
+    """Run the benchmark, print the table and write the JSON report and, after a full run, the
+    README's results section (``--update-readme``: only the latter, from the existing JSON)."""
     args = parse_args(argv)
+    if args.update_readme:
+        report = json.loads(RESULTS_JSON.read_text())
+        write_readme(report)
+        print(f"wrote {README.relative_to(REPO_ROOT)} from {RESULTS_JSON.relative_to(REPO_ROOT)}")
+        return report
+    from vtk_pipeline import VtkRayCaster, default_threads, vtk_version  # only a run needs VTK
+
     RESULTS_DIR.mkdir(parents=True, exist_ok=True)
     report: dict = {
-        "machine": machine_info(),
+        "machine": machine_info(vtk_version()),
         "frames": args.frames,
         "interactive_frames": args.interactive_frames,
         "size_px": args.size,
@@ -706,7 +552,7 @@ def main(argv: list[str] | None = None) -> dict:
         report["threads"] = {
             "volvis_numba": numba.get_num_threads(),
             "vtk_mapper": vtk.threads,
-            "vtk_multithreader_default": vtkMultiThreader.GetGlobalDefaultNumberOfThreads(),
+            "vtk_multithreader_default": default_threads(),
             "vtk_window": vtk.window_class,
         }
         print(
@@ -732,10 +578,12 @@ def main(argv: list[str] | None = None) -> dict:
         f"1-minute load average: {report['load_average_start']:.2f} at the start, "
         f"{report['load_average_end']:.2f} at the end ({os.cpu_count()} cores)"
     )
-    suffix = "_quick" if args.quick else ""
-    out = RESULTS_DIR / f"render_vs_vtk{suffix}.json"
+    out = RESULTS_DIR / "render_vs_vtk_quick.json" if args.quick else RESULTS_JSON
     out.write_text(json.dumps(report, indent=2) + "\n")
     print(f"wrote {out.relative_to(REPO_ROOT)}")
+    if not args.quick:
+        write_readme(report)
+        print(f"wrote {README.relative_to(REPO_ROOT)}")
     return report
 
 

@@ -1,4 +1,4 @@
-"""Float64 reference renderer: every mode, written straight from DESIGN.md §3 and docs/rendering.md.
+"""Float64 reference renderer: every mode, written straight from docs/rendering.md.
 
 About this module: a slow, plain NumPy re-implementation of the ray caster that the tests hold
 the fast Numba engine to (within 1/255 per channel). It is vectorised over pixels: every ray is

@@ -205,7 +205,7 @@ WIDGET = TriangleWidget(
 
 
 def levoy_opacity(value: float, gradient: float) -> float:
-    """The DESIGN.md §3 formula for ``WIDGET``, written out for the oracle."""
+    """The docs/rendering.md formula for ``WIDGET``, written out for the oracle."""
     g_rel = gradient - 2.0
     if not 4.0 <= gradient <= 10.0 or g_rel <= 0:
         return 0.0

@@ -1,4 +1,4 @@
-"""PNG images that carry their scene (DESIGN.md §5): written atomically, read back with it."""
+"""PNG images that carry their scene: written atomically, read back with it."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Camera: orientation as a unit quaternion, zoom, pan and projection (DESIGN.md §3)."""
+"""Camera: orientation as a unit quaternion, zoom, pan and projection (docs/rendering.md)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Gradient volume by central differences (DESIGN.md §3, specification §2.2).
+"""Gradient volume by central differences (docs/rendering.md, specification §2.2).
 
 About this technique: for every voxel the gradient of the scalar field is estimated per axis as
 ``0.5 * (f(i+1) - f(i-1))`` in voxel units, one-sided (``f(i+1) - f(i)`` / ``f(i) - f(i-1)``) at the

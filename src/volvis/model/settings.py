@@ -1,4 +1,4 @@
-"""Render settings: everything an image depends on besides the volume (DESIGN.md §3, §5)."""
+"""Render settings: everything an image depends on besides the volume (docs/rendering.md)."""
 
 from __future__ import annotations
 

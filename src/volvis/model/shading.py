@@ -1,4 +1,4 @@
-"""Phong shading constants (specification §2.2.2, DESIGN.md §3)."""
+"""Phong shading constants (specification §2.2.2, docs/rendering.md)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,7 @@
-"""Transfer functions: the 1-D control-point curve and Levoy's 2-D triangle widgets (DESIGN §3)."""
+"""Transfer functions: the 1-D control-point curve and Levoy's 2-D triangle widgets.
+
+The formulas are in docs/rendering.md, "Gradients and transfer functions".
+"""
 
 from __future__ import annotations
 
@@ -100,7 +103,7 @@ class TriangleWidget(Frozen):
         return cls(**(defaults | fields))
 
     def opacity_at(self, value: np.ndarray, gradient_magnitude: np.ndarray) -> np.ndarray:
-        """Opacity of this widget at the given (value, |∇f|) pairs (DESIGN.md §3), float64."""
+        """Opacity of this widget at the given (value, |∇f|) pairs (docs/rendering.md), float64."""
         f = np.asarray(value, dtype=np.float64)
         g = np.asarray(gradient_magnitude, dtype=np.float64)
         g_rel = g - self.g_base
@@ -136,5 +139,5 @@ class TransferFunction2D(Frozen):
 
 
 def opacity_for_step(alpha: np.ndarray, step_voxels: float) -> np.ndarray:
-    """Opacity of a sample spaced ``step_voxels`` apart: ``1 − (1 − α)^step`` (DESIGN.md §3)."""
+    """Opacity of a sample spaced ``step_voxels`` apart: ``1 − (1 − α)^step``."""
     return 1.0 - np.power(1.0 - np.asarray(alpha, dtype=np.float64), step_voxels)
