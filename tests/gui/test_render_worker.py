@@ -104,3 +104,18 @@ def test_the_real_renderer_renders_a_small_frame(qtbot, worker_with, small_volum
     result, _ = blocker.args
     assert result.rgba8().shape == (6, 8, 4)
     assert result.rgba8()[..., :3].max() > 0
+
+
+@pytest.mark.parametrize("ready", [False, True])
+def test_a_frame_whose_kernel_is_not_loaded_is_announced_first(
+    qtbot, worker_with, small_volume, ready
+):
+    worker = RenderWorker(ControlledRender(), ready_function=lambda _volume, _settings: ready)
+    announced = []
+    worker.preparing.connect(announced.append)
+    try:
+        with qtbot.waitSignal(worker.frame_ready, timeout=5000):
+            request = worker.request(small_volume, settings(1.0))
+    finally:
+        worker.shutdown()
+    assert announced == ([] if ready else [request])

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
+import types
 
 import numpy as np
 import pytest
@@ -99,3 +101,17 @@ def test_cancel_raises_render_cancelled(engine):
     with pytest.raises(engine.RenderCancelled):
         engine.render(volume, settings_for(volume), cancel=cancel)
     assert len(polls) == 2, "render must stop at the first poll that says cancel"
+
+
+def test_kernel_ready_says_whether_the_modes_kernel_is_loaded_for_the_voxel_type(
+    engine, monkeypatch
+):
+    volume = blob_volume()
+    settings = settings_for(volume, mode=RenderMode.MIP)
+    engine.render(volume, settings)
+    assert engine.kernel_ready(volume, settings)
+
+    unloaded = types.SimpleNamespace(signatures=[])
+    entry = engine.MODES[RenderMode.MIP]
+    monkeypatch.setitem(engine.MODES, RenderMode.MIP, dataclasses.replace(entry, kernel=unloaded))
+    assert not engine.kernel_ready(volume, settings)

@@ -4,6 +4,10 @@ A new request replaces the pending one and cancels the frame in flight through t
 ``cancel`` callback, so the newest scene always wins. One exception keeps a drag fluid: an
 interactive frame in flight is left to finish when the new request is interactive too (it is
 a few milliseconds from done, and cancelling every frame of a fast drag would show none).
+
+Before a frame whose kernel is not yet loaded for the volume's voxel type (the first frame of a
+technique: Numba loads it from its cache or compiles it, up to a minute), the worker says so
+(``preparing``), so the app never shows a stale frame without a word.
 """
 
 from __future__ import annotations
@@ -17,9 +21,10 @@ from PySide6.QtCore import QObject, Signal
 
 from volvis.model.settings import RenderSettings
 from volvis.model.volume import Volume
-from volvis.render import RenderCancelled, render
+from volvis.render import RenderCancelled, kernel_ready, render
 
 RenderFunction = Callable[..., Any]
+ReadyFunction = Callable[[Volume, RenderSettings], bool]
 
 
 @dataclass(frozen=True, eq=False)
@@ -40,6 +45,9 @@ class RenderWorker(QObject):
     render_function
         ``render(volume, settings, *, progress, cancel, interactive) -> RenderResult``;
         :func:`volvis.render.render` unless given.
+    ready_function
+        ``ready(volume, settings) -> bool``: whether that frame's kernel is loaded;
+        :func:`volvis.render.kernel_ready` unless given.
     """
 
     frame_ready = Signal(object, object)
@@ -48,12 +56,18 @@ class RenderWorker(QObject):
     """A frame could not be rendered: ``(FrameRequest, message)``."""
     progressed = Signal(object, float)
     """Progress of a full frame: ``(FrameRequest, fraction)``."""
+    preparing = Signal(object)
+    """A frame starts whose kernel must first be loaded or compiled: ``FrameRequest``."""
 
     def __init__(
-        self, render_function: RenderFunction = render, parent: QObject | None = None
+        self,
+        render_function: RenderFunction = render,
+        parent: QObject | None = None,
+        ready_function: ReadyFunction = kernel_ready,
     ) -> None:
         super().__init__(parent)
         self._render = render_function
+        self._ready = ready_function
         self._condition = threading.Condition()
         self._pending: FrameRequest | None = None
         self._running: FrameRequest | None = None
@@ -121,6 +135,8 @@ class RenderWorker(QObject):
             if not request.interactive:
                 self.progressed.emit(request, float(fraction))
 
+        if not self._ready(request.volume, request.settings):
+            self.preparing.emit(request)
         try:
             result = self._render(
                 request.volume,

@@ -4,7 +4,12 @@ from volvis.render import kernel_cache
 
 kernel_cache.install()
 
-from volvis.render.engine import RenderCancelled, RenderResult, render  # noqa: E402
+from volvis.render.engine import (  # noqa: E402
+    RenderCancelled,
+    RenderResult,
+    kernel_ready,
+    render,
+)
 from volvis.render.registry import MODES  # noqa: E402
 
-__all__ = ["MODES", "RenderCancelled", "RenderResult", "render"]
+__all__ = ["MODES", "RenderCancelled", "RenderResult", "kernel_ready", "render"]
