@@ -115,6 +115,17 @@ def test_a_new_edit_clears_the_redo_list(doc: Document):
     assert doc.settings.mode is RenderMode.COMPOSITE
 
 
+def test_a_history_step_knows_the_sections_it_changes(doc: Document):
+    assert doc.undo_sections == () and doc.redo_sections == ()
+    doc.update(mode="mip")
+    doc.update(camera=Camera(zoom=2.0), shading=Shading(enabled=True))
+    assert doc.undo_sections == ("camera", "shading")
+    doc.undo()
+    assert doc.undo_sections == ("mode",) and doc.redo_sections == ("camera", "shading")
+    doc.undo()
+    assert doc.undo_sections == () and doc.redo_sections == ("mode",)
+
+
 def test_a_drag_is_one_undo_step_and_continuous(doc: Document, clock: Clock):
     start = doc.settings
     changes = record(doc.settings_changed)

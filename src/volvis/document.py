@@ -32,6 +32,11 @@ SECTIONS: tuple[str, ...] = tuple(RenderSettings.model_fields)
 HISTORY_LIMIT = 500
 
 
+def changed_sections(old: RenderSettings, new: RenderSettings) -> tuple[str, ...]:
+    """The settings sections whose values differ between two snapshots, in ``SECTIONS`` order."""
+    return tuple(name for name in SECTIONS if getattr(old, name) != getattr(new, name))
+
+
 class Document:
     """The volume being explored and the scene that shows it.
 
@@ -124,6 +129,16 @@ class Document:
     def can_redo(self) -> bool:
         """Whether there is an undone edit to redo."""
         return bool(self._redo)
+
+    @property
+    def undo_sections(self) -> tuple[str, ...]:
+        """The settings sections the next undo changes, in ``SECTIONS`` order (empty: none)."""
+        return changed_sections(self._undo[-1], self._settings) if self._undo else ()
+
+    @property
+    def redo_sections(self) -> tuple[str, ...]:
+        """The settings sections the next redo changes, in ``SECTIONS`` order (empty: none)."""
+        return changed_sections(self._redo[-1], self._settings) if self._redo else ()
 
     def section_signal(self, section: str) -> Any:
         """The signal emitted when settings section ``section`` changes."""
@@ -249,8 +264,6 @@ class Document:
     def _emit_sections(
         self, old: RenderSettings, new: RenderSettings, *, continuous: bool, force: bool = False
     ) -> None:
-        for name in SECTIONS:
-            value = getattr(new, name)
-            if force or getattr(old, name) != value:
-                self.section_signal(name).emit(value)
+        for name in SECTIONS if force else changed_sections(old, new):
+            self.section_signal(name).emit(getattr(new, name))
         self.settings_changed.emit(new, continuous)

@@ -25,6 +25,7 @@ def test_shuffled_files_are_sorted_by_position_and_rescaled_to_int16(tmp_path, f
     assert volume.origin == pytest.approx((-10.0, 20.0, 100.0))
     assert volume.metadata["format"] == "DICOM series"
     assert volume.metadata["slices"] == 5
+    assert volume.length_unit == "mm"
     assert volume.name == "ct"
     assert progress == sorted(progress) and progress[-1] == 1.0
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
@@ -44,7 +46,15 @@ def test_a_missing_volume_names_the_scene_the_path_and_the_digest(tmp_path):
     message = str(caught.value)
     assert message.startswith(str(tmp_path / "scene.json"))
     assert f"needs the volume gone.npy (sha256 {'ab' * 32})" in message
-    assert str(tmp_path / "gone.npy") in message
+    assert f"looked for in {os.getcwd()} and in {tmp_path})" in message
+    assert message.count("gone.npy") == 1
+
+
+def test_a_missing_volume_at_an_absolute_path_is_named_once(tmp_path):
+    reference = VolumeReference(path=str(tmp_path / "gone.npy"), sha256="ab" * 32)
+    with pytest.raises(VolumeReadError) as caught:
+        open_reference(reference, tmp_path / "scene.json")
+    assert str(caught.value).count("gone.npy") == 1
 
 
 def test_a_phantom_with_a_bad_parameter_is_a_read_error(tmp_path):

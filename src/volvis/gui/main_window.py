@@ -7,9 +7,10 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from PySide6.QtCore import QSettings, Qt, QTimer
+from PySide6.QtCore import QEvent, QObject, QSettings, Qt, QTimer
 from PySide6.QtGui import QAction, QCloseEvent, QDragEnterEvent, QDropEvent, QKeySequence
 from PySide6.QtWidgets import (
+    QApplication,
     QDialog,
     QDockWidget,
     QFileDialog,
@@ -20,19 +21,22 @@ from PySide6.QtWidgets import (
     QProgressBar,
     QPushButton,
     QTabWidget,
+    QWidget,
 )
 
 from volvis.document import Document
 from volvis.gui import loading
 from volvis.gui.export import ExportDialog, export_png, scene_at_size
 from volvis.gui.frames import IDLE_DELAY_MS, FrameScheduler
+from volvis.gui.help import KeyboardDialog, about_text, shortcut_rows
 from volvis.gui.loading import Loaded
 from volvis.gui.panels import RendererPanel, VolumeInfoPanel
-from volvis.gui.render_view import RenderView
+from volvis.gui.render_view import GESTURES, RenderView
 from volvis.gui.render_worker import FrameRequest, RenderWorker
 from volvis.gui.tasks import Task, TaskRunner
 from volvis.gui.tf1d_editor import TF1DEditor
 from volvis.gui.tf2d_editor import TF2DEditor
+from volvis.gui.widgets import guard_wheels
 from volvis.interaction import STANDARD_VIEWS, reset, standard_view
 from volvis.io import supported_formats
 from volvis.io.scenes import save_scene
@@ -46,6 +50,19 @@ RECENT_LIMIT = 10
 FIT_LIMIT_PX = 1024
 #: Scene files offered by the scene dialogs.
 SCENE_FILTER = "volvis scenes (*.json *.png);;Scene JSON (*.json);;PNG written by volvis (*.png)"
+#: The settings sections as Edit ▸ Undo and Redo name them ("Undo Camera").
+SECTION_NAMES = {
+    "mode": "Mode",
+    "camera": "Camera",
+    "image": "Image",
+    "sampling": "Sampling",
+    "window": "Grey window",
+    "tf1d": "Transfer function",
+    "tf2d": "2-D transfer function",
+    "shading": "Shading",
+    "slicer": "Slicer",
+    "isosurface": "Isosurface",
+}
 
 
 def open_filter() -> str:
@@ -57,6 +74,11 @@ def open_filter() -> str:
             rows.append(f"{info.name} ({globs})")
             patterns.append(globs)
     return ";;".join([f"All volumes ({' '.join(patterns)})", *rows, "All files (*)"])
+
+
+def history_text(verb: str, sections: tuple[str, ...]) -> str:
+    """An Edit menu entry: ``verb`` and the sections its step changes (``"&Undo Camera"``)."""
+    return " ".join([verb, ", ".join(SECTION_NAMES[name] for name in sections)]).rstrip()
 
 
 def problem_text(path: str, error: BaseException) -> str:
@@ -96,6 +118,7 @@ class MainWindow(QMainWindow):
         self._connect()
         self._restore_preferences()
         self._update_title()
+        QApplication.instance().installEventFilter(self)
 
     # -- construction -----------------------------------------------------------------------
 
@@ -118,7 +141,12 @@ class MainWindow(QMainWindow):
             dock.setFeatures(
                 QDockWidget.DockWidgetFeature.DockWidgetMovable
                 | QDockWidget.DockWidgetFeature.DockWidgetFloatable
+                | QDockWidget.DockWidgetFeature.DockWidgetClosable
             )
+            dock.toggleViewAction().triggered.connect(
+                lambda shown, dock=dock: dock.raise_() if shown else None
+            )
+            guard_wheels(widget)
             self.addDockWidget(Qt.DockWidgetArea.RightDockWidgetArea, dock)
             if previous is not None:
                 self.tabifyDockWidget(previous, dock)
@@ -129,7 +157,11 @@ class MainWindow(QMainWindow):
 
     def _build_status_bar(self) -> None:
         bar = self.statusBar()
+        self.preparing_label = QLabel()
+        self.preparing_label.hide()
+        bar.addPermanentWidget(self.preparing_label)
         self.mode_label = QLabel()
+        self.mode_label.setToolTip("The technique of the frame on screen")
         self.frame_label = QLabel("—")
         self.resolution_label = QLabel("—")
         self.dims_label = QLabel("no volume")
@@ -208,6 +240,16 @@ class MainWindow(QMainWindow):
         view_menu.addSeparator()
         for dock in self.docks.values():
             view_menu.addAction(dock.toggleViewAction())
+        help_menu = menus.addMenu("&Help")
+        self._action(
+            help_menu,
+            "&Keyboard and mouse",
+            self.show_keyboard_help,
+            QKeySequence.StandardKey.HelpContents,
+            "The shortcuts and the render view's gestures",
+        )
+        self._action(help_menu, "&About volvis", self.show_about)
+        self._history_keys = [self.undo_action.shortcut(), self.redo_action.shortcut()]
         self._rebuild_recent_menu()
         self._update_actions()
 
@@ -217,7 +259,6 @@ class MainWindow(QMainWindow):
         doc.modified_changed.connect(lambda _modified: self._update_title())
         doc.scene_path_changed.connect(lambda _path: self._update_title())
         doc.volume_changed.connect(self._on_volume)
-        doc.mode_changed.connect(lambda mode: self.mode_label.setText(MODES[mode].label))
         doc.camera_changed.connect(
             lambda camera: self.perspective_action.setChecked(
                 camera.projection is Projection.PERSPECTIVE
@@ -225,13 +266,13 @@ class MainWindow(QMainWindow):
         )
         self.worker.frame_ready.connect(self._on_frame)
         self.worker.frame_failed.connect(self._on_frame_failed)
+        self.worker.preparing.connect(self._on_preparing)
         self.worker.progressed.connect(self._on_render_progress)
         self.tasks.started.connect(self._on_task_started)
         self.tasks.progressed.connect(self._on_task_progress)
         self.tasks.ended.connect(self._on_task_ended)
         self.renderer_panel.fit_requested.connect(self.fit_image_to_view)
         self.renderer_panel.idle_delay_changed.connect(self._set_idle_delay)
-        self.mode_label.setText(MODES[doc.settings.mode].label)
 
     def _restore_preferences(self) -> None:
         geometry = self.preferences.value("geometry")
@@ -442,6 +483,18 @@ class MainWindow(QMainWindow):
         )
         self.document.update(camera=camera.model_copy(update={"projection": projection}))
 
+    # -- help menu --------------------------------------------------------------------------
+
+    def show_keyboard_help(self) -> None:
+        """Help ▸ Keyboard and mouse: the menus' shortcuts and the view's gestures."""
+        dialog = KeyboardDialog(shortcut_rows(self.menuBar()), GESTURES, self)
+        dialog.setAttribute(Qt.WidgetAttribute.WA_DeleteOnClose)
+        dialog.show()
+
+    def show_about(self) -> None:
+        """Help ▸ About volvis."""
+        QMessageBox.about(self, "About volvis", about_text())
+
     # -- frames and tasks -------------------------------------------------------------------
 
     def _on_frame(self, result: Any, request: FrameRequest) -> None:
@@ -450,6 +503,8 @@ class MainWindow(QMainWindow):
         self.last_frame = result
         interactive = result.interactive_factor > 1
         self.view.show_frame(result.rgba8(), interactive)
+        self.preparing_label.hide()
+        self.mode_label.setText(MODES[result.settings.mode].label)
         self.frame_label.setText(f"{result.elapsed_s * 1000:.0f} ms")
         image = request.settings.image
         if interactive:
@@ -460,7 +515,20 @@ class MainWindow(QMainWindow):
             self.resolution_label.setText(f"full {image.width}×{image.height}")
 
     def _on_frame_failed(self, _request: FrameRequest, message: str) -> None:
+        self.preparing_label.hide()
         self.statusBar().showMessage(f"Render failed: {message}", 8000)
+
+    def _on_preparing(self, request: FrameRequest) -> None:
+        """Say that the next frame waits for its kernel (the frame on screen stays, and the mode
+        label keeps naming it)."""
+        if request.volume is not self.document.volume:
+            return
+        label = MODES[request.settings.mode].label
+        self.preparing_label.setText(
+            f"Preparing {label} for {request.volume.data.dtype} voxels: loading its kernel, "
+            "or compiling it on first use (up to a minute; cached afterwards)…"
+        )
+        self.preparing_label.show()
 
     def _on_render_progress(self, request: FrameRequest, fraction: float) -> None:
         if fraction < 1.0:
@@ -498,6 +566,8 @@ class MainWindow(QMainWindow):
         has_volume = self.document.volume is not None
         self.undo_action.setEnabled(self.document.can_undo)
         self.redo_action.setEnabled(self.document.can_redo)
+        self.undo_action.setText(history_text("&Undo", self.document.undo_sections))
+        self.redo_action.setText(history_text("&Redo", self.document.redo_sections))
         for action in (self.save_action, self.save_as_action, self.export_action):
             action.setEnabled(has_volume)
 
@@ -513,6 +583,18 @@ class MainWindow(QMainWindow):
         self.setWindowTitle(f"{name}{suffix}[*] — volvis")
         self.setWindowModified(self.document.modified)
         self._update_actions()
+
+    def eventFilter(self, watched: QObject, event: QEvent) -> bool:
+        """Keep undo and redo for the document while a text field of this window has focus."""
+        if (
+            event.type() == QEvent.Type.ShortcutOverride
+            and isinstance(watched, QWidget)
+            and watched.window() is self
+            and QKeySequence(event.keyCombination()) in self._history_keys
+        ):
+            event.ignore()
+            return True
+        return super().eventFilter(watched, event)
 
     def _set_idle_delay(self, delay_ms: int) -> None:
         self.scheduler.idle_delay_ms = delay_ms

@@ -14,6 +14,21 @@ from volvis.interaction import DragMode, Trackball, Viewport, reset, zoomed
 #: Coalesce keys of the view's gestures (one undo step each).
 DRAG_KEY = "camera.drag"
 WHEEL_KEY = "camera.wheel"
+#: What a drag with each mouse button does to the camera.
+DRAG_BUTTONS = {
+    Qt.MouseButton.LeftButton: DragMode.ROTATE,
+    Qt.MouseButton.RightButton: DragMode.PAN,
+    Qt.MouseButton.MiddleButton: DragMode.PAN,
+}
+#: The view's pointer gestures in words, ``(gesture, effect)``, for Help ▸ Keyboard and mouse.
+GESTURES: tuple[tuple[str, str], ...] = (
+    *(
+        (f"{button.name.removesuffix('Button')} drag", f"{mode.name.capitalize()} the camera")
+        for button, mode in DRAG_BUTTONS.items()
+    ),
+    ("Wheel", "Zoom in or out"),
+    ("Double click", "Reset the camera"),
+)
 
 
 def image_from_rgba(rgba: np.ndarray) -> QImage:
@@ -111,12 +126,8 @@ class RenderView(QWidget):
     def mousePressEvent(self, event: QMouseEvent) -> None:
         if self._document.volume is None:
             return
-        button = event.button()
-        if button == Qt.MouseButton.LeftButton:
-            mode = DragMode.ROTATE
-        elif button in (Qt.MouseButton.RightButton, Qt.MouseButton.MiddleButton):
-            mode = DragMode.PAN
-        else:
+        mode = DRAG_BUTTONS.get(event.button())
+        if mode is None:
             return
         position = event.position()
         self._trackball.press(

@@ -7,14 +7,25 @@ from enum import Enum
 from typing import Any, TypeVar
 
 from pydantic import ValidationError
-from PySide6.QtCore import QSignalBlocker, Signal
+from PySide6.QtCore import QEvent, QObject, QSignalBlocker, Qt, Signal
 from PySide6.QtGui import QColor
-from PySide6.QtWidgets import QColorDialog, QDoubleSpinBox, QPushButton, QSpinBox, QWidget
+from PySide6.QtWidgets import (
+    QAbstractSlider,
+    QAbstractSpinBox,
+    QColorDialog,
+    QComboBox,
+    QDoubleSpinBox,
+    QPushButton,
+    QSpinBox,
+    QWidget,
+)
 
 from volvis.document import Document
 
 Colour = tuple[float, float, float]
 SpinBox = TypeVar("SpinBox", QDoubleSpinBox, QSpinBox)
+#: The controls a wheel turn would change: they take it only once clicked (focused).
+WHEEL_CONTROLS = (QAbstractSpinBox, QComboBox, QAbstractSlider)
 
 
 def to_qcolor(colour: Colour, alpha: float = 1.0) -> QColor:
@@ -65,6 +76,28 @@ class ColourButton(QPushButton):
         if chosen is not None:
             self.set_colour(chosen)
             self.colour_chosen.emit(chosen)
+
+
+class _WheelGuard(QObject):
+    """Passes a wheel event over its unfocused control on to the control's parents."""
+
+    def eventFilter(self, watched: QObject, event: QEvent) -> bool:
+        if event.type() == QEvent.Type.Wheel and not watched.hasFocus():
+            event.ignore()
+            return True
+        return False
+
+
+def guard_wheels(root: QWidget) -> None:
+    """Make every spin box, combo box and slider under ``root`` ignore the wheel until clicked.
+
+    Such a control then takes focus only from a click or Tab, and a wheel turn over it while
+    it has no focus scrolls the panel around it instead of changing its value.
+    """
+    for control in root.findChildren(QWidget):
+        if isinstance(control, WHEEL_CONTROLS):
+            control.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
+            control.installEventFilter(_WheelGuard(control))
 
 
 def float_spin(

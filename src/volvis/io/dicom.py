@@ -328,6 +328,7 @@ def _metadata(dataset: Any, count: int) -> dict[str, Any]:
         "series_uid": str(dataset.get("SeriesInstanceUID", "")),
         "rescale_slope": slope,
         "rescale_intercept": intercept,
+        "spacing_unit": "mm",
     }
 
 

@@ -51,11 +51,12 @@ def open_reference(
     candidates = reference_candidates(reference.path, Path(os.fspath(scene_path)).parent)
     existing = next((c for c in candidates if c.exists()), None)
     if existing is None:
-        looked = " or ".join(str(c) for c in candidates)
+        folders = [str(Path(os.path.abspath(c)).parent) for c in candidates]
+        looked = f" (looked for in {' and in '.join(folders)})" if len(folders) > 1 else ""
         raise VolumeReadError(
             scene_path,
-            f"needs the volume {reference.path} (sha256 {reference.sha256}), which is missing "
-            f"(looked for {looked})",
+            f"needs the volume {reference.path} (sha256 {reference.sha256}), "
+            f"which is missing{looked}",
         )
     return open_source(existing, options=reference.options, progress=progress).volume
 

@@ -99,6 +99,15 @@ class Volume:
         return float(np.linalg.norm(self.extent_xyz))
 
     @property
+    def length_unit(self) -> str:
+        """Unit of the spacing and extents: ``metadata["spacing_unit"]`` ("mm"), else "units"."""
+        return str(self.metadata.get("spacing_unit", "units"))
+
+    def depth_along(self, direction: Any) -> float:
+        """Length of the box's projection on the unit vector ``direction`` (x, y, z)."""
+        return float(np.abs(np.asarray(direction, dtype=np.float64)) @ self.extent_xyz)
+
+    @property
     def nbytes(self) -> int:
         """Size of the voxel array in bytes."""
         return int(self.data.nbytes)

@@ -29,7 +29,7 @@ from volvis.gui.widgets import (
     float_spin,
     int_spin,
 )
-from volvis.model.camera import Projection
+from volvis.model.camera import Camera, Projection
 from volvis.model.settings import GreyWindow, RenderMode, SlicerSettings
 from volvis.model.volume import Volume
 from volvis.render.registry import MODES
@@ -42,8 +42,8 @@ SECTION_GROUPS = {
     "window": "Grey window",
     "isosurface": "Isosurface",
 }
-#: Slider positions from the centre to either end of the slicer's offset range.
-SLIDER_STEPS = 1000
+#: Slicer offset slider positions per voxel (of the smallest spacing); arrow keys move a voxel.
+OFFSET_STEPS_PER_VOXEL = 10
 #: Coalesce key of the slicer offset slider.
 OFFSET_KEY = "slicer.offset"
 
@@ -65,7 +65,7 @@ class RendererPanel(QWidget):
         super().__init__(parent)
         self._document = document
         self._bindings: list[FieldBinding] = []
-        self._half_range = 1.0
+        self._offset_step = 1.0
         self.groups: dict[str, QGroupBox] = {}
         """Group boxes by settings section (``SECTION_GROUPS``) or title."""
         content = QWidget()
@@ -95,6 +95,7 @@ class RendererPanel(QWidget):
         layout.addWidget(scroll)
         document.mode_changed.connect(self._on_mode)
         document.slicer_changed.connect(self._on_slicer)
+        document.camera_changed.connect(self._on_camera)
         document.window_changed.connect(self._on_window)
         document.volume_changed.connect(self._on_volume)
         self._on_mode(document.settings.mode)
@@ -191,7 +192,11 @@ class RendererPanel(QWidget):
     def _slicer(self, form: QFormLayout) -> None:
         doc = self._document
         self.offset_slider = QSlider(Qt.Orientation.Horizontal)
-        self.offset_slider.setRange(-SLIDER_STEPS, SLIDER_STEPS)
+        self.offset_slider.setSingleStep(OFFSET_STEPS_PER_VOXEL)
+        self.offset_slider.setPageStep(10 * OFFSET_STEPS_PER_VOXEL)
+        self.offset_slider.setToolTip(
+            "Distance of the slice from the volume's centre along the view direction"
+        )
         self.offset_slider.valueChanged.connect(self._offset_moved)
         self.offset_slider.sliderReleased.connect(doc.end_gesture)
         self.offset_label = QLabel("0")
@@ -231,9 +236,20 @@ class RendererPanel(QWidget):
             self.idle_field.setValue(int(delay_ms))
 
     def _on_volume(self, volume: Volume) -> None:
-        self._half_range = max(volume.diagonal / 2.0, 1e-9)
-        self._on_slicer(self._document.settings.slicer)
+        self._offset_step = min(volume.spacing) / OFFSET_STEPS_PER_VOXEL
+        self._on_camera(self._document.settings.camera)
         self._on_window(self._document.settings.window)
+
+    def _on_camera(self, camera: Camera) -> None:
+        """Let the offset slider span the volume's depth along the view direction."""
+        volume = self._document.volume
+        if volume is None:
+            return
+        _right, _up, view = camera.basis()
+        reach = round(volume.depth_along(view) / 2.0 / self._offset_step)
+        with QSignalBlocker(self.offset_slider):
+            self.offset_slider.setRange(-reach, reach)
+        self._on_slicer(self._document.settings.slicer)
 
     def _on_mode(self, mode: RenderMode) -> None:
         sections = MODES[mode].sections
@@ -242,18 +258,18 @@ class RendererPanel(QWidget):
         self.step_field.setEnabled("sampling" in sections)
 
     def _offset_moved(self, position: int) -> None:
-        offset = position / SLIDER_STEPS * self._half_range
         slicer = self._document.settings.slicer
         self._document.update(
-            slicer=SlicerSettings(offset=offset, use_tf=slicer.use_tf), coalesce=OFFSET_KEY
+            slicer=SlicerSettings(offset=position * self._offset_step, use_tf=slicer.use_tf),
+            coalesce=OFFSET_KEY,
         )
-        self.offset_label.setText(f"{offset:+.4g}")
 
     def _on_slicer(self, slicer: SlicerSettings) -> None:
-        position = round(slicer.offset / self._half_range * SLIDER_STEPS)
         with QSignalBlocker(self.offset_slider):
-            self.offset_slider.setValue(max(-SLIDER_STEPS, min(SLIDER_STEPS, position)))
-        self.offset_label.setText(f"{slicer.offset:+.4g}")
+            self.offset_slider.setValue(round(slicer.offset / self._offset_step))
+        volume = self._document.volume
+        unit = volume.length_unit if volume is not None else "units"
+        self.offset_label.setText(f"{slicer.offset:+.5g} {unit}")
 
     def _on_window(self, window: GreyWindow) -> None:
         volume = self._document.volume
