@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import hashlib
-import os
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pytest
+from tests.conftest import shared_folder
 
 from volvis.io import VolumeReadWarning, read_volume
 
@@ -61,12 +61,7 @@ SCANS = [
 @pytest.fixture(scope="module")
 def data_folder() -> Path:
     """The shared data folder; a failure in CI when it is missing, a skip elsewhere."""
-    if not DATA.is_dir():
-        message = f"the real scans are not at {DATA} (see the README's data section)"
-        if os.environ.get("CI", "").lower() == "true":
-            pytest.fail(message)
-        pytest.skip(message)
-    return DATA
+    return shared_folder(DATA, "the real scans")
 
 
 def _read(path: Path):

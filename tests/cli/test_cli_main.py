@@ -25,6 +25,7 @@ COMMANDS = (
     "schema",
     "animate",
     "explore",
+    "presets",
 )
 
 

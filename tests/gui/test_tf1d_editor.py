@@ -11,7 +11,9 @@ from PySide6.QtCore import QPoint, QPointF, Qt
 from PySide6.QtGui import QColor
 from PySide6.QtWidgets import QColorDialog
 
-from volvis.gui.tf1d_editor import TF1DEditor, histogram_heights, presets_for
+from volvis.analysis.presets import transfer_function
+from volvis.gui.tf1d_editor import TF1DEditor, histogram_heights
+from volvis.io.presets import presets_for
 from volvis.model import ControlPoint, TransferFunction1D, Volume
 
 
@@ -164,9 +166,10 @@ def test_presets_and_reset(qtbot, editor, doc, small_volume):
 
 def test_ct_presets_appear_for_hounsfield_data():
     data = np.linspace(-1000, 2000, 4 * 4 * 4).reshape(4, 4, 4).astype(np.int16)
-    presets = presets_for(Volume(data))
+    volume = Volume(data)
+    presets = {preset.name: preset for preset in presets_for(volume)}
     assert {"CT: skin", "CT: bone"} <= set(presets)
-    bone = presets["CT: bone"]()
+    bone = transfer_function(presets["CT: bone"], volume)
     assert bone.points[0].value == -1000 and bone.points[-1].value == 2000
     assert bone.evaluate(np.array([0.0]))[0, 3] == 0.0
     assert bone.evaluate(np.array([1000.0]))[0, 3] == pytest.approx(0.9)
@@ -191,3 +194,58 @@ def test_the_canvas_draws_the_curve_over_a_dark_plot(qtbot, editor):
     on_curve = pixel(canvas, 125.0, 0.5)
     assert image.pixelColor(off_curve).value() < 150
     assert max(image.pixelColor(on_curve + QPoint(0, dy)).value() for dy in (-1, 0, 1)) > 200
+
+
+def box_names(editor) -> list[str]:
+    return [editor.preset_box.itemText(i) for i in range(editor.preset_box.count())]
+
+
+def hounsfield_volume() -> Volume:
+    return Volume(np.linspace(-1000, 2000, 6**3).reshape(6, 6, 6).astype(np.float32), name="ct")
+
+
+def test_a_ct_preset_sets_the_tf_and_shading_in_one_undo_step(qtbot, editor, doc):
+    volume = hounsfield_volume()
+    doc.open(volume, doc.reference, doc.settings.model_copy())
+    before = doc.settings
+    editor.preset_box.activated.emit(box_names(editor).index("CT: bone"))
+    assert doc.settings.shading.enabled and doc.settings.tf1d.points[0].value == -1000
+    assert editor.preset_box.currentIndex() == 0
+    assert doc.undo() and doc.settings == before
+
+
+def test_save_as_preset_lists_the_saved_preset(qtbot, editor, doc, monkeypatch, private_config):
+    from PySide6.QtWidgets import QInputDialog
+
+    monkeypatch.setattr(QInputDialog, "getText", staticmethod(lambda *a, **k: ("mine", True)))
+    doc.update(tf1d=opacity_curve((0, 0), (90, 0.4), (250, 1)))
+    editor.save_preset_button.click()
+    assert (private_config / "volvis" / "presets" / "mine.json").is_file()
+    assert "mine" in box_names(editor)
+    doc.update(tf1d=TransferFunction1D.ramp(0, 250))
+    editor.preset_box.activated.emit(box_names(editor).index("mine"))
+    assert doc.settings.tf1d.points[1].value == 90
+
+
+def test_a_hostile_preset_name_is_refused_in_a_message_box(qtbot, editor, monkeypatch):
+    from PySide6.QtWidgets import QInputDialog, QMessageBox
+
+    shown: list[str] = []
+    monkeypatch.setattr(QInputDialog, "getText", staticmethod(lambda *a, **k: ("../x", True)))
+    monkeypatch.setattr(
+        QMessageBox, "critical", staticmethod(lambda _p, _t, text: shown.append(text))
+    )
+    editor.save_preset_button.click()
+    assert len(shown) == 1 and "cannot be a file name" in shown[0]
+    assert "../x" not in box_names(editor)
+
+
+def test_the_selected_points_fields_clear_when_another_volume_loads(qtbot, editor, doc):
+    qtbot.mouseClick(editor.canvas, Qt.MouseButton.LeftButton, pos=pixel(editor.canvas, 100, 0.5))
+    assert editor.value_field.text()
+    doc.open(hounsfield_volume(), doc.reference)
+    assert editor.canvas.selected == -1
+    assert editor.value_field.text() == "" and editor.opacity_field.text() == ""
+    assert not editor.value_field.isEnabled()
+    qtbot.mouseClick(editor.canvas, Qt.MouseButton.LeftButton, pos=at_point(editor.canvas, 0))
+    assert editor.value_field.value() == pytest.approx(-1000) and editor.value_field.text()

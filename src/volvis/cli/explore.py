@@ -34,7 +34,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         epilog=EXPLORE_EXAMPLES,
     )
     add_source_arguments(parser)
-    add_view_arguments(parser, with_mode=False)
+    add_view_arguments(parser, with_mode=False, with_preset=False)
     parser.add_argument(
         "--repeats",
         type=int,

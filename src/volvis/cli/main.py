@@ -12,16 +12,17 @@ from pathlib import Path
 from pydantic import ValidationError
 
 from volvis import __version__
-from volvis.cli import animate, explore, gui, info, render, scenes, warmup
+from volvis.cli import animate, explore, gui, info, presets, render, scenes, warmup
 from volvis.cli.arguments import HelpFormatter
 from volvis.cli.errors import CliError
 from volvis.io.errors import VolumeReadError
 from volvis.io.png import PngError
+from volvis.io.presets import PresetError
 from volvis.io.scenes import SceneFileError, describe_validation_error
 from volvis.model.scene import SceneFormatError
 
 #: Subcommand modules, in the order ``--help`` lists them.
-COMMANDS = (gui, info, render, scenes, animate, explore, warmup)
+COMMANDS = (gui, info, render, scenes, animate, explore, presets, warmup)
 
 EPILOG = """\
 examples:
@@ -34,12 +35,21 @@ examples:
   volvis rerender pig.png -o again.png     the same pixels again, from the PNG alone
   volvis animate --demo --frames 36 -o spin.gif
   volvis explore pig8.fld -o pig-report    an HTML report of every technique, with timings
+  volvis presets list                      the transfer-function presets --preset NAME takes
 
 `volvis COMMAND --help` describes each command.
 """
 
 #: Errors a user can act on: printed as ``volvis: error: <message>``.
-USER_ERRORS = (CliError, VolumeReadError, SceneFileError, SceneFormatError, PngError, OSError)
+USER_ERRORS = (
+    CliError,
+    VolumeReadError,
+    SceneFileError,
+    SceneFormatError,
+    PngError,
+    PresetError,
+    OSError,
+)
 
 
 class _Parser(argparse.ArgumentParser):

@@ -23,6 +23,7 @@ examples:
   volvis render tooth.raw --shape 103 94 161 --dtype uint8 --mode composite \\
       --set shading.enabled=true --set image.background=[0,0,0.2] -o tooth.png
   volvis render --demo --set 'tf1d.points=[{"value":60,"a":0},{"value":255,"a":0.8}]' -o tf.png
+  volvis render ct-series/ --preset "CT: bone" --azimuth 90 -o bone.png   (`volvis presets list`)
 
 Every PNG carries its scene in a text chunk: `volvis scene OUT.png` prints it and
 `volvis rerender OUT.png -o AGAIN.png` renders it again and compares the pixels.

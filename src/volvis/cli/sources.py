@@ -13,7 +13,7 @@ from typing import Any
 from volvis.cli.arguments import key_value, parse_value
 from volvis.cli.errors import CliError, warn
 from volvis.cli.progress import ensure_gradient, progress_bar
-from volvis.cli.view import apply_assignments, view_assignments
+from volvis.cli.view import apply_assignments, chosen_preset, view_assignments, with_preset
 from volvis.io.references import open_reference
 from volvis.io.scenes import load_scene
 from volvis.io.sources import Source, open_source
@@ -141,9 +141,11 @@ def scene_and_volume(args: argparse.Namespace) -> tuple[Source, RenderSettings]:
 
     With ``--scene`` and no source the scene's own volume is loaded (digest checked, see
     ``--force``); with a source the scene's settings are applied to that volume; with neither
-    settings the volume's defaults (:meth:`RenderSettings.for_volume`) are used.
+    settings the volume's defaults (:meth:`RenderSettings.for_volume`) are used. Then
+    ``--preset`` and the other view options apply.
     """
     assignments = view_assignments(args)
+    preset = chosen_preset(args)
     scene: Scene | None = load_scene(args.scene) if getattr(args, "scene", None) else None
     if has_source(args):
         source = load_source(args)
@@ -157,4 +159,5 @@ def scene_and_volume(args: argparse.Namespace) -> tuple[Source, RenderSettings]:
     else:
         ensure_gradient(source.volume)
         settings = RenderSettings.for_volume(source.volume)
+    settings = with_preset(settings, preset, source.volume)
     return source, apply_assignments(settings, assignments)

@@ -1,7 +1,8 @@
-"""The view options (``--mode``, ``--size``, camera shortcuts, ``--set KEY=VALUE``) as settings.
+"""The view options (``--preset``, ``--mode``, ``--size``, camera shortcuts, ``--set``) as settings.
 
-The options become dotted-key changes (:mod:`volvis.model.overrides`), applied in the order of
-the help text, ``--set`` last; a wrong key or value is a :class:`CliError` naming the option.
+The preset (:mod:`volvis.io.presets`) applies first, once the volume is read; the other options
+become dotted-key changes (:mod:`volvis.model.overrides`), applied in the order of the help
+text, ``--set`` last; a wrong name, key or value is a :class:`CliError` naming the option.
 """
 
 from __future__ import annotations
@@ -12,11 +13,14 @@ from typing import Any
 
 from pydantic import ValidationError
 
+from volvis.analysis.presets import PresetMismatch, apply_preset
 from volvis.cli.arguments import key_value, parse_value
 from volvis.cli.errors import CliError
+from volvis.io.presets import PresetError, find_preset
 from volvis.io.scenes import describe_validation_error
-from volvis.model import Camera, RenderMode, RenderSettings
+from volvis.model import Camera, RenderMode, RenderSettings, Volume
 from volvis.model.overrides import UnknownSettingError, apply_changes, check_keys
+from volvis.model.preset import Preset
 
 #: A view option as a change: ``(option, dotted_key, value)``, the option as the user gave it.
 Assignment = tuple[str, str, Any]
@@ -36,9 +40,18 @@ def parse_size(text: str) -> tuple[int, int]:
     return width, height
 
 
-def add_view_arguments(parser: argparse.ArgumentParser, *, with_mode: bool = True) -> None:
-    """--mode, --set, --size and the camera shortcuts shared by render, animate and explore."""
+def add_view_arguments(
+    parser: argparse.ArgumentParser, *, with_mode: bool = True, with_preset: bool = True
+) -> None:
+    """--preset, --mode, --set, --size and the camera shortcuts of render, animate, explore."""
     group = parser.add_argument_group("view (applied in this order, --set last)")
+    if with_preset:
+        group.add_argument(
+            "--preset",
+            metavar="NAME",
+            help="a transfer-function preset (`volvis presets list`): the 1-D TF and its "
+            "shading; CT presets only on CT data",
+        )
     if with_mode:
         group.add_argument(
             "--mode", choices=[m.value for m in RenderMode], help="rendering technique"
@@ -92,6 +105,27 @@ def view_assignments(args: argparse.Namespace) -> list[Assignment]:
     except UnknownSettingError as error:
         raise _naming_option(error, found) from None
     return found
+
+
+def chosen_preset(args: argparse.Namespace) -> Preset | None:
+    """The preset ``--preset`` names (None without one), looked up before any volume is read."""
+    name = getattr(args, "preset", None)
+    if name is None:
+        return None
+    try:
+        return find_preset(name)
+    except PresetError as error:
+        raise CliError(f"--preset: {error}") from None
+
+
+def with_preset(settings: RenderSettings, preset: Preset | None, volume: Volume) -> RenderSettings:
+    """``settings`` with ``preset`` applied to ``volume`` (unchanged without one)."""
+    if preset is None:
+        return settings
+    try:
+        return apply_preset(settings, preset, volume)
+    except PresetMismatch as error:
+        raise CliError(f"--preset: {error}") from None
 
 
 def apply_assignments(

@@ -2,13 +2,14 @@
 
 Mouse: a click on empty space adds a control point (with the colour the function has there)
 and drags it; a drag moves a point (the end points only up and down); a right click or Delete
-removes a point (the end points stay); a double click picks a point's colour.
+removes a point (the end points stay); a double click picks a point's colour. The preset box
+offers the automatic TF and the presets that fit the volume (:mod:`volvis.io.presets`: built-in
+and saved); "Save as preset…" saves the current function and shading under a name.
 """
 
 from __future__ import annotations
 
 import bisect
-from collections.abc import Callable
 
 import numpy as np
 from PySide6.QtCore import QPointF, QRectF, QSignalBlocker, QSize, Qt
@@ -18,22 +19,31 @@ from PySide6.QtWidgets import (
     QComboBox,
     QFormLayout,
     QHBoxLayout,
+    QInputDialog,
+    QMessageBox,
     QPushButton,
     QVBoxLayout,
     QWidget,
 )
 
 from volvis.analysis.auto_tf import auto_tf1d
+from volvis.analysis.presets import apply_preset, is_hounsfield
 from volvis.document import Document
 from volvis.gui.plot import Axis, ColourBar, plot_area, value_range_with
 from volvis.gui.tf_canvas import HIT_RADIUS_PX, TFCanvas, TFEditor
 from volvis.gui.widgets import ColourButton, ask_colour, float_spin, to_qcolor
+from volvis.io.presets import PresetError, check_name, presets_for, save_preset, saved_presets
+from volvis.model.preset import Preset, PresetUnits
 from volvis.model.transfer import ControlPoint, TransferFunction1D
 from volvis.model.volume import Volume
 
 #: Coalesce keys: one undo step per drag and per run of edits of one field.
 DRAG_KEY = "tf1d.drag"
 FIELD_KEY = "tf1d.field"
+#: The preset box's first entries: its title and the automatic TF (not a preset: it is placed
+#: on each volume's histogram).
+PRESETS_TITLE = "Presets…"
+AUTOMATIC = "Automatic (from the histogram)"
 
 
 def histogram_heights(counts: np.ndarray, log_scale: bool) -> np.ndarray:
@@ -80,60 +90,6 @@ def removed(function: TransferFunction1D, index: int) -> TransferFunction1D:
     if index <= 0 or index >= len(function.points) - 1:
         return function
     return TransferFunction1D(points=function.points[:index] + function.points[index + 1 :])
-
-
-# -- presets ---------------------------------------------------------------------------------
-
-#: Colours of the CT presets.
-SKIN = (0.93, 0.7, 0.58)
-BONE = (0.96, 0.92, 0.82)
-#: CT presets as (HU, (r, g, b), opacity) rows.
-CT_PRESETS: dict[str, tuple[tuple[float, tuple[float, float, float], float], ...]] = {
-    "CT: skin": (
-        (-700.0, SKIN, 0.0),
-        (-400.0, SKIN, 0.3),
-        (150.0, SKIN, 0.3),
-        (400.0, BONE, 0.8),
-        (1200.0, (1.0, 1.0, 1.0), 0.9),
-    ),
-    "CT: bone": (
-        (150.0, BONE, 0.0),
-        (400.0, BONE, 0.5),
-        (1000.0, (1.0, 1.0, 1.0), 0.9),
-    ),
-}
-
-
-def looks_like_ct(volume: Volume) -> bool:
-    """Whether the values look like Hounsfield units (air near −1000, bone well above 0)."""
-    low, high = volume.value_range
-    return low <= -500.0 and high >= 300.0
-
-
-def from_rows(rows, low: float, high: float) -> TransferFunction1D:
-    """A function of ``(value, colour, opacity)`` rows, cut to and closed at ``[low, high]``."""
-    curve = TransferFunction1D(
-        points=tuple(ControlPoint(value=v, r=c[0], g=c[1], b=c[2], a=a) for v, c, a in rows)
-    )
-    inner = tuple(p for p in curve.points if low < p.value < high)
-    ends = [
-        ControlPoint(value=v, **dict(zip("rgba", curve.evaluate(np.array([v]))[0], strict=True)))
-        for v in (low, high)
-    ]
-    return TransferFunction1D(points=(ends[0], *inner, ends[1]))
-
-
-def presets_for(volume: Volume) -> dict[str, Callable[[], TransferFunction1D]]:
-    """The presets that suit ``volume``: name → function building the transfer function."""
-    low, high = volume.value_range
-    presets: dict[str, Callable[[], TransferFunction1D]] = {
-        "Grey ramp": lambda: TransferFunction1D.ramp(low, max(high, low + 1e-6)),
-        "Automatic (from the histogram)": lambda: auto_tf1d(volume),
-    }
-    if looks_like_ct(volume):
-        for name, rows in CT_PRESETS.items():
-            presets[name] = lambda rows=rows: from_rows(rows, low, high)
-    return presets
 
 
 # -- the canvas ------------------------------------------------------------------------------
@@ -327,7 +283,7 @@ class TF1DEditor(TFEditor):
 
     def __init__(self, document: Document, parent: QWidget | None = None) -> None:
         super().__init__(document, TF1DCanvas(document), parent)
-        self._presets: dict[str, Callable[[], TransferFunction1D]] = {}
+        self._presets: dict[str, Preset] = {}
         self.colour_bar = ColourBar(self)
         self.value_field = float_spin(-1e12, 1e12, 1.0, 3)
         self.opacity_field = float_spin(0.0, 1.0, 0.02, 3)
@@ -336,6 +292,7 @@ class TF1DEditor(TFEditor):
         self.log_box = QCheckBox("Log histogram")
         self.log_box.setChecked(True)
         self.preset_box = QComboBox()
+        self.save_preset_button = QPushButton("Save as preset…")
         self.reset_button = QPushButton("Reset")
         self._layout()
         self.value_field.valueChanged.connect(lambda v: self._edit_selected(value=v))
@@ -344,6 +301,7 @@ class TF1DEditor(TFEditor):
         self.remove_button.clicked.connect(self.canvas.remove_selected)
         self.log_box.toggled.connect(self.canvas.set_log_scale)
         self.preset_box.activated.connect(self._apply_preset)
+        self.save_preset_button.clicked.connect(self.save_as_preset)
         self.reset_button.clicked.connect(self.reset)
         document.volume_changed.connect(self._on_volume)
         if document.volume is not None:
@@ -351,7 +309,10 @@ class TF1DEditor(TFEditor):
         self._follow_document()
 
     def _layout(self) -> None:
-        self.preset_box.setToolTip("Replace the transfer function by a preset")
+        self.preset_box.setToolTip("Replace the transfer function (and shading) by a preset")
+        self.save_preset_button.setToolTip(
+            "Save the transfer function and shading as a preset of your own"
+        )
         self.reset_button.setToolTip("The grey ramp over the volume's value range")
         fields = QFormLayout()
         fields.addRow("Value", self.value_field)
@@ -364,6 +325,7 @@ class TF1DEditor(TFEditor):
         tools.addWidget(self.log_box)
         tools.addStretch(1)
         tools.addWidget(self.preset_box)
+        tools.addWidget(self.save_preset_button)
         tools.addWidget(self.reset_button)
         layout = QVBoxLayout(self)
         layout.addWidget(self.canvas, 1)
@@ -379,19 +341,52 @@ class TF1DEditor(TFEditor):
         """Back to the grey ramp over the volume's value range."""
         volume = self._document.volume
         if volume is not None:
-            self._update(presets_for(volume)["Grey ramp"]())
+            self._update(TransferFunction1D.ramp(*volume.value_range))
+
+    def save_as_preset(self) -> None:
+        """Ask for a name and save the function and shading as a preset (errors in a box)."""
+        volume = self._document.volume
+        name, accepted = QInputDialog.getText(self, "Save as preset", "Name of the preset:")
+        if not accepted or volume is None:
+            return
+        settings = self._document.settings
+        units = PresetUnits.HOUNSFIELD if is_hounsfield(volume) else PresetUnits.VALUE
+        try:
+            preset = Preset(
+                name=check_name(name.strip()),
+                units=units,
+                tf1d=settings.tf1d,
+                shading=settings.shading,
+                description=f"saved from {volume.name}",
+            )
+            if any(p.name == preset.name for p in saved_presets()) and (
+                QMessageBox.question(self, "Save as preset", f"Replace the preset {preset.name!r}?")
+                != QMessageBox.StandardButton.Yes
+            ):
+                return
+            save_preset(preset)
+        except (PresetError, OSError) as error:
+            QMessageBox.critical(self, "Cannot save the preset", str(error))
+            return
+        self._list_presets(volume)
 
     def _on_volume(self, volume: Volume) -> None:
-        self._presets = presets_for(volume)
+        self._list_presets(volume)
+
+    def _list_presets(self, volume: Volume) -> None:
+        self._presets = {preset.name: preset for preset in presets_for(volume)}
         with QSignalBlocker(self.preset_box):
             self.preset_box.clear()
-            self.preset_box.addItem("Presets…")
-            self.preset_box.addItems(list(self._presets))
+            self.preset_box.addItems([PRESETS_TITLE, AUTOMATIC, *self._presets])
 
     def _apply_preset(self, index: int) -> None:
         name = self.preset_box.itemText(index)
-        if name in self._presets:
-            self._update(self._presets[name]())
+        volume = self._document.volume
+        if volume is not None and name == AUTOMATIC:
+            self._update(auto_tf1d(volume))
+        elif volume is not None and name in self._presets:
+            settings = apply_preset(self._document.settings, self._presets[name], volume)
+            self._document.replace_settings(settings)
         with QSignalBlocker(self.preset_box):
             self.preset_box.setCurrentIndex(0)
 
@@ -406,6 +401,9 @@ class TF1DEditor(TFEditor):
             widget.setEnabled(has_point)
         self.remove_button.setEnabled(0 < index < len(points) - 1)
         if not has_point:
+            self.value_field.lineEdit().clear()
+            self.opacity_field.lineEdit().clear()
+            self.colour_button.setStyleSheet("")
             return
         point = points[index]
         with QSignalBlocker(self.value_field), QSignalBlocker(self.opacity_field):
