@@ -92,7 +92,7 @@ def test_without_a_display_the_app_is_not_started(volvis, fake_gui, monkeypatch)
     assert result.code == 2
     assert (
         result.err.startswith("volvis: error: no display available")
-        and "volvis render" in result.err
+        and "volvis render --demo -o demo.png" in result.err
     )
     assert result.err.count("\n") == 1
     assert fake_gui == []

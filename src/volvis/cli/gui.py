@@ -47,8 +47,8 @@ def run_gui(args: argparse.Namespace) -> int:
     """Start the desktop app and return its exit status."""
     if not display_available():
         raise CliError(
-            "no display available (DISPLAY and WAYLAND_DISPLAY are unset); "
-            "use `volvis render` to make images without one"
+            "no display available (DISPLAY and WAYLAND_DISPLAY are unset); render the demo "
+            "to a PNG with `volvis render --demo -o demo.png` (`volvis render --help`)"
         )
     try:
         from volvis.gui.app import main as gui_main
