@@ -107,15 +107,18 @@ def write_mhd(
 
 
 def write_nifti(
-    path: Path, data: np.ndarray, *, zooms=(1.0, 1.0, 1.0), slope=None, inter=None
+    path: Path, data: np.ndarray, *, zooms=(1.0, 1.0, 1.0), slope=None, inter=None, units=None
 ) -> Path:
-    """A NIfTI-1 file of ``data`` ([z, y, x], stored [x, y, z] as NIfTI wants)."""
+    """A NIfTI-1 file of ``data`` ([z, y, x], stored [x, y, z] as NIfTI wants); ``units`` is
+    the spatial unit nibabel names ("mm", "micron", …)."""
     import nibabel
 
     image = nibabel.Nifti1Image(np.ascontiguousarray(data.T), np.diag([*zooms, 1.0]))
     image.header.set_zooms((*zooms, 1.0)[: data.ndim])
     if slope is not None:
         image.header.set_slope_inter(slope, inter)
+    if units is not None:
+        image.header.set_xyzt_units(xyz=units)
     nibabel.save(image, str(path))
     return path
 

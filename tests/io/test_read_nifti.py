@@ -70,3 +70,10 @@ def test_wrong_magic_is_refused(tmp_path, files):
     path.write_bytes(bytes(raw))
     with pytest.raises(VolumeReadError, match="not a NIfTI image"):
         read_volume(path)
+
+
+@pytest.mark.parametrize(("units", "shown"), [("mm", "mm"), ("micron", "µm"), ("unknown", None)])
+def test_the_spatial_unit_is_recorded_when_the_header_declares_one(tmp_path, files, units, shown):
+    volume = read_volume(files.nifti(tmp_path / "u.nii", files.ramp(), units=units))
+    assert volume.metadata.get("spacing_unit") == shown
+    assert volume.length_unit == (shown or "units")

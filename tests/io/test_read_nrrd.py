@@ -163,3 +163,18 @@ def test_truncated_gzip_data(tmp_path, files):
     path.write_bytes(path.read_bytes()[:-40])
     with pytest.raises(VolumeReadError, match="truncated or does not match"):
         read_volume(path)
+
+
+@pytest.mark.parametrize(
+    ("fields", "unit"),
+    [
+        ('space: left-posterior-superior\nspace directions: (1,0,0) (0,1,0) (0,0,2)\n'
+         'space units: "mm" "mm" "mm"', "mm"),
+        ('spacings: 1 1 2\nunits: "um" "um" "um"', "um"),
+        ('spacings: 1 1 2\nunits: "mm" "cm" "mm"', None),
+        ("spacings: 1 1 2", None),
+    ],
+)  # fmt: skip
+def test_the_spacing_unit_is_recorded_when_the_header_names_one(tmp_path, files, fields, unit):
+    volume = read_volume(files.nrrd(tmp_path / "u.nrrd", files.ramp(), fields=fields))
+    assert volume.metadata.get("spacing_unit") == unit

@@ -44,6 +44,7 @@ def read_nifti(path: Path, progress: Progress = None, *, index: int | None = Non
         slope, intercept = _scaling(image)
         spacing, origin = _spacing(path, image), _origin(image)
         affine = np.asarray(image.affine).tolist()
+        unit = _length_unit(image)
     data = _rescaled(volume_xyz.T, slope, intercept)
     report(progress, 1.0)
     metadata: dict[str, Any] = {
@@ -52,7 +53,19 @@ def read_nifti(path: Path, progress: Progress = None, *, index: int | None = Non
         "scl_inter": intercept,
         "affine": affine,
     }
+    if unit is not None:
+        metadata["spacing_unit"] = unit
     return Decoded(data=data, spacing=spacing, origin=origin, metadata=metadata)
+
+
+#: NIfTI's spatial units (``xyzt_units``, as nibabel names them) as volvis shows them.
+_LENGTH_UNITS = {"mm": "mm", "meter": "m", "micron": "µm"}
+
+
+def _length_unit(image) -> str | None:
+    """The unit of the voxel sizes the header declares (None when it says "unknown")."""
+    get_units = getattr(image.header, "get_xyzt_units", None)
+    return _LENGTH_UNITS.get(get_units()[0]) if get_units is not None else None
 
 
 def _rescaled(data: np.ndarray, slope: float, intercept: float) -> np.ndarray:

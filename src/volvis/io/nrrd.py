@@ -79,6 +79,9 @@ def read_nrrd(path: Path, progress: Progress = None) -> Decoded:
     metadata: dict[str, Any] = {"nrrd_type": header["type"], "encoding": header["encoding"]}
     if files:
         metadata["data_files"] = len(files)
+    unit = _length_unit(header, axes)
+    if unit is not None:
+        metadata["spacing_unit"] = unit
     return Decoded(data=data.reshape(shape), spacing=spacing, origin=origin, metadata=metadata)
 
 
@@ -285,6 +288,17 @@ def _decode(path: Path, header: dict[str, Any], stream: Any) -> np.ndarray:
         return nrrd.read_data(header, stream, str(path), index_order="C")
     except (nrrd.NRRDError, ValueError, OSError, EOFError) as exc:
         raise VolumeReadError(path, f"cannot decode the NRRD data: {exc}") from exc
+
+
+def _length_unit(header: dict[str, Any], axes: tuple[int, ...]) -> str | None:
+    """The unit of the spacing: ``space units`` (of the world axes), else the grid axes'
+    ``units``, when they name one unit; None when the header names none or several."""
+    units = header.get("space units")
+    if units is None:
+        per_axis = header.get("units")
+        units = [per_axis[axis] for axis in axes if axis < len(per_axis)] if per_axis else []
+    names = {str(unit).strip() for unit in units} - {"", "???", "none"}
+    return names.pop() if len(names) == 1 else None
 
 
 def _geometry(header: dict[str, Any], axes: tuple[int, ...]) -> tuple[list[float], list[float]]:
