@@ -34,7 +34,7 @@ from volvis.render import render
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 
 #: (case name, settings fields) applied on top of ``RenderSettings.for_volume``.
-MODES = {
+CASES = {
     "slicer": {"mode": RenderMode.SLICER},
     "slicer-tf": {"mode": RenderMode.SLICER, "slicer": SlicerSettings(offset=3.0, use_tf=True)},
     "mip": {"mode": RenderMode.MIP},
@@ -76,7 +76,7 @@ def digests() -> dict[str, str]:
     """Case name → SHA-256 of the float32 image bytes."""
     out: dict[str, str] = {}
     for volume_name, volume in volumes().items():
-        for mode_name, fields in MODES.items():
+        for mode_name, fields in CASES.items():
             for view_name, camera in VIEWS.items():
                 settings = RenderSettings.for_volume(
                     volume, camera=camera, image=ImageSettings(width=160, height=120), **fields

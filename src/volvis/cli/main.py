@@ -6,6 +6,7 @@ import argparse
 import difflib
 import os
 import sys
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -14,10 +15,10 @@ from pydantic import ValidationError
 from volvis import __version__
 from volvis.cli import animate, explore, gui, info, presets, render, scenes, warmup
 from volvis.cli.arguments import HelpFormatter
-from volvis.cli.errors import CliError
+from volvis.cli.errors import CliError, warn
 from volvis.io.errors import VolumeReadError
 from volvis.io.png import PngError
-from volvis.io.presets import PresetError
+from volvis.io.presets import PresetError, PresetWarning
 from volvis.io.scenes import SceneFileError, describe_validation_error
 from volvis.model.scene import SceneFormatError
 
@@ -103,7 +104,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(
             _with_command(list(sys.argv[1:] if argv is None else argv), _command_names(parser))
         )
-        return int(args.handler(args))
+        with warnings.catch_warnings():
+            warnings.simplefilter("default", PresetWarning)
+            warnings.showwarning = _showing_preset_warnings(warnings.showwarning)
+            return int(args.handler(args))
     except BrokenPipeError:  # the reader of our output (`volvis info x | head`) stopped reading
         _discard_stdout()
         return 141  # 128 + SIGPIPE, as a shell tool killed by the closed pipe would end
@@ -135,6 +139,19 @@ def _discard_stdout() -> None:
     null = os.open(os.devnull, os.O_WRONLY)
     os.dup2(null, descriptor)
     os.close(null)
+
+
+def _showing_preset_warnings(show):
+    """``warnings.showwarning`` that prints a warning about the user's own saved presets as one
+    ``volvis: warning:`` line and leaves any other warning to ``show``."""
+
+    def show_warning(message, category, *args, **kwargs) -> None:
+        if issubclass(category, PresetWarning):
+            warn(str(message))
+        else:
+            show(message, category, *args, **kwargs)
+
+    return show_warning
 
 
 def _fail(message: str) -> int:

@@ -3,12 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import warnings
 
 from volvis.cli.arguments import add_command, check_output
-from volvis.cli.errors import warn
 from volvis.io.presets import (
-    PresetWarning,
     all_presets,
     export_preset,
     find_preset,
@@ -79,13 +76,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run_list(_args: argparse.Namespace) -> int:
-    """Print every preset's name, one a line; unreadable saved files are warned about."""
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", PresetWarning)
-        presets = all_presets()
-    for warning in caught:
-        warn(str(warning.message))
-    for preset in presets:
+    """Print every preset's name, one a line (unreadable saved files are warned about)."""
+    for preset in all_presets():
         print(preset.name)
     return 0
 

@@ -14,6 +14,7 @@ from volvis.cli.arguments import key_value, parse_value
 from volvis.cli.errors import CliError, warn
 from volvis.cli.progress import ensure_gradient, progress_bar
 from volvis.cli.view import apply_assignments, chosen_preset, view_assignments, with_preset
+from volvis.data import PHANTOMS
 from volvis.io.references import open_reference
 from volvis.io.scenes import load_scene
 from volvis.io.sources import Source, open_source
@@ -29,7 +30,7 @@ def add_source_arguments(parser: argparse.ArgumentParser, *, required: bool = Tr
     group.add_argument(
         "--phantom",
         metavar="NAME",
-        help="use an analytic phantom (demo, sphere, nested_shells, ramp, marschner_lobb)",
+        help=f"use an analytic phantom ({', '.join(PHANTOMS)})",
     )
     parser.add_argument(
         "--phantom-param",

@@ -294,6 +294,7 @@ class TF1DEditor(TFEditor):
         self.preset_box = QComboBox()
         self.save_preset_button = QPushButton("Save as preset…")
         self.reset_button = QPushButton("Reset")
+        self.save_preset_button.setEnabled(False)  # until a volume is open
         self._layout()
         self.value_field.valueChanged.connect(lambda v: self._edit_selected(value=v))
         self.opacity_field.valueChanged.connect(lambda a: self._edit_selected(a=a))
@@ -346,8 +347,10 @@ class TF1DEditor(TFEditor):
     def save_as_preset(self) -> None:
         """Ask for a name and save the function and shading as a preset (errors in a box)."""
         volume = self._document.volume
+        if volume is None:
+            return
         name, accepted = QInputDialog.getText(self, "Save as preset", "Name of the preset:")
-        if not accepted or volume is None:
+        if not accepted:
             return
         settings = self._document.settings
         units = PresetUnits.HOUNSFIELD if is_hounsfield(volume) else PresetUnits.VALUE
@@ -371,6 +374,7 @@ class TF1DEditor(TFEditor):
         self._list_presets(volume)
 
     def _on_volume(self, volume: Volume) -> None:
+        self.save_preset_button.setEnabled(True)
         self._list_presets(volume)
 
     def _list_presets(self, volume: Volume) -> None:

@@ -144,8 +144,12 @@ def read_preset_file(path: str | os.PathLike[str]) -> tuple[Preset, ...]:
             presets = _from_slicer_xml(text)
         elif text.startswith(("[", "{")):
             presets = _from_paraview(text)
-        else:
+        elif path.suffix.lower() == ".vp" or _starts_with_a_number(text):
             presets = (_from_slicer(path.stem, _vp_fields(text)),)
+        else:
+            raise ValueError(
+                "not a 3D Slicer presets XML file, a Slicer .vp file or ParaView colour-map JSON"
+            )
         if not presets:
             raise ValueError("it holds no preset")
         for preset in presets:
@@ -155,6 +159,16 @@ def read_preset_file(path: str | os.PathLike[str]) -> tuple[Preset, ...]:
     except (ValueError, TypeError, KeyError, RecursionError) as error:
         raise PresetError(f"{path}: bad preset file: {_reason(error)}") from None
     return presets
+
+
+def _starts_with_a_number(text: str) -> bool:
+    """Whether the first line is a number, as a Slicer ``.vp`` file's (its interpolation)."""
+    first = text.split("\n", 1)[0].strip()
+    try:
+        float(first)
+    except ValueError:
+        return False
+    return True
 
 
 def _reason(error: Exception) -> str:

@@ -77,6 +77,10 @@ def _rgba8(image, out):  # pragma: no cover - compiled
             out[row, col, 3] = 255
 
 
+#: Position of the voxel array among a kernel's arguments (image, counts, frame, data, params).
+_DATA_ARGUMENT = 3
+
+
 def kernel_ready(volume: Volume, settings: RenderSettings) -> bool:
     """Whether the kernel of ``settings.mode`` is loaded in this process for ``volume``'s voxel
     type; if not, the next such frame first loads it from Numba's cache or compiles it (a
@@ -84,10 +88,6 @@ def kernel_ready(volume: Volume, settings: RenderSettings) -> bool:
     voxel_type = numba.from_dtype(volume.data.dtype)
     signatures = MODES[settings.mode].kernel.signatures
     return any(signature[_DATA_ARGUMENT].dtype == voxel_type for signature in signatures)
-
-
-#: Position of the voxel array among a kernel's arguments (image, counts, frame, data, params).
-_DATA_ARGUMENT = 3
 
 
 def _bands(rows: int, count: int) -> list[tuple[int, int]]:
