@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from tests.render.helpers import blob_volume, settings_for
 
-from volvis.model import ImageSettings, RenderMode, RenderSettings, Shading
+from volvis.model import ImageSettings, RenderMode, RenderSettings, Shading, Volume
 
 
 def test_rgba8_rounds_like_numpy_at_every_half_step_and_clips_out_of_range_values(engine):
@@ -115,3 +115,29 @@ def test_kernel_ready_says_whether_the_modes_kernel_is_loaded_for_the_voxel_type
     entry = engine.MODES[RenderMode.MIP]
     monkeypatch.setitem(engine.MODES, RenderMode.MIP, dataclasses.replace(entry, kernel=unloaded))
     assert not engine.kernel_ready(volume, settings)
+
+
+@pytest.mark.parametrize(
+    ("voxel_type", "kernel_type"),
+    [("int8", "int16"), ("int32", "float64"), ("uint32", "float64"), ("uint16", "uint16")],
+)
+def test_rare_voxel_types_are_read_exactly_by_a_wider_types_kernel(engine, voxel_type, kernel_type):
+    from volvis.render.derived import KERNEL_DTYPES, kernel_data, kernel_dtype
+
+    info = np.iinfo(voxel_type)
+    values = np.linspace(info.min, info.max, 4 * 5 * 6).round().astype(voxel_type)
+    volume = Volume(values.reshape(4, 5, 6))
+    assert kernel_dtype(volume.data.dtype) == np.dtype(kernel_type) in KERNEL_DTYPES
+    data = kernel_data(volume)
+    assert data.dtype == np.dtype(kernel_type) and not data.flags.writeable
+    np.testing.assert_array_equal(data.astype(np.float64), volume.data.astype(np.float64))
+
+
+def test_a_rare_voxel_type_renders_as_its_values_in_the_wider_type(engine):
+    blob = blob_volume(dtype="int8")
+    wide = Volume(blob.data.astype(np.int16), spacing=blob.spacing)
+    for mode in (RenderMode.MIP, RenderMode.COMPOSITE):
+        settings = settings_for(blob, mode=mode)
+        np.testing.assert_array_equal(
+            engine.render(blob, settings).image, engine.render(wide, settings).image
+        )

@@ -29,6 +29,14 @@ def add_command(
     )
 
 
+def positive_int(text: str) -> int:
+    """An option's whole number of at least 1 (argparse ``type``)."""
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
 def key_value(text: str) -> tuple[str, str]:
     """Split ``KEY=VALUE`` (for ``argparse`` ``type=``)."""
     key, sep, value = text.partition("=")

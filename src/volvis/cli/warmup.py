@@ -5,14 +5,17 @@ from __future__ import annotations
 import argparse
 import time
 
-from volvis.cli.arguments import add_command
-from volvis.cli.progress import progress_bar
+from volvis.cli.arguments import add_command, positive_int
 
 WARMUP_EXAMPLES = """\
 examples:
-  volvis warmup                 compile for uint8, int16, uint16 and float32 volumes
-  volvis warmup --dtype uint32  also a less common voxel type
+  volvis warmup                 compile for every voxel type (about a minute or two)
+  volvis warmup --dtype uint8   only what uint8 volumes (pig8, the demo) need
+  volvis warmup --jobs 1        in this process only
 """
+
+#: Every voxel type a volume may have (the kernels read the rarer ones as a wider type).
+VOXEL_TYPES = ("uint8", "int8", "uint16", "int16", "uint32", "int32", "float32", "float64")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -21,15 +24,23 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         subparsers,
         "warmup",
         help="compile the render kernels ahead of time (tools/install.sh runs it)",
-        description="Compile and cache every render kernel for the common voxel types, so the "
-        "first frames of the desktop app and of `volvis render` do not wait for Numba.",
+        description="Compile and cache every render kernel for every voxel type, so the first "
+        "frames of the desktop app and of `volvis render` do not wait for Numba. One line is "
+        "printed per kernel and voxel type as it is done.",
         epilog=WARMUP_EXAMPLES,
     )
     parser.add_argument(
         "--dtype",
         action="append",
-        choices=["uint8", "int8", "uint16", "int16", "uint32", "int32", "float32", "float64"],
-        help="voxel type to compile for (repeat; default: uint8, int16, uint16, float32)",
+        choices=VOXEL_TYPES,
+        help="voxel type to compile for (repeat; default: all)",
+    )
+    parser.add_argument(
+        "--jobs",
+        type=positive_int,
+        default=None,
+        metavar="N",
+        help="compile on N processes at once (default: one per core)",
     )
     parser.set_defaults(handler=run_warmup)
 
@@ -37,11 +48,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run_warmup(args: argparse.Namespace) -> int:
     """Render tiny volumes in every mode; Numba caches what it compiles."""
     from volvis.render.kernel_cache import cache_folder
-    from volvis.render.warmup import COMMON_DTYPES, warm_up
+    from volvis.render.warmup import Compiled, warm_up
+
+    def report(compiled: Compiled, fraction: float) -> None:
+        modes = ", ".join(str(mode) for mode in compiled.modes)
+        print(
+            f"  {fraction:4.0%}  {modes} for {compiled.dtype}: {compiled.elapsed_s:.1f} s",
+            flush=True,
+        )
 
     start = time.perf_counter()
-    with progress_bar("compiling kernels") as update:
-        renders = warm_up(tuple(args.dtype or COMMON_DTYPES), progress=update)
+    print("compiling the render kernels (once; cached for later runs)", flush=True)
+    renders = warm_up(tuple(args.dtype or VOXEL_TYPES), report=report, processes=args.jobs)
     elapsed_s = time.perf_counter() - start
     print(f"rendered {renders} warm-up frames in {elapsed_s:.0f} s; kernels cached in")
     print(f"  {cache_folder()}")

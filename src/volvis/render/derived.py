@@ -34,15 +34,32 @@ def _widen(array: np.ndarray) -> np.ndarray:
     return array
 
 
+#: The voxel types the kernels are compiled for; every kernel is compiled once per type.
+KERNEL_DTYPES = tuple(np.dtype(t) for t in ("uint8", "int16", "uint16", "float32", "float64"))
+
+#: The rarer voxel types, read by the kernels of a wider type that holds every value exactly
+#: (fewer compiled kernels: a cold compile takes seconds per type and technique).
+_WIDER = {np.dtype("int8"): np.dtype("int16"), np.dtype("int32"): np.dtype("float64")}
+_WIDER[np.dtype("uint32")] = np.dtype("float64")
+
+
+def kernel_dtype(dtype: np.dtype) -> np.dtype:
+    """The voxel type the kernels read for volumes of ``dtype`` (one of :data:`KERNEL_DTYPES`)."""
+    return _WIDER.get(np.dtype(dtype), np.dtype(dtype))
+
+
 def kernel_data(volume: Volume) -> np.ndarray:
-    """The voxels as the kernels read them: every axis at least two voxels long.
+    """The voxels as the kernels read them: every axis at least two voxels long, in
+    :func:`kernel_dtype` of the volume's type.
 
     A single-voxel axis (a 2-D image read as a volume) becomes two identical voxels one spacing
-    apart, so trilinear interpolation never needs a special case.
+    apart, so trilinear interpolation never needs a special case. A widened copy (a rare voxel
+    type or a flat axis) is kept as long as the volume lives.
     """
-    if min(volume.data.shape) >= 2:
+    dtype = kernel_dtype(volume.data.dtype)
+    if min(volume.data.shape) >= 2 and dtype == volume.data.dtype:
         return volume.data
-    return derived(volume, "kernel_data", lambda: _widen(volume.data))
+    return derived(volume, "kernel_data", lambda: _widen(volume.data.astype(dtype)))
 
 
 def kernel_gradient(volume: Volume) -> np.ndarray:

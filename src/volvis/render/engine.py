@@ -13,8 +13,9 @@ import numpy as np
 from volvis.model.settings import RenderSettings
 from volvis.model.volume import Volume
 from volvis.render.arguments import START_SHIFT, background_rgb
-from volvis.render.derived import kernel_data
+from volvis.render.derived import kernel_data, kernel_dtype
 from volvis.render.kernels.cast import Frame
+from volvis.render.kernels.rgba8 import fill_rgba8
 from volvis.render.ray_starts import NO_STARTS, ray_starts
 from volvis.render.rays import ray_parameters
 from volvis.render.registry import MODES
@@ -59,35 +60,35 @@ class RenderResult:
         float32, rounded half to even (as ``np.rint``); alpha 255."""
         height, width, _ = self.image.shape
         out = np.empty((height, width, 4), dtype=np.uint8)
-        _rgba8(self.image, out)
+        fill_rgba8(self.image, out)
         return out
-
-
-@numba.njit(nogil=True, cache=True)
-def _rgba8(image, out):  # pragma: no cover - compiled
-    """Fill ``out`` with :meth:`RenderResult.rgba8` of ``image``, in one pass (NumPy's clip,
-    scale and round took 5.6 ms for an 851×774 frame on the GUI thread; this takes 1.6 ms)."""
-    height, width, _ = image.shape
-    scale = np.float32(255.0)
-    for row in range(height):
-        for col in range(width):
-            for channel in range(3):
-                value = min(max(image[row, col, channel], np.float32(0.0)), np.float32(1.0))
-                out[row, col, channel] = np.uint8(np.rint(value * scale))
-            out[row, col, 3] = 255
 
 
 #: Position of the voxel array among a kernel's arguments (image, counts, frame, data, params).
 _DATA_ARGUMENT = 3
 
 
+def _data_types(signatures) -> set:
+    """The voxel types of a kernel's signatures."""
+    return {signature[_DATA_ARGUMENT].dtype for signature in signatures}
+
+
 def kernel_ready(volume: Volume, settings: RenderSettings) -> bool:
     """Whether the kernel of ``settings.mode`` is loaded in this process for ``volume``'s voxel
     type; if not, the next such frame first loads it from Numba's cache or compiles it (a
     compile takes from seconds to a minute), so a front end can say so."""
-    voxel_type = numba.from_dtype(volume.data.dtype)
-    signatures = MODES[settings.mode].kernel.signatures
-    return any(signature[_DATA_ARGUMENT].dtype == voxel_type for signature in signatures)
+    voxel_type = numba.from_dtype(kernel_dtype(volume.data.dtype))
+    return voxel_type in _data_types(MODES[settings.mode].kernel.signatures)
+
+
+def kernel_cached(volume: Volume, settings: RenderSettings) -> bool:
+    """Whether the kernel of ``settings.mode`` for ``volume``'s voxel type is loaded or in the
+    on-disk cache (loading it takes a fraction of a second; else it must be compiled)."""
+    if kernel_ready(volume, settings):
+        return True
+    voxel_type = numba.from_dtype(kernel_dtype(volume.data.dtype))
+    index = MODES[settings.mode].kernel._cache._cache_file._load_index()
+    return voxel_type in _data_types(key[0] for key in index)
 
 
 def _bands(rows: int, count: int) -> list[tuple[int, int]]:

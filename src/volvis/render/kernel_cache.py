@@ -1,11 +1,14 @@
-"""Numba's on-disk cache of this package's kernels, keyed on a hash of the package's sources.
+"""Numba's on-disk cache of this package's kernels, keyed on a hash of the kernels' sources.
 
 Numba keys a cached function on its own source file's time stamp only, but every kernel here
 inlines helpers from other files of the package (``sampling.py``, ``kernels/common.py``,
 ``kernels/cast.py``): after one of those is edited, a kernel loaded from the cache would run
 the old code. So the kernels of ``volvis.render`` are cached in a folder of their own per
-SHA-256 of every ``.py`` file of the package (``<base>/<hash>/``), and a cached kernel is fresh
-exactly when its folder's sources are the ones running. Nothing is deleted on import: two
+SHA-256 of the kernel sources (``<base>/<hash>/``): every module of the package that defines a
+compiled function and every package module those import, transitively (:func:`kernel_sources`).
+A cached kernel is fresh exactly when its folder's sources are the ones running, and editing a
+module no kernel reads (the engine's Python side, a probe) compiles nothing. The build stamp of a
+scene uses :func:`source_hash` of every file instead. Nothing is deleted on import: two
 processes of two versions use two folders. ``<base>`` is ``$NUMBA_CACHE_DIR/volvis`` when
 Numba's own cache folder is set, else ``$XDG_CACHE_HOME/volvis/kernels`` (``~/.cache/...``).
 :func:`prune_other_versions` (run by ``volvis warmup``) removes the other versions' folders.
@@ -13,10 +16,12 @@ Numba's own cache folder is set, else ``$XDG_CACHE_HOME/volvis/kernels`` (``~/.c
 
 from __future__ import annotations
 
+import ast
 import functools
 import hashlib
 import os
 import shutil
+from collections.abc import Iterable
 from pathlib import Path
 
 from numba.core import caching, config
@@ -24,15 +29,66 @@ from numba.core import caching, config
 _PACKAGE = Path(__file__).resolve().parent
 
 
-@functools.cache
-def source_hash(package: Path = _PACKAGE) -> str:
-    """SHA-256 (hex, first 16 digits) of the names and contents of every ``.py`` file under
-    ``package``."""
+def _digest(package: Path, paths: Iterable[Path]) -> str:
+    """SHA-256 (hex, first 16 digits) of the names (relative to ``package``) and contents of
+    ``paths``."""
     digest = hashlib.sha256()
-    for path in sorted(package.rglob("*.py")):
+    for path in sorted(paths):
         digest.update(path.relative_to(package).as_posix().encode() + b"\0")
         digest.update(path.read_bytes() + b"\0")
     return digest.hexdigest()[:16]
+
+
+@functools.cache
+def source_hash(package: Path = _PACKAGE) -> str:
+    """Digest of every ``.py`` file under ``package`` (the build stamp)."""
+    return _digest(package, package.rglob("*.py"))
+
+
+def _imported_modules(tree: ast.Module) -> set[str]:
+    """Dotted names of the modules ``tree`` imports (absolute imports only)."""
+    names: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names.add(node.module)
+            names.update(f"{node.module}.{alias.name}" for alias in node.names)
+    return names
+
+
+def _compiles(tree: ast.Module) -> bool:
+    """Whether ``tree`` defines a function with a ``numba.…`` decorator."""
+    return any(
+        isinstance(node, ast.FunctionDef)
+        and any("numba" in ast.unparse(decorator) for decorator in node.decorator_list)
+        for node in ast.walk(tree)
+    )
+
+
+def kernel_sources(package: Path = _PACKAGE, name: str = "volvis.render") -> set[Path]:
+    """The ``.py`` files under ``package`` (importable as ``name``) that define compiled
+    functions, and the files of ``package`` they import, transitively."""
+    files = {
+        ".".join((name, *path.relative_to(package).with_suffix("").parts)): path
+        for path in package.rglob("*.py")
+    }
+    trees = {module: ast.parse(path.read_bytes()) for module, path in files.items()}
+    imports = {module: _imported_modules(tree) for module, tree in trees.items()}
+    pending = [module for module, tree in trees.items() if _compiles(tree)]
+    found: set[str] = set()
+    while pending:
+        module = pending.pop()
+        if module not in found:
+            found.add(module)
+            pending.extend(n for n in imports[module] if n in files)
+    return {files[module] for module in found}
+
+
+@functools.cache
+def kernel_hash(package: Path = _PACKAGE, name: str = "volvis.render") -> str:
+    """Digest of :func:`kernel_sources` (the kernel cache's key)."""
+    return _digest(package, kernel_sources(package, name))
 
 
 def cache_base() -> Path:
@@ -44,13 +100,13 @@ def cache_base() -> Path:
 
 
 def cache_folder() -> Path:
-    """The cache folder of the running sources."""
-    return cache_base() / source_hash()
+    """The cache folder of the running kernel sources."""
+    return cache_base() / kernel_hash()
 
 
 class _SourceHashLocator(caching._SourceFileBackedLocatorMixin, caching._CacheLocator):
     """Numba cache locator for functions defined in this package: the cache folder of the
-    package's source hash, and that hash as every function's source stamp."""
+    kernel sources' hash, and that hash as every function's source stamp."""
 
     def __init__(self, py_func, py_file):
         self._py_file = py_file
@@ -62,7 +118,7 @@ class _SourceHashLocator(caching._SourceFileBackedLocatorMixin, caching._CacheLo
         return self._cache_path
 
     def get_source_stamp(self):
-        return source_hash()
+        return kernel_hash()
 
     @classmethod
     def from_function(cls, py_func, py_file):
@@ -82,13 +138,13 @@ def install() -> None:
 
 
 def prune_other_versions() -> int:
-    """Remove the cache folders of other source versions; returns how many were removed."""
+    """Remove the cache folders of other kernel versions; returns how many were removed."""
     base = cache_base()
     if not base.is_dir():
         return 0
     removed = 0
     for folder in base.iterdir():
-        if folder.is_dir() and folder.name != source_hash():
+        if folder.is_dir() and folder.name != kernel_hash():
             shutil.rmtree(folder, ignore_errors=True)
             removed += 1
     return removed

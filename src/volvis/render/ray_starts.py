@@ -35,14 +35,14 @@ NO_STARTS = np.full((1, 1), -math.inf, dtype=np.float32)
 NO_STARTS.flags.writeable = False
 
 
-@numba.njit(inline="always", cache=True)
+@numba.njit(cache=True)
 def _world(x, y, z, rays):  # pragma: no cover - compiled
     """World position of an index-space position."""
     centre, scale = rays.centre_index, rays.inverse_spacing
     return (x - centre.x) / scale.x, (y - centre.y) / scale.y, (z - centre.z) / scale.z
 
 
-@numba.njit(inline="always", cache=True)
+@numba.njit(cache=True)
 def _entry_side(low, high, eye, direction, parallel):  # pragma: no cover - compiled
     """From which side rays enter the slab [low, high] of one axis: −1 (its low face), +1 (its
     high face) or 0 (none enters through its faces). Parallel rays go along ``direction``;
@@ -52,7 +52,7 @@ def _entry_side(low, high, eye, direction, parallel):  # pragma: no cover - comp
     return -1 if eye < low else (1 if eye > high else 0)
 
 
-@numba.njit(inline="always", cache=True)
+@numba.njit(cache=True)
 def _hidden(leaps, bz, by, bx, sides):  # pragma: no cover - compiled
     """Whether every block a ray could come from into block (bz, by, bx) must be sampled."""
     nbz, nby, nbx = leaps.shape
@@ -72,7 +72,7 @@ def _hidden(leaps, bz, by, bx, sides):  # pragma: no cover - compiled
     return True
 
 
-@numba.njit(inline="always", cache=True)
+@numba.njit(cache=True)
 def _slot_range(low_px, high_px, k, pixels, slots):  # pragma: no cover - compiled
     """Slots whose ray pixel ``min(slot·k + k // 2, pixels − 1)`` lies in [low_px, high_px];
     (first, last), empty when first > last."""
@@ -83,7 +83,7 @@ def _slot_range(low_px, high_px, k, pixels, slots):  # pragma: no cover - compil
     return first, last
 
 
-@numba.njit(inline="always", cache=True)
+@numba.njit(cache=True)
 def _project(wx, wy, wz, rays):  # pragma: no cover - compiled
     """Pixel (column, row) of a world point seen from the eye of perspective rays, and whether
     the point lies in front of the eye."""
@@ -101,14 +101,14 @@ def _project(wx, wy, wz, rays):  # pragma: no cover - compiled
     )
 
 
-@numba.njit(inline="always", cache=True)
+@numba.njit(cache=True)
 def _along(x, y, z, unit):  # pragma: no cover - compiled
     """Coordinate of (x, y, z) in units of the vector ``unit`` (a pixel step)."""
     vx, vy, vz = unit.x, unit.y, unit.z
     return (x * vx + y * vy + z * vz) / (vx * vx + vy * vy + vz * vz)
 
 
-@numba.njit(inline="always", cache=True)
+@numba.njit(cache=True)
 def _linear_range(base, extents, vx, vy, vz):  # pragma: no cover - compiled
     """Smallest and largest of ``base + e · v`` over the box ``e ∈ [0, extents]``."""
     low = base + min(0.0, extents[0] * vx) + min(0.0, extents[1] * vy) + min(0.0, extents[2] * vz)
@@ -116,7 +116,7 @@ def _linear_range(base, extents, vx, vy, vz):  # pragma: no cover - compiled
     return low, high
 
 
-@numba.njit(inline="always", cache=True)
+@numba.njit(cache=True)
 def _pixel_range(rx, ry, rz, extents, unit):  # pragma: no cover - compiled
     """Orthographic: smallest and largest coordinate in units of the pixel step ``unit`` over
     the box ``(rx, ry, rz) + [0, extents]`` (relative to pixel 0)."""
@@ -125,7 +125,7 @@ def _pixel_range(rx, ry, rz, extents, unit):  # pragma: no cover - compiled
     return _linear_range(_along(rx, ry, rz, unit), extents, vx * scale, vy * scale, vz * scale)
 
 
-@numba.njit(inline="always", cache=True)
+@numba.njit(cache=True)
 def _footprint(wlo, whi, rays, parallel):  # pragma: no cover - compiled
     """Column range, row range (pixels) and t_near of the world box [wlo, whi]; the ranges are
     infinite when part of the box lies behind the eye."""
@@ -161,7 +161,7 @@ def _footprint(wlo, whi, rays, parallel):  # pragma: no cover - compiled
     return col_lo, col_hi, row_lo, row_hi, t_near
 
 
-@numba.njit(inline="always", cache=True)
+@numba.njit(cache=True)
 def _box_distance(low, high, eye):  # pragma: no cover - compiled
     """Distance along one axis from ``eye`` to the interval [low, high]."""
     return max(low - eye, 0.0, eye - high)

@@ -11,6 +11,14 @@ ray (the leap map of its octant of directions says how large), the ray leaps to 
 side in one step. The blocks' value ranges include the rim voxels their cells touch, so a sample
 on a block face is covered either way. Marches that read gradients prefetch the cells a few
 samples ahead (``prefetch_cell``).
+
+Compile cost: Numba's own inlining (``inline="always"``) copies a helper's IR into every caller,
+and type-infers it there again, for every voxel type; that was most of a cold compile. So only
+what runs once per sample or per block of a march is inlined; what runs once per ray or per
+row (ray set-up, sample counts, the walk's start) is an ordinary compiled function, shared by
+every caller, and compiled once when it does not read the voxels. On pig8 this cut a cold
+compile of every uint8 kernel from 172 to 72 CPU seconds with the frames as fast as before
+(benchmarks/NOTES.md).
 """
 
 from __future__ import annotations
@@ -31,7 +39,7 @@ EPSILON = 1e-9
 FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 
 
-@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+@numba.njit(cache=True, fastmath=FASTMATH)
 def parallel_rays(rays):  # pragma: no cover - compiled
     """Whether every ray of ``rays`` (a ``volvis.render.rays.Rays``) has the same direction
     (orthographic: no change per row or column)."""
@@ -46,7 +54,7 @@ def parallel_rays(rays):  # pragma: no cover - compiled
     )
 
 
-@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+@numba.njit(cache=True, fastmath=FASTMATH)
 def ray_direction(row, col, rays):  # pragma: no cover - compiled
     """Unit world direction (dx, dy, dz), index-space direction (ix, iy, iz) of the pixel's ray
     and the slab test's reciprocals of the latter (0 where an axis is parallel)."""
@@ -65,7 +73,7 @@ def ray_direction(row, col, rays):  # pragma: no cover - compiled
     return dx, dy, dz, ix, iy, iz, _slab_inverse(ix), _slab_inverse(iy), _slab_inverse(iz)
 
 
-@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+@numba.njit(cache=True, fastmath=FASTMATH)
 def setup_ray(row, col, rays, nx, ny, nz, parallel, direction):  # pragma: no cover - compiled
     """Index-space origin and direction of the pixel's ray and its [t_in, t_out] inside the box.
 
@@ -107,13 +115,13 @@ def _slab(origin, direction, inverse, upper, t_in, t_out):  # pragma: no cover -
     return max(t_in, t0), min(t_out, t1)
 
 
-@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+@numba.njit(cache=True, fastmath=FASTMATH)
 def octant(ix, iy, iz):  # pragma: no cover - compiled
     """Octant of a direction: bit 0, 1, 2 set where x, y, z decrease (``blocks.octant_signs``)."""
     return (1 if ix < 0.0 else 0) + (2 if iy < 0.0 else 0) + (4 if iz < 0.0 else 0)
 
 
-@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+@numba.njit(cache=True, fastmath=FASTMATH)
 def reciprocals(ix, iy, iz):  # pragma: no cover - compiled
     """1 / direction per axis, 0 for an axis the ray (nearly) runs parallel to."""
     return _reciprocal(ix), _reciprocal(iy), _reciprocal(iz)
@@ -124,7 +132,7 @@ def _reciprocal(direction):  # pragma: no cover - compiled
     return 1.0 / direction if abs(direction) > EPSILON else 0.0
 
 
-@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+@numba.njit(cache=True, fastmath=FASTMATH)
 def sample_count(t_in, t_out, step):  # pragma: no cover - compiled
     """Number of samples ``t_in + k·step`` with ``t <= t_out`` (0 if the ray misses)."""
     if not t_out >= t_in:
@@ -132,7 +140,7 @@ def sample_count(t_in, t_out, step):  # pragma: no cover - compiled
     return int(math.floor((t_out - t_in) / step + 1e-6)) + 1
 
 
-@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+@numba.njit(cache=True, fastmath=FASTMATH)
 def first_sample(t_first, t_in, inv_step):  # pragma: no cover - compiled
     """Index of a sample at or before ray parameter ``t_first`` (finite or −inf), one sample of
     margin against rounding; 0 when ``t_first`` lies before the ray's first sample."""
@@ -170,7 +178,7 @@ class Grid(NamedTuple):
     nz: int
 
 
-@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+@numba.njit(cache=True, fastmath=FASTMATH)
 def grid_of(data):  # pragma: no cover - compiled
     """The :class:`Grid` of a ``data[z, y, x]`` array."""
     nz, ny, nx = data.shape

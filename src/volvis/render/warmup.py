@@ -1,26 +1,52 @@
 """Compile every kernel ahead of time, so the first real frame does not wait for Numba.
 
-A cold Numba compile takes several seconds per technique and voxel type; the results are cached
-on disk (next to the package's sources), so doing it once at install time makes the desktop
-app's first frames and the first command-line renders immediate.
+A cold Numba compile takes seconds per technique and voxel type; the results are cached on disk
+(``kernel_cache``), so doing it once at install time makes the desktop app's first frames and
+the first command-line renders immediate. The kernels compile in parallel, one process per
+kernel at a time (as many processes as cores): each kernel's cache index is written by one
+process only, so no two processes race on it. A last pass in the calling process then renders
+every case again, loading what the others cached (and compiling anything they could not).
+Two warm-ups at once (a background one and a second install) take turns on a lock file.
+
+:func:`compile_elsewhere` compiles one kernel the same way for a front end: in a process of its
+own, so the front end's threads keep the interpreter (a compile in a thread of the app froze its
+window for a second at a time).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import contextlib
+import fcntl
+import multiprocessing
+import os
+import threading
+import time
+from collections.abc import Callable, Iterator
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
 
 import numpy as np
 
 from volvis.model.settings import ImageSettings, RenderMode, RenderSettings
 from volvis.model.shading import Shading
 from volvis.model.volume import Volume
-from volvis.render.engine import render
-from volvis.render.kernel_cache import prune_other_versions
+from volvis.render.derived import KERNEL_DTYPES, kernel_dtype
+from volvis.render.engine import kernel_cached, render
+from volvis.render.kernel_cache import cache_folder, prune_other_versions
 from volvis.render.registry import MODES
 
-#: The voxel types of the scans volvis meets most (CT/MRI: 8-bit, 16-bit signed and unsigned,
-#: float data); other types compile on first use.
-COMMON_DTYPES = ("uint8", "int16", "uint16", "float32")
+
+@dataclass(frozen=True)
+class Compiled:
+    """One warm-up render: the modes of one kernel for one voxel type, and its wall time."""
+
+    modes: tuple[RenderMode, ...]
+    dtype: str
+    elapsed_s: float
+
+
+Report = Callable[[Compiled, float], None]
+"""Called after each :class:`Compiled` with the fraction of the warm-up done."""
 
 
 def _tiny_volume(dtype: str) -> Volume:
@@ -30,24 +56,129 @@ def _tiny_volume(dtype: str) -> Volume:
     return Volume((core * 100 + x).astype(dtype), name=f"warm-up {dtype}")
 
 
-def warm_up(
-    dtypes: tuple[str, ...] = COMMON_DTYPES, progress: Callable[[float], None] | None = None
-) -> int:
-    """Remove other source versions' cached kernels, then render a tiny volume of each dtype in
-    every mode and convert it to 8 bits; returns the number of renders. ``progress`` gets the
-    fraction done after each."""
-    prune_other_versions()
-    modes = list(MODES)
-    total = len(dtypes) * len(modes)
-    for index, (dtype, mode) in enumerate((d, m) for d in dtypes for m in modes):
-        volume = _tiny_volume(dtype)
+def _render_modes(modes: tuple[RenderMode, ...], dtype: str) -> Compiled:
+    """Render the tiny volume in each of ``modes`` (shaded) and convert it to 8 bits."""
+    start = time.perf_counter()
+    volume = _tiny_volume(dtype)
+    for mode in modes:
         settings = RenderSettings.for_volume(
-            volume,
-            mode=RenderMode(mode),
-            image=ImageSettings(width=8, height=8),
-            shading=Shading(enabled=True),
+            volume, mode=mode, image=ImageSettings(width=8, height=8), shading=Shading(enabled=True)
         )
         render(volume, settings).rgba8()  # the 8-bit conversion is compiled too
-        if progress is not None:
-            progress((index + 1) / total)
-    return total
+    return Compiled(modes, dtype, time.perf_counter() - start)
+
+
+def _kernel_modes() -> list[tuple[RenderMode, ...]]:
+    """The modes grouped by the kernel they run (compositing and the 2-D TF share one)."""
+    groups: dict[int, list[RenderMode]] = {}
+    for mode, entry in MODES.items():
+        groups.setdefault(id(entry.kernel), []).append(RenderMode(mode))
+    return [tuple(modes) for modes in groups.values()]
+
+
+def _compile_kernel(modes: tuple[RenderMode, ...], dtypes: tuple[str, ...], queue) -> None:
+    """Worker process: compile one kernel for every type, reporting each on ``queue``."""
+    for dtype in dtypes:
+        queue.put(_render_modes(modes, dtype))
+
+
+def _distinct(dtypes: tuple[str, ...]) -> tuple[str, ...]:
+    """One voxel type per kernel type (int8 compiles nothing int16 did not)."""
+    kernel_types = {str(kernel_dtype(np.dtype(d))): None for d in dtypes}
+    return tuple(kernel_types)
+
+
+@contextlib.contextmanager
+def _one_at_a_time() -> Iterator[None]:
+    """Hold the warm-up lock of the running kernel version (waits for another warm-up)."""
+    folder = cache_folder()
+    folder.mkdir(parents=True, exist_ok=True)
+    with open(folder / "warmup.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        yield
+
+
+def warm_up(
+    dtypes: tuple[str, ...] = tuple(str(d) for d in KERNEL_DTYPES),
+    report: Report | None = None,
+    processes: int | None = None,
+) -> int:
+    """Remove other kernel versions' caches, then compile every kernel for each voxel type of
+    ``dtypes`` on ``processes`` processes (default: one per core, at most one per kernel);
+    returns the number of renders of the last pass. ``report`` hears of each compile."""
+    with _one_at_a_time():
+        return _warm_up(dtypes, report, processes)
+
+
+def _compile_in_parallel(
+    kernels: list[tuple[RenderMode, ...]], types: tuple[str, ...], workers: int, report: Report
+) -> None:
+    """Compile each kernel for ``types`` in a process of its own, ``workers`` at a time."""
+    total = len(kernels) * len(types)
+    context = multiprocessing.get_context("spawn")
+    with context.Manager() as manager, ProcessPoolExecutor(workers, mp_context=context) as pool:
+        queue = manager.Queue()
+        futures = [pool.submit(_compile_kernel, modes, types, queue) for modes in kernels]
+        done = 0
+        while True:
+            finished = all(future.done() for future in futures)
+            while not queue.empty():
+                done += 1
+                report(queue.get(), done / total)
+            if finished:
+                break
+            time.sleep(0.05)
+        for future in futures:
+            future.result()  # a worker's error is raised here
+
+
+def _warm_up(dtypes: tuple[str, ...], report: Report | None, processes: int | None) -> int:
+    """:func:`warm_up` under the lock."""
+    prune_other_versions()
+    types = _distinct(dtypes)
+    kernels = _kernel_modes()
+    workers = min(processes or os.cpu_count() or 1, len(kernels))
+    if workers > 1:
+        _compile_in_parallel(kernels, types, workers, report or (lambda _compiled, _done: None))
+    cases = [(modes, dtype) for dtype in types for modes in kernels]
+    for index, (modes, dtype) in enumerate(cases):
+        compiled = _render_modes(modes, dtype)
+        if workers == 1 and report is not None:
+            report(compiled, (index + 1) / len(cases))
+    return sum(len(modes) for modes, _dtype in cases)
+
+
+_compiling: dict[tuple[tuple[RenderMode, ...], str], multiprocessing.process.BaseProcess] = {}
+_compiling_lock = threading.Lock()
+
+
+def _compile_process(modes: tuple[RenderMode, ...], dtype: str):
+    """The process compiling ``modes``' kernel for ``dtype``, started if none is running."""
+    with _compiling_lock:
+        process = _compiling.get((modes, dtype))
+        if process is None or not process.is_alive():
+            context = multiprocessing.get_context("spawn")
+            process = context.Process(
+                target=_render_modes, args=(modes, dtype), name="volvis-compile", daemon=True
+            )
+            process.start()
+            _compiling[(modes, dtype)] = process
+        return process
+
+
+def compile_elsewhere(
+    volume: Volume, settings: RenderSettings, cancel: Callable[[], bool] | None = None
+) -> bool:
+    """Compile the kernel of ``settings.mode`` for ``volume``'s voxel type into the on-disk
+    cache in another process, and wait for it (polling ``cancel``; a cancelled wait leaves the
+    compile running for the next frame). Returns whether it finished successfully; after that,
+    a render loads the kernel from the cache (at once when it is there already)."""
+    if kernel_cached(volume, settings):
+        return True
+    modes = next(group for group in _kernel_modes() if settings.mode in group)
+    process = _compile_process(modes, str(kernel_dtype(volume.data.dtype)))
+    while process.is_alive():
+        process.join(0.05)
+        if cancel is not None and cancel():
+            return False
+    return process.exitcode == 0

@@ -67,7 +67,7 @@ class MeanParams(NamedTuple):
     background: np.ndarray
 
 
-@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+@numba.njit(cache=True, fastmath=FASTMATH)
 def _extreme(grid, ox, oy, oz, ix, iy, iz, t_in, t_out, params, sign, hint):  # pragma: no cover
     """Largest of ``sign * value`` along the ray, its sample count and the samples taken.
 
@@ -90,7 +90,7 @@ def _extreme(grid, ox, oy, oz, ix, iy, iz, t_in, t_out, params, sign, hint):  # 
     return sign * best, n, taken
 
 
-@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+@numba.njit(cache=True, fastmath=FASTMATH)
 def _extreme_pass(grid, ray, params, leaps, sign, best, floor):  # pragma: no cover - compiled
     """Raise ``best`` to the largest ``sign * value`` in the blocks whose bound exceeds
     ``max(best, floor)``, passing over the others (leaping where the leap map of the highest
