@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from volvis.document import SECTIONS, Document
+from volvis.document import SECTIONS, Document, first_settings
 from volvis.model import Camera, RenderMode, RenderSettings, Shading, Volume
 from volvis.model.scene import VolumeReference
 
@@ -54,7 +54,7 @@ def test_every_settings_section_has_its_signal(doc: Document):
 
 
 def test_open_uses_the_volume_defaults_and_is_unmodified(doc: Document, volume: Volume):
-    assert doc.settings == RenderSettings.for_volume(volume)
+    assert doc.settings == first_settings(volume)
     assert doc.scene.volume.path == "tiny.raw"
     assert not doc.modified and not doc.can_undo and not doc.can_redo
 
@@ -176,3 +176,22 @@ def test_opening_another_volume_resets_history_and_announces_every_section(doc: 
     assert volumes == [(other,)] and len(sections) == 1
     assert doc.volume is other and doc.settings.mode is RenderMode.SLICER
     assert not doc.can_undo and not doc.modified and doc.scene_path is None
+
+
+def test_the_image_size_follows_the_view_in_every_snapshot_without_an_undo_step(doc: Document):
+    doc.update(mode="mip")
+    doc.update(mode="average")
+    doc.undo()
+    changes = record(doc.image_changed)
+    assert doc.resize_image(300, 200)
+    assert not doc.resize_image(300, 200), "the same size changes nothing"
+    assert len(changes) == 1 and doc.settings.mode is RenderMode.MIP
+    assert doc.undo_sections == ("mode",) and doc.redo_sections == ("mode",)
+    doc.undo()
+    assert (doc.settings.image.width, doc.settings.image.height) == (300, 200)
+    assert not doc.modified, "back at the opened settings, whatever the window's size"
+    doc.redo()
+    doc.redo()
+    assert doc.settings.mode is RenderMode.AVERAGE and doc.settings.image.width == 300
+    with pytest.raises(ValidationError):
+        doc.resize_image(0, 200)

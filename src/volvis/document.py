@@ -20,9 +20,13 @@ from typing import Any
 
 from psygnal import Signal
 
+from volvis.analysis.histograms import joint_histogram
+from volvis.analysis.presets import first_transfer_functions
+from volvis.interaction.views import first_view
+from volvis.model.camera import Camera
 from volvis.model.overrides import apply_changes
 from volvis.model.scene import Scene, VolumeReference
-from volvis.model.settings import RenderSettings
+from volvis.model.settings import ImageSettings, RenderSettings
 from volvis.model.volume import Volume
 
 #: The settings sections, in the order their signals are emitted.
@@ -35,6 +39,21 @@ HISTORY_LIMIT = 500
 def changed_sections(old: RenderSettings, new: RenderSettings) -> tuple[str, ...]:
     """The settings sections whose values differ between two snapshots, in ``SECTIONS`` order."""
     return tuple(name for name in SECTIONS if getattr(old, name) != getattr(new, name))
+
+
+def first_settings(volume: Volume, **fields: Any) -> RenderSettings:
+    """The settings a volume is first shown with, in the app and by the command line.
+
+    :meth:`RenderSettings.for_volume` with the volume's first transfer functions (CT presets on
+    CT data, else the automatic 1-D TF: :func:`~volvis.analysis.presets.first_transfer_functions`)
+    and its first view (facing the patient, or the scan view upright:
+    :func:`~volvis.interaction.views.first_view`); ``fields`` replace whole sections after that.
+    Computes the gradient volume and the joint histogram.
+    """
+    joint = joint_histogram(volume)
+    settings = first_transfer_functions(RenderSettings.for_volume(volume), volume, joint)
+    camera = Camera(rotation=first_view(volume, joint))
+    return settings.model_copy(update={"camera": camera, **fields})
 
 
 class Document:
@@ -131,6 +150,11 @@ class Document:
         return bool(self._redo)
 
     @property
+    def history(self) -> tuple[RenderSettings, ...]:
+        """Every snapshot, oldest first: the undo steps, the current settings, the redo steps."""
+        return (*self._undo, self._settings, *reversed(self._redo))
+
+    @property
     def undo_sections(self) -> tuple[str, ...]:
         """The settings sections the next undo changes, in ``SECTIONS`` order (empty: none)."""
         return changed_sections(self._undo[-1], self._settings) if self._undo else ()
@@ -155,7 +179,7 @@ class Document:
         settings: RenderSettings | None = None,
         scene_path: str | os.PathLike[str] | None = None,
     ) -> None:
-        """Show a new volume with ``settings`` (default: ``RenderSettings.for_volume``).
+        """Show a new volume with ``settings`` (default: :func:`first_settings`).
 
         The history is cleared and the document counts as unmodified.
         """
@@ -165,7 +189,7 @@ class Document:
         self._redo.clear()
         self._gesture_key = None
         old = self._settings
-        self._settings = settings if settings is not None else RenderSettings.for_volume(volume)
+        self._settings = settings if settings is not None else first_settings(volume)
         was_modified = old != self._saved
         self._saved = self._settings
         self._set_scene_path(scene_path)
@@ -236,6 +260,33 @@ class Document:
     def end_gesture(self) -> None:
         """Close the current gesture: the next edit starts a new undo step."""
         self._gesture_key = None
+
+    def resize_image(self, width: int, height: int) -> bool:
+        """Render ``width × height`` pixels from now on, as the view's size changed.
+
+        The size follows the window, so it is no edit of its own: it changes in every undo and
+        redo step and in the saved snapshot too, which adds no undo step and leaves the
+        modified flag as it was. Returns whether the size changed.
+
+        Raises
+        ------
+        pydantic.ValidationError
+            A size is out of range.
+        """
+        checked = ImageSettings(width=width, height=height)
+        size = {"width": checked.width, "height": checked.height}
+        if self._settings.image.model_dump(include=set(size)) == size:
+            return False
+
+        def sized(settings: RenderSettings) -> RenderSettings:
+            return settings.model_copy(update={"image": settings.image.model_copy(update=size)})
+
+        self._undo = [sized(settings) for settings in self._undo]
+        self._redo = [sized(settings) for settings in self._redo]
+        if self._saved is not None:
+            self._saved = sized(self._saved)
+        self._commit(sized(self._settings), continuous=False)
+        return True
 
     def undo(self) -> bool:
         """Go back one step; returns whether there was one."""

@@ -11,7 +11,9 @@ import types
 import pytest
 from tests.cli.conftest import SIZE
 
+from volvis.analysis.auto_tf import auto_tf1d
 from volvis.cli.main import main
+from volvis.io import read_volume
 from volvis.model import RenderSettings
 from volvis.model.scene import SCHEMA_VERSION, Scene
 
@@ -133,8 +135,7 @@ def test_defaults_follow_the_volume(volvis, npy_volume, tmp_path):
     result = volvis("defaults", npy_volume)
     assert result.code == 0, result.err
     scene = Scene.from_json(result.out)
-    points = scene.settings.tf1d.points
-    assert (points[0].value, points[-1].value) == (0.0, 250.0)
+    assert scene.settings.tf1d == auto_tf1d(read_volume(npy_volume)), "the automatic TF"
     assert scene.settings.tf2d.widgets[0].intensity == 125.0
     assert scene.volume.path == str(npy_volume)
     out = tmp_path / "d.json"

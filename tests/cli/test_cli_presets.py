@@ -11,9 +11,10 @@ from tests.cli.conftest import PHANTOM
 from tests.conftest import shared_folder
 from tests.io.test_presets import hu_volume
 
-from volvis.analysis.presets import BUILT_IN
+from volvis.analysis.presets import BUILT_IN, transfer_function
 from volvis.io.png import read_png_scene
 from volvis.io.presets import find_preset, read_preset_file
+from volvis.model.scene import Scene
 
 SLICER = Path(__file__).resolve().parents[2].parent / "shared" / "presets"
 SMALL = "24x20"
@@ -110,3 +111,56 @@ def test_animate_takes_a_preset(volvis, tmp_path):
     result = volvis("animate", *argv)
     assert result.code == 0, result.err
     assert out.exists()
+
+
+def test_import_says_which_presets_replace_saved_ones(volvis, slicer_file):
+    assert volvis("presets", "import", slicer_file).code == 0
+    again = volvis("presets", "import", slicer_file)
+    assert again.code == 0 and "replaced saved preset 'CT-Bone' (HU)" in again.out
+    assert "saved preset 'CT-Bone'" not in again.out.replace("replaced saved", "")
+
+
+def test_remove_deletes_a_saved_preset_and_refuses_a_built_in(volvis, slicer_file):
+    assert volvis("presets", "import", slicer_file).code == 0
+    result = volvis("presets", "remove", "CT-Bone")
+    assert result.code == 0 and result.out.startswith("removed preset 'CT-Bone' (")
+    assert "CT-Bone" not in volvis("presets", "list").out.splitlines()
+    refused = volvis("presets", "remove", "CT: bone")
+    assert refused.code == 2 and refused.err.count("\n") == 1
+    assert "'CT: bone' is a built-in preset; only saved presets can be removed" in refused.err
+    assert "no saved preset 'CT-Bone'" in volvis("presets", "remove", "CT-Bone").err
+
+
+def test_a_file_with_one_bad_entry_imports_the_rest_with_a_warning_line(volvis, tmp_path):
+    maps = [
+        {"Name": "Labels", "IndexedColors": [1, 0, 0]},
+        {"Name": "Ramp", "RGBPoints": [0, 0, 0, 0, 1, 1, 1, 1]},
+    ]
+    path = tmp_path / "maps.json"
+    path.write_text(json.dumps(maps))
+    result = volvis("presets", "import", path)
+    assert result.code == 0 and "saved preset 'Ramp' (value)" in result.out
+    assert result.err.startswith("volvis: warning:") and result.err.count("\n") == 1
+    assert "preset 'Labels' left out: a categorical colour map" in result.err
+
+
+def test_render_with_a_2d_preset_switches_to_the_2d_mode(volvis, tmp_path):
+    out = tmp_path / "edges.png"
+    result = volvis("render", *PHANTOM, "--preset", "Boundaries (2-D)", "--size", SMALL, "-o", out)
+    assert result.code == 0, result.err
+    settings = read_png_scene(out).settings
+    assert settings.mode == "tf2d" and settings.tf2d.widgets[0].intensity == 125.0
+
+
+def test_a_2d_preset_is_not_exported_as_paraview_json(volvis, tmp_path):
+    result = volvis("presets", "export", "Boundaries (2-D)", "-o", tmp_path / "x.json")
+    assert result.code == 2 and "ParaView's colour maps hold 1-D ones only" in result.err
+    assert not (tmp_path / "x.json").exists()
+
+
+def test_defaults_take_a_preset(volvis, hu_file):
+    result = volvis("defaults", hu_file, "--preset", "CT: bone")
+    assert result.code == 0, result.err
+    assert Scene.from_json(result.out).settings.tf1d == transfer_function(
+        find_preset("CT: bone"), hu_volume()
+    )

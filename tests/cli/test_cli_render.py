@@ -7,8 +7,10 @@ import json
 
 import numpy as np
 import pytest
+from tests.analysis.test_first_picture import potted
 from tests.cli.conftest import PHANTOM, SIZE, blob
 
+from volvis.interaction.views import SCAN_VIEW_UPRIGHT
 from volvis.io.png import read_png, read_png_scene, write_png
 from volvis.model import Camera
 from volvis.model.scene import Scene
@@ -270,3 +272,14 @@ def test_scene_of_a_png_prints_the_embedded_scene(volvis, npy_volume, tmp_path):
     assert result.code == 0
     assert Scene.from_json(result.out) == read_png_scene(image)
     assert json.loads(result.out)["settings"]["mode"] == "mip"
+
+
+def test_a_volume_opens_upright_and_the_angles_turn_that_view(volvis, tmp_path):
+    path = tmp_path / "plant.npy"
+    np.save(path, np.asarray(potted(base_at_first_row=True).data))
+    plain, turned = tmp_path / "plain.png", tmp_path / "turned.png"
+    assert volvis("render", path, "--size", SIZE, "-o", plain).code == 0
+    assert read_png_scene(plain).settings.camera.rotation == SCAN_VIEW_UPRIGHT
+    assert volvis("render", path, "--elevation", "20", "--size", SIZE, "-o", turned).code == 0
+    expected = Camera.from_angles(0.0, 20.0, start=SCAN_VIEW_UPRIGHT).rotation
+    np.testing.assert_allclose(read_png_scene(turned).settings.camera.rotation, expected)

@@ -1,9 +1,11 @@
-"""A render function the tests control: it can block until released and records cancels."""
+"""A render function the tests control: it can block until released, records cancels and
+reports the frame time a test gives it."""
 
 from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -13,11 +15,12 @@ from volvis.render import RenderCancelled
 
 @dataclass
 class FakeResult:
-    """What the worker hands on: the settings, the block size and a blank image."""
+    """What the worker hands on: the settings, the block size, the cost and a blank image."""
 
     settings: object
     interactive_factor: int
     elapsed_s: float = 0.001
+    samples: int = 0
 
     def rgba8(self) -> np.ndarray:
         image = self.settings.image
@@ -25,10 +28,16 @@ class FakeResult:
 
 
 class ControlledRender:
-    """Renders instantly, or (with ``hold``) waits until ``release`` is set or it is cancelled."""
+    """Renders instantly, or (with ``hold``) waits until ``release`` is set or it is cancelled.
 
-    def __init__(self, hold: bool = False) -> None:
+    ``cost_s(settings, k)`` is the ``elapsed_s`` each frame reports (1 ms unless given).
+    """
+
+    def __init__(
+        self, hold: bool = False, cost_s: Callable[[object, int], float] | None = None
+    ) -> None:
         self.hold = hold
+        self.cost_s = cost_s if cost_s is not None else lambda _settings, _k: 0.001
         self.started = threading.Event()
         self.release = threading.Event()
         self.calls: list[tuple[object, bool]] = []
@@ -45,4 +54,4 @@ class ControlledRender:
         if progress is not None:
             progress(1.0)
         k = settings.sampling.interactive_factor if interactive else 1
-        return FakeResult(settings, k)
+        return FakeResult(settings, k, self.cost_s(settings, k))

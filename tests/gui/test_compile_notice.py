@@ -29,8 +29,10 @@ def window(qtbot, monkeypatch, preferences, doc):
 
 def test_the_label_names_the_frame_on_screen_while_the_next_kernel_is_prepared(qtbot, window):
     render = ControlledRender(hold=True)
+    prepared = []
     window.worker._render = render
     window.worker._ready = lambda _volume, settings: settings.mode is not RenderMode.MIP
+    window.worker._prepare = lambda _volume, settings, cancel: prepared.append((settings, cancel))
     window.scheduler.render_full()
     render.release.set()
     qtbot.waitUntil(lambda: window.mode_label.text() == MODES[RenderMode.COMPOSITE].label)
@@ -45,3 +47,12 @@ def test_the_label_names_the_frame_on_screen_while_the_next_kernel_is_prepared(q
     render.release.set()
     qtbot.waitUntil(lambda: window.mode_label.text() == MODES[RenderMode.MIP].label)
     assert not window.preparing_label.isVisible()
+    # the app prepares only the frame whose kernel is not ready, with a way to stop waiting
+    assert prepared and all(settings.mode is RenderMode.MIP for settings, _cancel in prepared)
+    assert prepared[-1][1]() is False
+
+
+def test_the_app_compiles_a_missing_kernel_in_another_process(window):
+    from volvis.render.warmup import compile_elsewhere
+
+    assert window.worker._prepare is compile_elsewhere

@@ -14,8 +14,10 @@ pytest.importorskip("PySide6")
 from PySide6.QtCore import QMimeData, QPointF, Qt, QUrl
 from PySide6.QtGui import QDropEvent
 from PySide6.QtWidgets import QApplication, QMessageBox
+from tests.analysis.test_first_picture import potted
 
 from volvis.gui.main_window import MainWindow, open_filter
+from volvis.interaction.views import SCAN_VIEW_UPRIGHT
 from volvis.io.png import read_png, read_png_scene
 from volvis.io.scenes import load_scene, save_scene
 from volvis.model import RenderMode, RenderSettings
@@ -209,6 +211,16 @@ def test_the_view_menu_sets_standard_views_and_the_projection(qtbot, window, vol
     assert window.perspective_action.isChecked()
     window.reset_camera()
     assert window.document.settings.camera.rotation == SCAN_VIEW
+
+
+def test_a_volume_opens_upright_and_reset_camera_goes_back_there(qtbot, window, tmp_path):
+    path = tmp_path / "plant.npy"
+    np.save(path, np.asarray(potted(base_at_first_row=True).data))
+    open_and_wait(qtbot, window, path)
+    assert window.document.settings.camera.rotation == SCAN_VIEW_UPRIGHT
+    window.look_from("+x")
+    window.reset_camera()
+    assert window.document.settings.camera.rotation == SCAN_VIEW_UPRIGHT
 
 
 def test_a_cancelled_load_leaves_the_session_as_it_was(qtbot, window, volume_file):

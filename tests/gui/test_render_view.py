@@ -15,6 +15,7 @@ from volvis.gui.render_view import RenderView
 from volvis.gui.render_worker import RenderWorker
 from volvis.model import Camera
 from volvis.model.settings import Sampling
+from volvis.render.budget import FrameBudget
 
 
 @pytest.fixture
@@ -99,7 +100,7 @@ def test_the_view_paints_the_frame_scaled_to_fit(qtbot, view, doc):
 def rendering(qtbot, view, doc):
     render = ControlledRender()
     worker = RenderWorker(render)
-    scheduler = FrameScheduler(doc, worker, idle_delay_ms=400)
+    scheduler = FrameScheduler(doc, worker, idle_delay_ms=400, budget=FrameBudget(target_ms=0))
     frames = []
     worker.frame_ready.connect(lambda result, request: frames.append(request.interactive))
     yield render, scheduler, frames

@@ -8,7 +8,8 @@ import pytest
 
 pytest.importorskip("PySide6")
 
-from volvis.gui.panels.renderer import SECTION_GROUPS, RendererPanel
+from volvis.gui.panels.renderer import OFFSET_STEPS_PER_VOXEL, SECTION_GROUPS, RendererPanel
+from volvis.gui.widgets import SECTION_NAMES
 from volvis.model import RenderMode
 from volvis.render import MODES
 
@@ -47,3 +48,28 @@ def test_the_panel_reads_the_traits_from_the_entry(qtbot, doc, monkeypatch):
     doc.update(mode=RenderMode.MIP)
     assert panel.groups["shading"].isEnabled()
     assert "Maximum intensity" in panel.groups["shading"].toolTip()
+
+
+def test_the_groups_are_titled_by_the_section_names(panel):
+    for section in SECTION_GROUPS:
+        assert panel.groups[section].title() == SECTION_NAMES[section]
+
+
+def test_the_offset_slider_range_changes_only_with_the_depth_along_the_view(
+    panel, doc, small_volume, monkeypatch
+):
+    slider = panel.offset_slider
+    ranges: list[tuple[int, int]] = []
+    set_range = slider.setRange
+    monkeypatch.setattr(
+        slider, "setRange", lambda low, high: (ranges.append((low, high)), set_range(low, high))
+    )
+    camera = doc.settings.camera
+    doc.update(camera=camera.model_copy(update={"zoom": 2.0}))
+    doc.update(camera=camera.model_copy(update={"pan": (3.0, 1.0)}))
+    assert ranges == [], "the view direction, and so the depth, did not change"
+    turned = camera.rotated((0.0, 1.0, 0.0), 30.0)
+    doc.update(camera=turned)
+    step = min(small_volume.spacing) / OFFSET_STEPS_PER_VOXEL
+    depth = small_volume.depth_along(turned.basis()[2])
+    assert len(ranges) == 1 and slider.maximum() * step == pytest.approx(depth / 2, abs=step)

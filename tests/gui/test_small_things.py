@@ -10,13 +10,24 @@ pytest.importorskip("PySide6")
 
 from PySide6.QtCore import QPoint, QPointF, Qt, qVersion
 from PySide6.QtGui import QWheelEvent
-from PySide6.QtWidgets import QAbstractSlider, QApplication, QMessageBox
+from PySide6.QtWidgets import (
+    QAbstractSlider,
+    QApplication,
+    QGroupBox,
+    QLineEdit,
+    QMessageBox,
+    QScrollArea,
+    QSpinBox,
+    QVBoxLayout,
+    QWidget,
+)
 
 from volvis.document import SECTIONS
 from volvis.gui.help import KeyboardDialog
-from volvis.gui.main_window import SECTION_NAMES, MainWindow
+from volvis.gui.main_window import MainWindow
 from volvis.gui.panels import RendererPanel, VolumeInfoPanel
 from volvis.gui.render_view import GESTURES
+from volvis.gui.widgets import SECTION_NAMES, guard_wheels
 from volvis.interaction import standard_view
 from volvis.io.scenes import save_scene
 from volvis.model import RenderMode, RenderSettings, Volume
@@ -44,16 +55,16 @@ def window(qtbot, preferences, monkeypatch):
     return main
 
 
-def turn_wheel(widget) -> bool:
-    """Send one wheel notch up over ``widget``; whether it took the event."""
+def turn_wheel(widget, notches: int = 1, modifiers=Qt.KeyboardModifier.NoModifier) -> bool:
+    """Send wheel notches (up: positive) over ``widget``'s centre; whether it took the event."""
     centre = QPointF(widget.rect().center())
     event = QWheelEvent(
         centre,
         QPointF(widget.mapToGlobal(centre)),
         QPoint(0, 0),
-        QPoint(0, 120),
+        QPoint(0, 120 * notches),
         Qt.MouseButton.NoButton,
-        Qt.KeyboardModifier.NoModifier,
+        modifiers,
         Qt.ScrollPhase.NoScrollPhase,
         False,
     )
@@ -74,6 +85,44 @@ def test_the_wheel_changes_a_panel_control_only_once_it_was_clicked(qtbot, windo
     qtbot.waitUntil(spin.hasFocus)
     assert turn_wheel(spin)
     assert spin.value() > before[0]
+
+
+def test_the_wheel_guard_covers_controls_added_later(qtbot):
+    panel = QWidget()
+    qtbot.addWidget(panel)
+    text = QLineEdit()
+    QVBoxLayout(panel).addWidget(text)
+    guard_wheels(panel)
+    panel.show()
+    box = QGroupBox(panel)
+    spin = QSpinBox(box)
+    spin.setRange(0, 10)
+    panel.layout().addWidget(box)
+    qtbot.waitUntil(spin.isVisible)
+    qtbot.waitUntil(lambda: spin.focusPolicy() == Qt.FocusPolicy.StrongFocus)
+    text.setFocus()
+    qtbot.waitUntil(text.hasFocus)
+    assert not turn_wheel(spin) and spin.value() == 0
+    spin.setFocus()
+    qtbot.waitUntil(spin.hasFocus)
+    assert turn_wheel(spin) and spin.value() == 1
+
+
+def test_the_wheel_over_an_unclicked_control_scrolls_the_renderer_panel(qtbot, doc):
+    panel = RendererPanel(doc)
+    guard_wheels(panel)
+    qtbot.addWidget(panel)
+    panel.resize(380, 300)
+    panel.show()
+    qtbot.waitExposed(panel)
+    scroll = panel.findChild(QScrollArea)
+    bar = scroll.verticalScrollBar()
+    assert bar.maximum() > 0 and bar.value() == 0
+    before = panel.step_field.value()
+    assert not turn_wheel(panel.step_field, -1), "passed on (a real wheel event goes up)"
+    assert panel.step_field.value() == before
+    turn_wheel(scroll.viewport(), -1)  # where it arrives: the scroll area hands it to its bar
+    assert bar.value() > 0
 
 
 def test_undo_and_redo_keys_reach_the_document_while_a_spin_box_has_focus(qtbot, window):

@@ -9,10 +9,12 @@ pytest.importorskip("PySide6")
 
 from PySide6.QtCore import QPoint, QPointF, Qt
 from PySide6.QtGui import QColor
-from PySide6.QtWidgets import QColorDialog
+from PySide6.QtWidgets import QColorDialog, QToolTip
 
 from volvis.analysis.presets import transfer_function
+from volvis.gui.plot import MARGINS
 from volvis.gui.tf1d_editor import TF1DEditor, histogram_heights
+from volvis.gui.tf_canvas import X_TICK_SPACING_PX, Y_TICK_SPACING_PX
 from volvis.io.presets import presets_for
 from volvis.model import ControlPoint, TransferFunction1D, Volume
 
@@ -78,19 +80,25 @@ def test_dragging_a_point_moves_it_in_one_undo_step(qtbot, editor, doc):
     assert doc.settings.tf1d == start
 
 
-def test_a_point_cannot_pass_its_neighbours(qtbot, editor, doc):
+def test_a_point_cannot_pass_its_neighbours_and_says_so(qtbot, editor, doc):
     canvas = editor.canvas
     doc.update(tf1d=opacity_curve((0, 0), (100, 0.5), (150, 0.5), (250, 1)))
     qtbot.mousePress(canvas, Qt.MouseButton.LeftButton, pos=at_point(canvas, 1))
+    qtbot.mouseMove(canvas, pixel(canvas, 140, 0.5))
+    assert canvas.cursor().shape() != Qt.CursorShape.ForbiddenCursor, "not there yet"
     qtbot.mouseMove(canvas, pixel(canvas, 200, 0.5))
+    assert canvas.cursor().shape() == Qt.CursorShape.ForbiddenCursor
+    assert "neighbour at 150" in QToolTip.text()
     qtbot.mouseRelease(canvas, Qt.MouseButton.LeftButton, pos=pixel(canvas, 200, 0.5))
     assert [p.value for p in doc.settings.tf1d.points] == [0, 150, 150, 250]
+    assert canvas.cursor().shape() == Qt.CursorShape.ArrowCursor
 
 
-def test_end_points_move_only_up_and_down(qtbot, editor, doc):
+def test_end_points_move_only_up_and_down_and_say_so(qtbot, editor, doc):
     canvas = editor.canvas
     qtbot.mousePress(canvas, Qt.MouseButton.LeftButton, pos=at_point(canvas, 1))
     qtbot.mouseMove(canvas, pixel(canvas, 200, 0.4))
+    assert "only up and down" in QToolTip.text()
     qtbot.mouseRelease(canvas, Qt.MouseButton.LeftButton, pos=pixel(canvas, 200, 0.4))
     end = doc.settings.tf1d.points[-1]
     assert end.value == 250 and end.a == pytest.approx(0.4, abs=0.01)
@@ -196,6 +204,48 @@ def test_the_canvas_draws_the_curve_over_a_dark_plot(qtbot, editor):
     assert max(image.pixelColor(on_curve + QPoint(0, dy)).value() for dy in (-1, 0, 1)) > 200
 
 
+def test_the_axes_have_ticks_labels_and_units(qtbot, editor, doc):
+    canvas = editor.canvas
+    x_axis, y_axis = canvas.axes()
+    assert y_axis.ticks(Y_TICK_SPACING_PX) == [0.0, 0.5, 1.0]
+    ticks = x_axis.ticks(X_TICK_SPACING_PX)
+    steps = np.diff(ticks)
+    assert len(ticks) >= 3 and np.allclose(steps, steps[0]) and ticks[0] % steps[0] == 0
+    assert steps[0] / (x_axis.high - x_axis.low) * (x_axis.end_px - x_axis.start_px) >= 64
+    assert canvas.captions() == ("value", "opacity")
+    image = canvas.grab().toImage()
+    background = image.pixelColor(2, 2)
+
+    def inked(opacity: float) -> bool:
+        """Whether anything is drawn in the left margin at this opacity's height."""
+        y = round(y_axis.to_px(opacity))
+        return any(
+            image.pixelColor(x, y + dy) != background
+            for x in range(20, int(MARGINS[0]) - 6)
+            for dy in range(-3, 4)
+        )
+
+    assert inked(0.5) and inked(1.0) and not inked(0.25)
+    doc.open(hounsfield_volume(), doc.reference)
+    assert canvas.captions() == ("value (HU)", "opacity")
+
+
+def test_the_colour_strip_shows_the_colour_even_where_it_is_transparent(qtbot, editor, doc):
+    red = tuple(ControlPoint(value=v, r=1.0, g=0.0, b=0.0, a=a) for v, a in ((0, 0), (250, 1)))
+    doc.update(tf1d=TransferFunction1D(points=red))
+    bar = editor.colour_bar
+    image = bar.grab().toImage()
+    rect = bar.bar_rect()
+    left = round(rect.left() + 0.1 * rect.width())
+    top, bottom = round(rect.top() + rect.height() / 4), round(rect.bottom() - rect.height() / 4)
+    assert image.pixelColor(left, top) == QColor(255, 0, 0), "the colour, opaque, on top"
+    below = image.pixelColor(left, bottom)
+    assert below.red() - below.green() < 40, "mostly the checkerboard where almost transparent"
+    right = round(rect.right() - 3)
+    end = image.pixelColor(right, bottom)
+    assert end.red() > 245 and end.green() < 10, "opaque red at the top end"
+
+
 def box_names(editor) -> list[str]:
     return [editor.preset_box.itemText(i) for i in range(editor.preset_box.count())]
 
@@ -210,7 +260,7 @@ def test_a_ct_preset_sets_the_tf_and_shading_in_one_undo_step(qtbot, editor, doc
     before = doc.settings
     editor.preset_box.activated.emit(box_names(editor).index("CT: bone"))
     assert doc.settings.shading.enabled and doc.settings.tf1d.points[0].value == -1000
-    assert editor.preset_box.currentIndex() == 0
+    assert editor.preset_box.currentIndex() == -1, "the box goes back to its prompt"
     assert doc.undo() and doc.settings == before
 
 

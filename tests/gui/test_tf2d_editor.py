@@ -8,10 +8,12 @@ import pytest
 pytest.importorskip("PySide6")
 
 from PySide6.QtCore import QPoint, QPointF, Qt
+from tests.gui.test_small_things import turn_wheel
 
+from volvis.gui.plot import plot_area
 from volvis.gui.stats import compute_stats
-from volvis.gui.tf2d_editor import Handle, TF2DEditor, adjusted
-from volvis.model import TransferFunction2D, TriangleWidget
+from volvis.gui.tf2d_editor import ZOOM_PER_NOTCH, Handle, TF2DEditor, adjusted
+from volvis.model import TransferFunction2D, TriangleWidget, Volume
 
 
 @pytest.fixture
@@ -209,3 +211,98 @@ def test_the_histogram_image_puts_low_gradients_at_the_bottom():
     assert image.shape == (4, 3) and image.dtype == np.uint8
     assert image[3, 1] == 255 and image[0, 2] > 0
     assert image[1:3].max() == 0
+
+
+def gradient_triangle(volume, intensity: float, radius: float, *fractions: float) -> TriangleWidget:
+    """A widget with g_base, g_min and g_max at these fractions of the largest gradient."""
+    g_base, g_min, g_max = (f * volume.max_gradient for f in fractions)
+    return TriangleWidget(
+        intensity=intensity, radius=radius, opacity=1.0, g_base=g_base, g_min=g_min, g_max=g_max
+    )
+
+
+@pytest.mark.parametrize(
+    "shape, zoom",
+    [
+        ((235.0, 15.0, 0.1, 0.3, 0.7), 1.0),  # at the right edge: the rail goes left
+        ((125.0, 125.0, 0.1, 0.3, 0.7), 1.0),  # as wide as the range: no room beside it
+        ((120.0, 40.0, 0.10, 0.11, 0.13), 1.0),  # handles close together: labels apart
+        ((120.0, 40.0, 0.0, 0.5, 1.0), 4.0),  # g_max above the zoomed axis
+    ],
+)
+def test_every_handle_and_label_stays_inside_the_widget(editor, doc, small_volume, shape, zoom):
+    doc.update(tf2d=TransferFunction2D(widgets=(gradient_triangle(small_volume, *shape),)))
+    canvas = editor.canvas
+    canvas.set_gradient_top(canvas.full_gradient_top() / zoom)
+    area = plot_area(canvas.width(), canvas.height())
+    widget = canvas.function.widgets[0]
+    for handle, position in canvas.handle_positions(widget).items():
+        assert area.adjusted(-0.5, -0.5, 0.5, 0.5).contains(position), handle
+        assert canvas.rect().adjusted(6, 6, -6, -6).contains(position.toPoint()), handle
+    labels = [rect for rect, _text in canvas.label_rects(widget)]
+    assert labels
+    for index, rect in enumerate(labels):
+        assert area.contains(rect), rect
+        assert not any(rect.intersects(other) for other in labels[index + 1 :])
+
+
+def test_the_rail_labels_name_coinciding_handles_once(editor, doc, small_volume):
+    doc.update(
+        tf2d=TransferFunction2D(widgets=(gradient_triangle(small_volume, 120, 40, 0, 0, 1),))
+    )
+    canvas = editor.canvas
+    assert [text for _rect, text in canvas.label_rects(canvas.function.widgets[0])] == [
+        "max",
+        "base = min",
+    ]
+
+
+def test_ctrl_wheel_and_the_field_zoom_the_gradient_axis(qtbot, editor, doc, triangle):
+    canvas = editor.canvas
+    full = canvas.full_gradient_top()
+    assert canvas.axes()[1].high == full
+    assert editor.gradient_top_field.value() == pytest.approx(full, abs=1e-3)
+    assert not turn_wheel(canvas), "a plain wheel turn passes on"
+    assert canvas.axes()[1].high == full
+    assert turn_wheel(canvas, 2, Qt.KeyboardModifier.ControlModifier)
+    assert canvas.axes()[1].high == pytest.approx(full / ZOOM_PER_NOTCH**2)
+    assert editor.gradient_top_field.value() == pytest.approx(full / ZOOM_PER_NOTCH**2, abs=1e-3)
+    editor.gradient_top_field.setValue(full / 4)
+    assert canvas.axes()[1].high == pytest.approx(full / 4, abs=1e-3)
+    editor.full_range_button.click()
+    assert canvas.axes()[1].high == full
+    canvas.set_gradient_top(full / 8)
+    doc.open(Volume(np.asarray(doc.volume.data) // 2, name="half"), doc.reference)
+    assert canvas.gradient_top() == canvas.full_gradient_top(), "another volume: the full range"
+
+
+def test_a_zoomed_widget_is_cut_off_at_the_plot(qtbot, editor, doc, small_volume):
+    doc.update(
+        tf2d=TransferFunction2D(widgets=(gradient_triangle(small_volume, 120, 40, 0, 0.5, 1),))
+    )
+    canvas = editor.canvas
+    canvas.set_gradient_top(canvas.full_gradient_top() / 4)
+    image = canvas.grab().toImage()
+    area = plot_area(canvas.width(), canvas.height())
+    x = round(canvas.axes()[0].to_px(120.0))
+    assert image.pixelColor(x, round(area.top()) + 3) != image.pixelColor(2, 2), "drawn inside"
+    assert image.pixelColor(x, round(area.top()) - 3) == image.pixelColor(2, 2), "not above"
+
+
+def test_the_axes_name_their_units(editor, doc):
+    assert editor.canvas.captions() == ("value", "|∇f| (value/voxel)")
+    ticks = editor.canvas.axes()[1].ticks(90.0)
+    assert ticks[0] == 0.0 and len(ticks) >= 2
+
+
+def test_a_zoomed_top_corner_follows_the_pointer(qtbot, editor, doc, small_volume):
+    doc.update(
+        tf2d=TransferFunction2D(widgets=(gradient_triangle(small_volume, 120, 40, 0, 0, 1),))
+    )
+    canvas = editor.canvas
+    canvas.set_gradient_top(canvas.full_gradient_top() / 4)
+    start = handle_pixel(canvas, Handle.RIGHT)
+    assert start.y() == round(plot_area(canvas.width(), canvas.height()).top())
+    drag(qtbot, canvas, start, start + QPoint(20, 0))
+    assert handle_pixel(canvas, Handle.RIGHT).x() == pytest.approx(start.x() + 20, abs=1)
+    assert doc.settings.tf2d.widgets[0].g_max == small_volume.max_gradient

@@ -15,6 +15,7 @@ from volvis.analysis.presets import (
     apply_preset,
     is_hounsfield,
     transfer_function,
+    transfer_function_2d,
 )
 from volvis.data import nested_shells
 from volvis.io import read_volume
@@ -32,9 +33,11 @@ from volvis.io.presets import (
     preset_folder,
     presets_for,
     read_preset_file,
+    remove_preset,
     save_preset,
+    saved_presets,
 )
-from volvis.model import RenderSettings, TransferFunction1D, Volume
+from volvis.model import RenderMode, RenderSettings, TransferFunction1D, Volume
 from volvis.model.preset import Preset, PresetUnits
 from volvis.model.settings import ImageSettings
 
@@ -294,7 +297,7 @@ def test_a_paraview_map_with_and_without_opacity(tmp_path):
     assert "ramp" in ramp.description and "not Diverging" in ramp.description
 
 
-@pytest.mark.parametrize("name", [p.name for p in BUILT_IN])
+@pytest.mark.parametrize("name", [p.name for p in BUILT_IN if p.tf1d is not None])
 def test_an_exported_built_in_imports_as_the_same_preset(tmp_path, name):
     preset = find_preset(name)
     path = tmp_path / "out.json"
@@ -376,3 +379,89 @@ def test_a_huge_or_binary_or_missing_file_is_refused_before_parsing(tmp_path):
         read_preset_file(write(tmp_path, "junk.vp", b"\xff\xfe\x00\x81"))
     with pytest.raises(PresetError, match="cannot read it"):
         read_preset_file(tmp_path / "missing.xml")
+
+
+# -- 2-D presets, partial imports, removal, the cache ----------------------------------------
+
+
+def test_a_preset_needs_a_transfer_function():
+    with pytest.raises(ValueError, match="needs a 1-D or a 2-D transfer function"):
+        Preset(name="empty")
+
+
+def test_a_2d_preset_scales_to_the_value_range_and_the_largest_gradient():
+    volume = nested_shells(24, values=(250, 170, 90))
+    low, high = volume.value_range
+    preset = find_preset("Boundaries (2-D)")
+    (widget,) = transfer_function_2d(preset, volume).widgets
+    assert widget.intensity == pytest.approx(low + 0.5 * (high - low))
+    assert widget.radius == pytest.approx(0.5 * (high - low))
+    assert (widget.g_min, widget.g_max) == pytest.approx(
+        (0.05 * volume.max_gradient, volume.max_gradient)
+    )
+    base = RenderSettings.for_volume(volume)
+    settings = apply_preset(base, preset, volume)
+    assert settings.mode == RenderMode.TF2D and settings.tf2d.widgets == (widget,)
+    assert settings.tf1d == base.tf1d, "a 2-D preset leaves the 1-D function"
+
+
+def test_ct_2d_presets_stay_in_hounsfield_units():
+    volume = hu_volume()
+    (widget,) = transfer_function_2d(find_preset("CT: bone boundary (2-D)"), volume).widgets
+    assert (widget.intensity, widget.radius) == (500.0, 400.0)
+    with pytest.raises(PresetMismatch):
+        transfer_function_2d(find_preset("CT: bone boundary (2-D)"), nested_shells(24))
+
+
+def test_a_2d_preset_has_no_paraview_form(tmp_path):
+    with pytest.raises(PresetError, match="2-D transfer function; ParaView"):
+        export_preset(find_preset("Boundaries (2-D)"), tmp_path / "x.json")
+    assert not (tmp_path / "x.json").exists()
+
+
+def test_a_categorical_paraview_map_is_left_out_with_a_warning(tmp_path):
+    categorical = {"Name": "Labels", "IndexedColors": [1, 0, 0, 0, 1, 0], "Annotations": ["1", "a"]}
+    ramp = {"Name": "Ramp", "RGBPoints": [0, 0, 0, 0, 1, 1, 1, 1]}
+    path = write(tmp_path, "maps.json", json.dumps([categorical, ramp]))
+    with pytest.warns(PresetWarning, match="preset 'Labels' left out: a categorical colour map"):
+        presets = import_presets(path)
+    assert [p.name for p in presets] == ["Ramp"] and find_preset("Ramp") == presets[0]
+    alone = write(tmp_path, "labels.json", json.dumps([categorical]))
+    with pytest.raises(PresetError, match=r"labels\.json: bad preset file: a categorical"):
+        import_presets(alone)
+
+
+def test_one_bad_slicer_preset_does_not_reject_the_file(tmp_path, slicer_file):
+    text = slicer_file.read_text().replace('name="CT-Fat"', 'name="../CT-Fat"')
+    path = write(tmp_path, "some-bad.xml", text)
+    with pytest.warns(PresetWarning, match=r"preset '\.\./CT-Fat' left out: .*cannot be a file"):
+        presets = import_presets(path)
+    names = [p.name for p in presets]
+    assert len(names) == 7 and "CT-Bone" in names and not any("Fat" in n for n in names)
+
+
+def test_remove_deletes_a_saved_preset_and_refuses_a_built_in():
+    path = save_preset(Preset(name="mine", tf1d=TransferFunction1D()))
+    assert remove_preset("mine") == (path,) and not path.exists()
+    assert "mine" not in [p.name for p in all_presets()]
+    with pytest.raises(PresetError, match="'CT: bone' is a built-in preset; only saved presets"):
+        remove_preset("CT: bone")
+    with pytest.raises(PresetError, match="no saved preset 'mine'"):
+        remove_preset("mine")
+
+
+def test_saved_presets_are_read_once_until_the_folder_changes(monkeypatch):
+    save_preset(Preset(name="one", tf1d=TransferFunction1D()))
+    reads = []
+    validate = Preset.model_validate_json
+    monkeypatch.setattr(
+        Preset, "model_validate_json", lambda data: reads.append(1) or validate(data)
+    )
+    for _ in range(3):
+        assert [p.name for p in saved_presets()] == ["one"]
+        find_preset("one")
+    assert len(reads) == 1, "one read for every lookup until a file changes"
+    save_preset(Preset(name="two", tf1d=TransferFunction1D()))
+    assert [p.name for p in saved_presets()] == ["one", "two"]
+    (preset_folder() / "two.json").unlink()  # by hand: seen too
+    assert [p.name for p in saved_presets()] == ["one"]

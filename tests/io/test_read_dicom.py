@@ -30,6 +30,23 @@ def test_shuffled_files_are_sorted_by_position_and_rescaled_to_int16(tmp_path, f
     assert progress == sorted(progress) and progress[-1] == 1.0
 
 
+def test_the_patient_axes_follow_the_orientation_and_the_sorted_slices(tmp_path, files):
+    import pydicom
+
+    stored = _ct(files)
+    for path in files.dicom(tmp_path / "sagittal", stored, order=[3, 0, 4, 1, 2]):
+        dataset = pydicom.dcmread(path)
+        dataset.ImageOrientationPatient = [0, 1, 0, 0, 0, -1]  # rows along P, columns along I
+        dataset.ImagePositionPatient = [-2.0 * (dataset.InstanceNumber - 1), 20.0, 100.0]
+        dataset.save_as(path)
+    volume = read_volume(tmp_path / "sagittal")
+    np.testing.assert_array_equal(volume.data, stored.astype(np.int16) - 1000)
+    # The slice normal P × I points R, and the slices go that way (x falls slice by slice).
+    np.testing.assert_array_equal(volume.patient_axes, [[0, 1, 0], [0, 0, -1], [-1, 0, 0]])
+    files.dicom(tmp_path / "unplaced", stored, positions=False)
+    assert read_volume(tmp_path / "unplaced").patient_axes is None
+
+
 def test_a_single_file_reads_its_whole_series(tmp_path, files):
     stored = _ct(files)
     paths = files.dicom(tmp_path / "ct", stored)

@@ -77,3 +77,19 @@ def test_the_spatial_unit_is_recorded_when_the_header_declares_one(tmp_path, fil
     volume = read_volume(files.nifti(tmp_path / "u.nii", files.ramp(), units=units))
     assert volume.metadata.get("spacing_unit") == shown
     assert volume.length_unit == (shown or "units")
+
+
+def test_the_affine_gives_the_patient_axes_turned_from_ras_to_lps(tmp_path, files):
+    import nibabel
+
+    # x along +A, y along +S, z along −R (= +L), in NIfTI's RAS world.
+    affine = np.array([[0, 0, -2.0, 5], [1.5, 0, 0, 0], [0, 1.0, 0, 0], [0, 0, 0, 1]])
+    data = files.ramp((4, 3, 5), "i2")
+    image = nibabel.Nifti1Image(np.ascontiguousarray(data.T), affine)
+    nibabel.save(image, str(tmp_path / "oriented.nii"))
+    volume = read_volume(tmp_path / "oriented.nii")
+    np.testing.assert_allclose(volume.patient_axes, [[0, -1, 0], [0, 0, 1], [1, 0, 0]], atol=1e-12)
+    image.set_sform(None, code=0)
+    image.set_qform(None, code=0)
+    nibabel.save(image, str(tmp_path / "unknown.nii"))
+    assert read_volume(tmp_path / "unknown.nii").patient_axes is None

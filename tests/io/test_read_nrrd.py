@@ -178,3 +178,20 @@ def test_truncated_gzip_data(tmp_path, files):
 def test_the_spacing_unit_is_recorded_when_the_header_names_one(tmp_path, files, fields, unit):
     volume = read_volume(files.nrrd(tmp_path / "u.nrrd", files.ramp(), fields=fields))
     assert volume.metadata.get("spacing_unit") == unit
+
+
+@pytest.mark.parametrize(
+    ("space", "expected"),
+    [
+        ("left-posterior-superior", [[0, 1, 0], [1, 0, 0], [0, 0, -1]]),
+        ("RAS", [[0, -1, 0], [-1, 0, 0], [0, 0, -1]]),
+        ("scanner-xyz", None),
+    ],
+)
+def test_a_patient_space_gives_the_patient_axes_in_lps(tmp_path, files, space, expected):
+    fields = f"space: {space}\nspace directions: (0,0.7,0) (1.5,0,0) (0,0,-2)"
+    volume = read_volume(files.nrrd(tmp_path / "p.nrrd", files.ramp(), fields=fields))
+    if expected is None:
+        assert volume.patient_axes is None
+    else:
+        np.testing.assert_allclose(volume.patient_axes, expected)

@@ -17,6 +17,7 @@ import numpy as np
 from volvis.analysis.histograms import JointHistogram, joint_histogram
 from volvis.analysis.materials import (
     Material,
+    border_value,
     material_histogram,
     split_background,
     volume_materials,
@@ -76,7 +77,9 @@ def auto_tf1d(volume: Volume, joint: JointHistogram | None = None) -> TransferFu
     """A 1-D transfer function with one coloured tent per material of :func:`volume_materials`."""
     joint = joint if joint is not None else joint_histogram(volume)
     counts = material_histogram(joint)
-    background, materials = split_background(volume_materials(volume, joint), counts)
+    background, materials = split_background(
+        volume_materials(volume, joint), counts, border_value(volume)
+    )
     low, high = volume.value_range
     if not materials or high <= low:
         start = background.high if background is not None else low

@@ -149,15 +149,30 @@ def _materials(
     return materials
 
 
-def split_background(
-    materials: list[Material], counts: np.ndarray
-) -> tuple[Material | None, list[Material]]:
-    """Separate the background (the lowest peak, if it holds the histogram's largest bin).
+def border_value(volume: Volume) -> float:
+    """The median value on the six faces of the volume's box: what surrounds the scanned object."""
+    data = volume.data
+    faces = (data[0], data[-1], data[:, 0], data[:, -1], data[:, :, 0], data[:, :, -1])
+    return float(np.median(np.concatenate([face.ravel() for face in faces])))
 
-    Air around a scan is the lowest value and, in nearly every scan, the most common one.
+
+def split_background(
+    materials: list[Material], counts: np.ndarray, surroundings: float | None = None
+) -> tuple[Material | None, list[Material]]:
+    """Separate the background: the material with the most voxels, if it is the lowest one or
+    holds ``surroundings`` (the value around the object, :func:`border_value`).
+
+    Air around a scan is the lowest value and, in nearly every scan, the most common one; an
+    object embedded in a medium (a tooth in resin) is surrounded by the most common value.
     """
-    if len(materials) > 1 and materials[0].voxels >= max(m.voxels for m in materials):
-        return materials[0], materials[1:]
+    if len(materials) < 2:
+        return None, materials
+    largest = max(range(len(materials)), key=lambda k: materials[k].voxels)
+    if materials[0].voxels >= materials[largest].voxels:
+        largest = 0
+    chosen = materials[largest]
+    if largest == 0 or (surroundings is not None and chosen.low <= surroundings < chosen.high):
+        return chosen, materials[:largest] + materials[largest + 1 :]
     return None, materials
 
 

@@ -9,7 +9,7 @@ from volvis.cli.errors import CliError
 from volvis.cli.progress import ensure_gradient, progress_bar
 from volvis.cli.sources import add_source_arguments, load_source
 from volvis.cli.view import add_view_arguments, apply_assignments, view_assignments
-from volvis.model import RenderSettings
+from volvis.document import first_settings
 
 EXPLORE_EXAMPLES = """\
 examples:
@@ -57,7 +57,7 @@ def run_explore(args: argparse.Namespace) -> int:
     assignments = view_assignments(args)
     source = load_source(args)
     ensure_gradient(source.volume)
-    base = apply_assignments(RenderSettings.for_volume(source.volume), assignments)
+    base = apply_assignments(first_settings(source.volume), assignments)
     with progress_bar("exploring") as update:
         exploration = explore(
             source.volume, source.reference, base, repeats=args.repeats, progress=update

@@ -1,9 +1,11 @@
-"""``volvis presets``: list the built-in and saved presets, import Slicer/ParaView files, export."""
+"""``volvis presets``: list the built-in and saved presets, import Slicer/ParaView files, export,
+remove a saved one."""
 
 from __future__ import annotations
 
 import argparse
 
+from volvis.analysis.presets import BUILT_IN
 from volvis.cli.arguments import add_command, check_output
 from volvis.io.presets import (
     all_presets,
@@ -11,6 +13,8 @@ from volvis.io.presets import (
     find_preset,
     import_presets,
     preset_folder,
+    remove_preset,
+    saved_presets,
 )
 
 PRESETS_EXAMPLES = """\
@@ -20,15 +24,19 @@ examples:
   volvis presets import CT-Bone.vp
   volvis presets import paraview-maps.json
   volvis presets export "CT: bone" -o ct-bone.json
+  volvis presets remove CT-Bone                  (saved presets only)
   volvis render ct-folder --preset "CT: bone" -o bone.png
+  volvis render pig8.fld --preset "Boundaries (2-D)" -o edges.png
 
 Saved presets live in $XDG_CONFIG_HOME/volvis/presets/ (default ~/.config/volvis/presets/),
-one JSON file each. CT presets are in Hounsfield units and apply to CT data only.
+one JSON file each. CT presets are in Hounsfield units and apply to CT data only. A 2-D preset
+(its name ends in "(2-D)") sets the 2-D transfer function and the tf2d mode.
 """
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add the ``presets`` subcommand with its ``list``, ``import`` and ``export`` actions."""
+    """Add the ``presets`` subcommand with its ``list``, ``import``, ``export`` and ``remove``
+    actions."""
     parser = add_command(
         subparsers,
         "presets",
@@ -73,6 +81,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "-o", "--output", required=True, metavar="FILE.json", help="the file to write"
     )
     exporting.set_defaults(handler=run_export)
+    removing = add_command(
+        actions,
+        "remove",
+        help="delete a saved preset",
+        description="Delete the saved preset NAME from the user's preset folder. Built-in "
+        "presets cannot be removed (a saved preset of a built-in's name hides it until removed).",
+        epilog="examples:\n  volvis presets remove CT-Bone\n",
+    )
+    removing.add_argument("name", metavar="NAME", help="a saved preset's name")
+    removing.set_defaults(handler=run_remove)
 
 
 def run_list(_args: argparse.Namespace) -> int:
@@ -83,10 +101,18 @@ def run_list(_args: argparse.Namespace) -> int:
 
 
 def run_import(args: argparse.Namespace) -> int:
-    """Save each preset of the file and say where."""
+    """Save each preset of the file and say where, and which replaced a saved one."""
+    saved = {preset.name for preset in saved_presets()}
+    built_in = {preset.name for preset in BUILT_IN}
     presets = import_presets(args.file)
     for preset in presets:
-        print(f"saved preset {preset.name!r} ({preset.units.value})")
+        line = f"saved preset {preset.name!r} ({preset.units.value})"
+        if preset.name in saved:
+            line = f"replaced saved preset {preset.name!r} ({preset.units.value})"
+        elif preset.name in built_in:
+            line += ", in place of the built-in of that name"
+        print(line)
+        saved.add(preset.name)
     print(f"{len(presets)} preset{'s' if len(presets) > 1 else ''} saved in {preset_folder()}")
     return 0
 
@@ -97,4 +123,11 @@ def run_export(args: argparse.Namespace) -> int:
     preset = find_preset(args.name)
     export_preset(preset, args.output)
     print(f"wrote {args.output} ({preset.name!r}, {len(preset.tf1d.points)} points)")
+    return 0
+
+
+def run_remove(args: argparse.Namespace) -> int:
+    """Delete a saved preset and say which files went."""
+    for path in remove_preset(args.name):
+        print(f"removed preset {args.name!r} ({path})")
     return 0

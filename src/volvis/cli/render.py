@@ -20,8 +20,8 @@ examples:
   volvis render pig8.fld --mode mip --azimuth 30 --elevation 15 -o pig-mip.png
   volvis render pig8.fld --scene pig.json --size 800x600 -o pig.png
   volvis render --scene pig.json -o again.png        (the scene's own volume, digest checked)
-  volvis render tooth.raw --shape 103 94 161 --dtype uint8 --mode composite \\
-      --set shading.enabled=true --set image.background=[0,0,0.2] -o tooth.png
+  volvis render tooth.raw --shape 103 94 161 --dtype uint8 --azimuth 90 --roll -90 \\
+      --zoom 1.3 --set shading.enabled=true -o tooth.png      (the tooth upright, shaded)
   volvis render --demo --set 'tf1d.points=[{"value":60,"a":0},{"value":255,"a":0.8}]' -o tf.png
   volvis render ct-series/ --preset "CT: bone" --azimuth 90 -o bone.png   (`volvis presets list`)
 

@@ -9,10 +9,16 @@ from pathlib import Path
 from volvis.cli.arguments import add_command
 from volvis.cli.progress import ensure_gradient
 from volvis.cli.sources import add_source_arguments, has_source, load_source
-from volvis.cli.view import add_view_arguments, apply_assignments, view_assignments
+from volvis.cli.view import (
+    add_view_arguments,
+    apply_assignments,
+    chosen_preset,
+    view_assignments,
+    with_preset,
+)
+from volvis.document import first_settings
 from volvis.io.png import read_png_scene
 from volvis.io.scenes import load_scene, write_atomically
-from volvis.model import RenderSettings
 from volvis.model.scene import Scene, scene_json_schema
 
 SCENE_EXAMPLES = """\
@@ -101,9 +107,11 @@ def run_defaults(args: argparse.Namespace) -> int:
     if not has_source(args):
         args.demo = True
     assignments = view_assignments(args)
+    preset = chosen_preset(args)
     source = load_source(args)
     ensure_gradient(source.volume)
-    settings = apply_assignments(RenderSettings.for_volume(source.volume), assignments)
+    settings = with_preset(first_settings(source.volume), preset, source.volume)
+    settings = apply_assignments(settings, assignments)
     _emit(Scene(volume=source.reference, settings=settings).to_json(), args.output)
     return 0
 

@@ -15,6 +15,7 @@ from volvis.cli.errors import CliError, warn
 from volvis.cli.progress import ensure_gradient, progress_bar
 from volvis.cli.view import apply_assignments, chosen_preset, view_assignments, with_preset
 from volvis.data import PHANTOMS
+from volvis.document import first_settings
 from volvis.io.references import open_reference
 from volvis.io.scenes import load_scene
 from volvis.io.sources import Source, open_source
@@ -141,9 +142,9 @@ def scene_and_volume(args: argparse.Namespace) -> tuple[Source, RenderSettings]:
     """The volume and base settings of render / animate: from the source, the scene, or both.
 
     With ``--scene`` and no source the scene's own volume is loaded (digest checked, see
-    ``--force``); with a source the scene's settings are applied to that volume; with neither
-    settings the volume's defaults (:meth:`RenderSettings.for_volume`) are used. Then
-    ``--preset`` and the other view options apply.
+    ``--force``); with a source the scene's settings are applied to that volume; without a
+    scene the volume's first settings (:func:`volvis.document.first_settings`, as the app
+    opens it with) are used. Then ``--preset`` and the other view options apply.
     """
     assignments = view_assignments(args)
     preset = chosen_preset(args)
@@ -159,6 +160,6 @@ def scene_and_volume(args: argparse.Namespace) -> tuple[Source, RenderSettings]:
         settings = scene.settings
     else:
         ensure_gradient(source.volume)
-        settings = RenderSettings.for_volume(source.volume)
+        settings = first_settings(source.volume)
     settings = with_preset(settings, preset, source.volume)
     return source, apply_assignments(settings, assignments)

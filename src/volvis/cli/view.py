@@ -22,7 +22,8 @@ from volvis.model import Camera, RenderMode, RenderSettings, Volume
 from volvis.model.overrides import UnknownSettingError, apply_changes, check_keys
 from volvis.model.preset import Preset
 
-#: A view option as a change: ``(option, dotted_key, value)``, the option as the user gave it.
+#: A view option as a change: ``(option, dotted_key, value)``, the option as the user gave it;
+#: the value may be a function of the settings it applies to (the camera angles turn their view).
 Assignment = tuple[str, str, Any]
 
 
@@ -59,7 +60,13 @@ def add_view_arguments(
     group.add_argument(
         "--size", type=parse_size, metavar="WxH", help="image size in pixels, e.g. 640x480"
     )
-    group.add_argument("--azimuth", type=float, metavar="DEG", help="camera turned about world y")
+    group.add_argument(
+        "--azimuth",
+        type=float,
+        metavar="DEG",
+        help="camera turned about the screen's vertical axis, from the volume's first view "
+        "(or the scene's)",
+    )
     group.add_argument(
         "--elevation", type=float, metavar="DEG", help="camera tilted up (after azimuth)"
     )
@@ -94,8 +101,12 @@ def view_assignments(args: argparse.Namespace) -> list[Assignment]:
     angles = [getattr(args, name, None) for name in ("azimuth", "elevation", "roll")]
     if any(a is not None for a in angles):
         azimuth, elevation, roll = (a or 0.0 for a in angles)
-        rotation = Camera.from_angles(azimuth, elevation, roll).rotation
-        found.append(("--azimuth/--elevation/--roll", "camera.rotation", list(rotation)))
+
+        def turned(settings: RenderSettings) -> list[float]:
+            start = settings.camera.rotation
+            return list(Camera.from_angles(azimuth, elevation, roll, start=start).rotation)
+
+        found.append(("--azimuth/--elevation/--roll", "camera.rotation", turned))
     if getattr(args, "zoom", None) is not None:
         found.append(("--zoom", "camera.zoom", args.zoom))
     for key, text in getattr(args, "assignments", []):
@@ -131,9 +142,13 @@ def with_preset(settings: RenderSettings, preset: Preset | None, volume: Volume)
 def apply_assignments(
     settings: RenderSettings, assignments: Sequence[Assignment]
 ) -> RenderSettings:
-    """``settings`` with each ``(option, dotted_key, value)`` applied, validated at the end."""
+    """``settings`` with each ``(option, dotted_key, value)`` applied, validated at the end (a
+    value that is a function is given ``settings``)."""
+    changes = [
+        (key, value(settings) if callable(value) else value) for _, key, value in assignments
+    ]
     try:
-        return apply_changes(settings, [(key, value) for _, key, value in assignments])
+        return apply_changes(settings, changes)
     except UnknownSettingError as error:
         raise _naming_option(error, assignments) from None
     except ValidationError as error:

@@ -15,19 +15,25 @@ from PySide6.QtWidgets import (
 )
 
 from volvis.gui.tasks import Task, TaskCancelled
-from volvis.gui.widgets import int_spin
+from volvis.gui.widgets import guard_wheels, int_spin
 from volvis.io.png import write_png
 from volvis.model.scene import Scene
+from volvis.model.settings import RenderSettings
 from volvis.model.volume import Volume
 from volvis.render import RenderCancelled, render
 from volvis.render.build import current_build
 
 
+def settings_at_size(settings: RenderSettings, width: int, height: int) -> RenderSettings:
+    """``settings`` at ``width × height`` pixels (same framing: the zoom follows the short side)."""
+    image = settings.image.model_copy(update={"width": int(width), "height": int(height)})
+    return settings.model_copy(update={"image": image})
+
+
 def scene_at_size(scene: Scene, width: int, height: int) -> Scene:
-    """``scene`` at ``width × height`` pixels (same framing: the zoom follows the shorter side)."""
-    image = scene.settings.image.model_copy(update={"width": int(width), "height": int(height)})
-    settings = scene.settings.model_copy(update={"image": image})
-    return Scene.model_validate({**dict(scene), "settings": settings})
+    """``scene`` at ``width × height`` pixels (:func:`settings_at_size`)."""
+    sized = settings_at_size(scene.settings, width, height)
+    return Scene.model_validate({**dict(scene), "settings": sized})
 
 
 def export_png(volume: Volume, scene: Scene, path: str | os.PathLike[str], task: Task) -> str:
@@ -74,6 +80,7 @@ class ExportDialog(QDialog):
         form.addRow("Scale", scales)
         form.addRow(QLabel("The PNG carries its scene, so it can be reopened and re-rendered."))
         form.addRow(buttons)
+        guard_wheels(self)
 
     def scale(self, factor: int) -> None:
         """Set the size to ``factor`` times the scene's size."""

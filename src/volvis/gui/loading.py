@@ -10,6 +10,7 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
+from volvis.document import first_settings
 from volvis.gui.stats import VolumeStats, compute_stats
 from volvis.gui.tasks import Task
 from volvis.io.png import read_png_scene
@@ -67,7 +68,8 @@ def _with_defaults(source: Source, task: Task) -> Loaded:
     """``source`` ready to show with the defaults for its volume."""
     volume = source.volume
     stats = _prepare(volume, task)
-    return Loaded(volume, source.reference, RenderSettings.for_volume(volume), stats)
+    task.progress(None, "Choosing the transfer function and view")
+    return Loaded(volume, source.reference, first_settings(volume), stats)
 
 
 def load_volume(path: str | os.PathLike[str], task: Task) -> Loaded:

@@ -20,6 +20,7 @@ from PySide6.QtWidgets import (
     QMessageBox,
     QProgressBar,
     QPushButton,
+    QSizePolicy,
     QTabWidget,
     QWidget,
 )
@@ -30,39 +31,32 @@ from volvis.gui.export import ExportDialog, export_png, scene_at_size
 from volvis.gui.frames import IDLE_DELAY_MS, FrameScheduler
 from volvis.gui.help import KeyboardDialog, about_text, shortcut_rows
 from volvis.gui.loading import Loaded
+from volvis.gui.movie import ask_movie, export_movie
+from volvis.gui.overlays import OVERLAY_TEXTS, Overlay
 from volvis.gui.panels import RendererPanel, VolumeInfoPanel
+from volvis.gui.probe import ProbeReader
 from volvis.gui.render_view import GESTURES, RenderView
 from volvis.gui.render_worker import FrameRequest, RenderWorker
 from volvis.gui.tasks import Task, TaskRunner
 from volvis.gui.tf1d_editor import TF1DEditor
 from volvis.gui.tf2d_editor import TF2DEditor
-from volvis.gui.widgets import guard_wheels
-from volvis.interaction import STANDARD_VIEWS, reset, standard_view
+from volvis.gui.widgets import SECTION_NAMES, guard_wheels
+from volvis.interaction import STANDARD_VIEWS, distinct_cameras, reset, standard_view
+from volvis.interaction.views import first_view
 from volvis.io import supported_formats
 from volvis.io.scenes import save_scene
 from volvis.model.camera import Projection
-from volvis.model.settings import ImageSettings
+from volvis.model.settings import ImageSettings, RenderSettings
+from volvis.render.budget import TARGET_FRAME_MS
 from volvis.render.registry import MODES
+from volvis.render.warmup import compile_elsewhere
 
 #: Entries kept in File ▸ Open recent.
 RECENT_LIMIT = 10
-#: Longest side of the image fitted to the view when a volume is opened, pixels.
-FIT_LIMIT_PX = 1024
+#: Longest side of the image that follows the view, pixels.
+FIT_LIMIT_PX = 2048
 #: Scene files offered by the scene dialogs.
 SCENE_FILTER = "volvis scenes (*.json *.png);;Scene JSON (*.json);;PNG written by volvis (*.png)"
-#: The settings sections as Edit ▸ Undo and Redo name them ("Undo Camera").
-SECTION_NAMES = {
-    "mode": "Mode",
-    "camera": "Camera",
-    "image": "Image",
-    "sampling": "Sampling",
-    "window": "Grey window",
-    "tf1d": "Transfer function",
-    "tf2d": "2-D transfer function",
-    "shading": "Shading",
-    "slicer": "Slicer",
-    "isosurface": "Isosurface",
-}
 
 
 def open_filter() -> str:
@@ -79,6 +73,12 @@ def open_filter() -> str:
 def history_text(verb: str, sections: tuple[str, ...]) -> str:
     """An Edit menu entry: ``verb`` and the sections its step changes (``"&Undo Camera"``)."""
     return " ".join([verb, ", ".join(SECTION_NAMES[name] for name in sections)]).rstrip()
+
+
+def frame_text(request: FrameRequest) -> str:
+    """The status bar's words for a frame: what it shows and its size (``"full · 851×774"``)."""
+    image = request.settings.image
+    return f"{request.label} · {image.width}×{image.height}"
 
 
 def problem_text(path: str, error: BaseException) -> str:
@@ -105,10 +105,11 @@ class MainWindow(QMainWindow):
         super().__init__()
         self.preferences = preferences if preferences is not None else QSettings("volvis", "volvis")
         self.document = document if document is not None else Document()
-        self.worker = RenderWorker(parent=self)
+        self.worker = RenderWorker(parent=self, prepare_function=compile_elsewhere)
         self.scheduler = FrameScheduler(self.document, self.worker, parent=self)
         self.tasks = TaskRunner(self)
         self.view = RenderView(self.document, self)
+        self.probe = ProbeReader(self.document, self.view, self)
         self.setCentralWidget(self.view)
         self.setAcceptDrops(True)
         self.last_frame: Any = None
@@ -157,6 +158,10 @@ class MainWindow(QMainWindow):
 
     def _build_status_bar(self) -> None:
         bar = self.statusBar()
+        self.probe_label = QLabel()
+        self.probe_label.setToolTip("What the pixel under the pointer shows")
+        self.probe_label.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
+        bar.addWidget(self.probe_label, 1)
         self.preparing_label = QLabel()
         self.preparing_label.hide()
         bar.addPermanentWidget(self.preparing_label)
@@ -218,6 +223,13 @@ class MainWindow(QMainWindow):
             file_menu, "Save scene &as…", self.save_scene_as, "Ctrl+Shift+S"
         )
         self.export_action = self._action(file_menu, "&Export image…", self.export_dialog, "Ctrl+E")
+        self.movie_action = self._action(
+            file_menu,
+            "Export &movie…",
+            self.movie_dialog,
+            "Ctrl+Shift+M",
+            "A turntable or the undo history's views as an MP4 or GIF",
+        )
         file_menu.addSeparator()
         self._action(file_menu, "&Quit", self.close, QKeySequence.StandardKey.Quit)
         edit_menu = menus.addMenu("&Edit")
@@ -237,6 +249,13 @@ class MainWindow(QMainWindow):
             view_menu, "&Perspective projection", self.toggle_perspective, "Ctrl+P"
         )
         self.perspective_action.setCheckable(True)
+        view_menu.addSeparator()
+        self.overlay_actions = {
+            overlay: self._action(view_menu, text, lambda o=overlay: self._show_overlay(o))
+            for overlay, text in OVERLAY_TEXTS.items()
+        }
+        for action in self.overlay_actions.values():
+            action.setCheckable(True)
         view_menu.addSeparator()
         for dock in self.docks.values():
             view_menu.addAction(dock.toggleViewAction())
@@ -264,6 +283,7 @@ class MainWindow(QMainWindow):
                 camera.projection is Projection.PERSPECTIVE
             )
         )
+        self.probe.probed.connect(self._on_probe)
         self.worker.frame_ready.connect(self._on_frame)
         self.worker.frame_failed.connect(self._on_frame_failed)
         self.worker.preparing.connect(self._on_preparing)
@@ -273,6 +293,8 @@ class MainWindow(QMainWindow):
         self.tasks.ended.connect(self._on_task_ended)
         self.renderer_panel.fit_requested.connect(self.fit_image_to_view)
         self.renderer_panel.idle_delay_changed.connect(self._set_idle_delay)
+        self.renderer_panel.frame_budget_changed.connect(self._set_frame_budget)
+        self.view.resized.connect(lambda _width, _height: self.fit_image_to_view())
 
     def _restore_preferences(self) -> None:
         geometry = self.preferences.value("geometry")
@@ -283,9 +305,15 @@ class MainWindow(QMainWindow):
         state = self.preferences.value("window_state")
         if state is not None:
             self.restoreState(state)
+        for overlay, action in self.overlay_actions.items():
+            action.setChecked(self.preferences.value(f"overlay_{overlay}", True, type=bool))
+            self._show_overlay(overlay)
         delay = int(self.preferences.value("idle_delay_ms", IDLE_DELAY_MS))
         self.scheduler.idle_delay_ms = delay
         self.renderer_panel.set_idle_delay(delay)
+        target_ms = int(self.preferences.value("frame_budget_ms", TARGET_FRAME_MS))
+        self.scheduler.budget.target_ms = target_ms
+        self.renderer_panel.set_frame_budget(target_ms)
 
     # -- opening ----------------------------------------------------------------------------
 
@@ -345,8 +373,7 @@ class MainWindow(QMainWindow):
 
     def _on_loaded(self, loaded: Loaded, path: str | None) -> None:
         settings = loaded.settings
-        if loaded.scene_path is None:
-            settings = settings.model_copy(update={"image": self._fitted_image(settings.image)})
+        settings = settings.model_copy(update={"image": self._fitted_image(settings.image)})
         self.document.open(loaded.volume, loaded.reference, settings, loaded.scene_path)
         self.tf1d_editor.set_histogram(loaded.stats.counts)
         self.tf2d_editor.set_stats(loaded.stats)
@@ -362,13 +389,16 @@ class MainWindow(QMainWindow):
         QMessageBox.critical(self, "Cannot open", text + kept)
 
     def _fitted_image(self, image: ImageSettings) -> ImageSettings:
-        width, height = max(self.view.width(), 64), max(self.view.height(), 64)
+        width, height = (max(side, 64) for side in self.view.size_px())
         scale = min(1.0, FIT_LIMIT_PX / max(width, height))
         return image.model_copy(update={"width": int(width * scale), "height": int(height * scale)})
 
     def fit_image_to_view(self) -> None:
-        """Render as many pixels as the view shows (within :data:`FIT_LIMIT_PX`)."""
-        self.document.update(image=self._fitted_image(self.document.settings.image))
+        """Render as many pixels as the view shows in device pixels (within
+        :data:`FIT_LIMIT_PX`); the view does this whenever its size settles. No undo step: the
+        size follows the window (:meth:`Document.resize_image`)."""
+        image = self._fitted_image(self.document.settings.image)
+        self.document.resize_image(image.width, image.height)
 
     # -- recent files -----------------------------------------------------------------------
 
@@ -463,11 +493,34 @@ class MainWindow(QMainWindow):
             lambda error: QMessageBox.critical(self, "Cannot export", problem_text(path, error)),
         )
 
+    def movie_dialog(self) -> None:
+        """File ▸ Export movie…: ask for the camera path, size and file, then write the movie."""
+        if self.document.volume is None:
+            return
+        cameras = distinct_cameras(self.document.history)
+        chosen = ask_movie(self, self.document.settings, cameras, self._last_folder())
+        if chosen is not None:
+            self.export_movie(*chosen)
+
+    def export_movie(self, path: str, frames: list[RenderSettings], fps: int) -> None:
+        """Render ``frames`` in the background and write them to ``path`` as a movie."""
+        volume = self.document.volume
+        if volume is None:
+            return
+        self.tasks.run(
+            f"Exporting {Path(path).name}",
+            lambda task: export_movie(volume, frames, fps, path, task),
+            lambda written: self.statusBar().showMessage(f"Exported {written}", 5000),
+            lambda error: QMessageBox.critical(self, "Cannot export", problem_text(path, error)),
+        )
+
     # -- view menu --------------------------------------------------------------------------
 
     def reset_camera(self) -> None:
-        """View ▸ Reset camera."""
-        self.document.update(camera=reset(self.document.settings.camera))
+        """View ▸ Reset camera: the view the volume opened in (:func:`first_view`)."""
+        volume = self.document.volume
+        if volume is not None:
+            self.document.update(camera=reset(self.document.settings.camera, first_view(volume)))
 
     def look_from(self, side: str) -> None:
         """View ▸ View from ±X/±Y/±Z."""
@@ -482,6 +535,20 @@ class MainWindow(QMainWindow):
             else Projection.PERSPECTIVE
         )
         self.document.update(camera=camera.model_copy(update={"projection": projection}))
+
+    def _show_overlay(self, overlay: Overlay) -> None:
+        """View ▸ Orientation marker / Colour legend (on/off, kept in the preferences)."""
+        shown = self.overlay_actions[overlay].isChecked()
+        self.view.set_overlay(overlay, shown)
+        self.preferences.setValue(f"overlay_{overlay}", shown)
+
+    def _on_probe(self, result: Any, text: str) -> None:
+        """Show the probe in the status bar and mark its value on the histograms."""
+        self.probe_label.setText(text)
+        value = None if result is None else result.value
+        magnitude = None if result is None else result.gradient_magnitude
+        self.tf1d_editor.canvas.set_probe(value)
+        self.tf2d_editor.canvas.set_probe(value, magnitude)
 
     # -- help menu --------------------------------------------------------------------------
 
@@ -506,13 +573,7 @@ class MainWindow(QMainWindow):
         self.preparing_label.hide()
         self.mode_label.setText(MODES[result.settings.mode].label)
         self.frame_label.setText(f"{result.elapsed_s * 1000:.0f} ms")
-        image = request.settings.image
-        if interactive:
-            self.resolution_label.setText(
-                f"interactive 1/{result.interactive_factor} of {image.width}×{image.height}"
-            )
-        else:
-            self.resolution_label.setText(f"full {image.width}×{image.height}")
+        self.resolution_label.setText(frame_text(request))
 
     def _on_frame_failed(self, _request: FrameRequest, message: str) -> None:
         self.preparing_label.hide()
@@ -532,8 +593,7 @@ class MainWindow(QMainWindow):
 
     def _on_render_progress(self, request: FrameRequest, fraction: float) -> None:
         if fraction < 1.0:
-            image = request.settings.image
-            self.resolution_label.setText(f"full {image.width}×{image.height} · {fraction:.0%}")
+            self.resolution_label.setText(f"{frame_text(request)} · {fraction:.0%}")
 
     def _on_task_started(self, label: str) -> None:
         self.progress_bar.setRange(0, 0)
@@ -568,7 +628,12 @@ class MainWindow(QMainWindow):
         self.redo_action.setEnabled(self.document.can_redo)
         self.undo_action.setText(history_text("&Undo", self.document.undo_sections))
         self.redo_action.setText(history_text("&Redo", self.document.redo_sections))
-        for action in (self.save_action, self.save_as_action, self.export_action):
+        for action in (
+            self.save_action,
+            self.save_as_action,
+            self.export_action,
+            self.movie_action,
+        ):
             action.setEnabled(has_volume)
 
     def _update_title(self) -> None:
@@ -595,6 +660,10 @@ class MainWindow(QMainWindow):
             event.ignore()
             return True
         return super().eventFilter(watched, event)
+
+    def _set_frame_budget(self, target_ms: int) -> None:
+        self.scheduler.budget.target_ms = target_ms
+        self.preferences.setValue("frame_budget_ms", int(target_ms))
 
     def _set_idle_delay(self, delay_ms: int) -> None:
         self.scheduler.idle_delay_ms = delay_ms

@@ -3,17 +3,20 @@
 from __future__ import annotations
 
 import numpy as np
-from PySide6.QtCore import QPointF, QRectF, QSize, Qt
-from PySide6.QtGui import QImage, QMouseEvent, QPainter, QPaintEvent, QWheelEvent
+from PySide6.QtCore import QEvent, QPointF, QRectF, QSize, Qt, QTimer, Signal
+from PySide6.QtGui import QImage, QMouseEvent, QPainter, QPaintEvent, QResizeEvent, QWheelEvent
 from PySide6.QtWidgets import QSizePolicy, QWidget
 
 from volvis.document import Document
+from volvis.gui.overlays import Overlay, paint_overlays
 from volvis.gui.widgets import to_qcolor
 from volvis.interaction import DragMode, Trackball, Viewport, reset, zoomed
 
 #: Coalesce keys of the view's gestures (one undo step each).
 DRAG_KEY = "camera.drag"
 WHEEL_KEY = "camera.wheel"
+#: Quiet time after the last resize (or change of pixel ratio) before :attr:`RenderView.resized`.
+RESIZE_SETTLE_MS = 150
 #: What a drag with each mouse button does to the camera.
 DRAG_BUTTONS = {
     Qt.MouseButton.LeftButton: DragMode.ROTATE,
@@ -28,6 +31,7 @@ GESTURES: tuple[tuple[str, str], ...] = (
     ),
     ("Wheel", "Zoom in or out"),
     ("Double click", "Reset the camera"),
+    ("Hover", "Read the position and value under the pointer (status bar)"),
 )
 
 
@@ -54,12 +58,24 @@ class RenderView(QWidget):
     """Shows frames scaled to fit (aspect kept); left drag rotates, right/middle drag pans,
     the wheel zooms and a double click resets the camera."""
 
+    resized = Signal(int, int)
+    """The view settled at a new size: ``(width, height)`` in device pixels."""
+    hovered = Signal(object)
+    """The pointer rests over image pixel ``(row, column)`` of the settings' image, or None
+    (off the frame, gone from the view, or dragging)."""
+
     def __init__(self, document: Document, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self._document = document
+        self._settle = QTimer(self)
+        self._settle.setSingleShot(True)
+        self._settle.setInterval(RESIZE_SETTLE_MS)
+        self._settle.timeout.connect(lambda: self.resized.emit(*self.size_px()))
         self._trackball = Trackball()
         self._image: QImage | None = None
         self._interactive_frame = False
+        self._overlays = set(Overlay)
+        self.setMouseTracking(True)
         self.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Expanding)
         self.setMinimumSize(200, 200)
         self.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
@@ -97,10 +113,48 @@ class RenderView(QWidget):
             width, height = image.width, image.height
         return fit_rect(width, height, QRectF(self.rect()))
 
+    def size_px(self) -> tuple[int, int]:
+        """The view's size in device pixels (its size times the device pixel ratio)."""
+        ratio = self.devicePixelRatioF()
+        return max(1, round(self.width() * ratio)), max(1, round(self.height() * ratio))
+
+    def pixel_at(self, position: QPointF) -> tuple[int, int] | None:
+        """The image pixel ``(row, column)`` under a widget position, or None off the frame."""
+        rect = self.image_rect()
+        if self._document.volume is None or not rect.contains(position):
+            return None
+        image = self._document.settings.image
+        row = int((position.y() - rect.top()) / rect.height() * image.height)
+        column = int((position.x() - rect.left()) / rect.width() * image.width)
+        return min(row, image.height - 1), min(column, image.width - 1)
+
+    def overlay_shown(self, overlay: Overlay) -> bool:
+        """Whether ``overlay`` is drawn over the frame."""
+        return overlay in self._overlays
+
+    def set_overlay(self, overlay: Overlay, shown: bool) -> None:
+        """Draw ``overlay`` over the frame or not."""
+        if shown:
+            self._overlays.add(overlay)
+        else:
+            self._overlays.discard(overlay)
+        self.update()
+
     def viewport(self) -> Viewport:
         """The drawn frame's rectangle for the trackball."""
         rect = self.image_rect()
         return Viewport(rect.left(), rect.top(), rect.width(), rect.height())
+
+    # -- size ---------------------------------------------------------------------------------
+
+    def resizeEvent(self, event: QResizeEvent) -> None:
+        super().resizeEvent(event)
+        self._settle.start()
+
+    def event(self, event: QEvent) -> bool:
+        if event.type() == QEvent.Type.DevicePixelRatioChange:
+            self._settle.start()
+        return super().event(event)
 
     # -- painting ---------------------------------------------------------------------------
 
@@ -116,6 +170,14 @@ class RenderView(QWidget):
             QPainter.RenderHint.SmoothPixmapTransform, not self._interactive_frame
         )
         painter.drawImage(self.image_rect(), self._image)
+        if self._document.volume is not None:
+            paint_overlays(
+                painter,
+                self.image_rect(),
+                self._document.volume,
+                self._document.settings,
+                self._overlays,
+            )
         painter.end()
 
     # -- pointer ----------------------------------------------------------------------------
@@ -129,6 +191,7 @@ class RenderView(QWidget):
         mode = DRAG_BUTTONS.get(event.button())
         if mode is None:
             return
+        self.hovered.emit(None)
         position = event.position()
         self._trackball.press(
             position.x(), position.y(), self._document.settings.camera, self.viewport(), mode
@@ -138,11 +201,16 @@ class RenderView(QWidget):
 
     def mouseMoveEvent(self, event: QMouseEvent) -> None:
         if not self._trackball.active:
+            self.hovered.emit(self.pixel_at(event.position()))
             return
         position: QPointF = event.position()
         camera = self._trackball.drag(position.x(), position.y())
         self._document.update(camera=camera, coalesce=DRAG_KEY)
         event.accept()
+
+    def leaveEvent(self, event: QEvent) -> None:
+        self.hovered.emit(None)
+        super().leaveEvent(event)
 
     def mouseReleaseEvent(self, event: QMouseEvent) -> None:
         if self._trackball.active:

@@ -1,19 +1,24 @@
 """Rendering off the UI thread: a worker that renders the latest requested snapshot.
 
-A new request replaces the pending one and cancels the frame in flight through the renderer's
+A request is one frame or a sequence of passes (coarse to full, each shown as it finishes). A
+new request replaces the pending passes and cancels the frame in flight through the renderer's
 ``cancel`` callback, so the newest scene always wins. One exception keeps a drag fluid: an
-interactive frame in flight is left to finish when the new request is interactive too (it is
-a few milliseconds from done, and cancelling every frame of a fast drag would show none).
+interactive frame in flight is left to finish when the new request starts with an interactive
+frame too (it is a few milliseconds from done, and cancelling every frame of a fast drag would
+show none).
 
 Before a frame whose kernel is not yet loaded for the volume's voxel type (the first frame of a
 technique: Numba loads it from its cache or compiles it, up to a minute), the worker says so
-(``preparing``), so the app never shows a stale frame without a word.
+(``preparing``), so the app never shows a stale frame without a word; with a ``prepare_function``
+(the app's: :func:`volvis.render.warmup.compile_elsewhere`) a compile runs in another process,
+so the window stays responsive meanwhile.
 """
 
 from __future__ import annotations
 
 import threading
-from collections.abc import Callable
+from collections import deque
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -22,19 +27,23 @@ from PySide6.QtCore import QObject, Signal
 from volvis.model.settings import RenderSettings
 from volvis.model.volume import Volume
 from volvis.render import RenderCancelled, kernel_ready, render
+from volvis.render.budget import FramePass, level_label
 
 RenderFunction = Callable[..., Any]
 ReadyFunction = Callable[[Volume, RenderSettings], bool]
+PrepareFunction = Callable[[Volume, RenderSettings, Callable[[], bool]], object]
 
 
 @dataclass(frozen=True, eq=False)
 class FrameRequest:
-    """One frame to render: the snapshot and whether it is a fast interactive frame."""
+    """One frame to render: the snapshot, whether it is a fast interactive frame, and what it
+    shows (:attr:`volvis.render.budget.FramePass.label`)."""
 
     serial: int
     volume: Volume
     settings: RenderSettings
     interactive: bool
+    label: str
 
 
 class RenderWorker(QObject):
@@ -48,6 +57,9 @@ class RenderWorker(QObject):
     ready_function
         ``ready(volume, settings) -> bool``: whether that frame's kernel is loaded;
         :func:`volvis.render.kernel_ready` unless given.
+    prepare_function
+        ``prepare(volume, settings, cancel)``: makes a frame's kernel ready before the frame
+        whose kernel is not (the render itself does it unless given).
     """
 
     frame_ready = Signal(object, object)
@@ -64,12 +76,14 @@ class RenderWorker(QObject):
         render_function: RenderFunction = render,
         parent: QObject | None = None,
         ready_function: ReadyFunction = kernel_ready,
+        prepare_function: PrepareFunction | None = None,
     ) -> None:
         super().__init__(parent)
         self._render = render_function
         self._ready = ready_function
+        self._prepare = prepare_function
         self._condition = threading.Condition()
-        self._pending: FrameRequest | None = None
+        self._pending: deque[FrameRequest] = deque()
         self._running: FrameRequest | None = None
         self._cancelled_through = 0
         self._serial = 0
@@ -81,33 +95,48 @@ class RenderWorker(QObject):
     def idle(self) -> bool:
         """Whether nothing is rendering or waiting to render."""
         with self._condition:
-            return self._pending is None and self._running is None
+            return not self._pending and self._running is None
 
     def request(
         self, volume: Volume, settings: RenderSettings, interactive: bool = False
     ) -> FrameRequest:
         """Render this snapshot next; cancels the frame in flight (see the module docstring)."""
-        with self._condition:
-            self._serial += 1
-            request = FrameRequest(self._serial, volume, settings, interactive)
-            running = self._running
-            if running is not None and not (running.interactive and interactive):
-                self._cancelled_through = running.serial
-            self._pending = request
-            self._condition.notify()
+        k = settings.sampling.interactive_factor if interactive else 1
+        (request,) = self.request_passes(
+            volume, [FramePass(settings, interactive, level_label(k, None))]
+        )
         return request
 
-    def cancel(self) -> None:
-        """Drop the pending request and cancel the frame in flight."""
+    def request_passes(self, volume: Volume, passes: Sequence[FramePass]) -> list[FrameRequest]:
+        """Render these frames in order next, each delivered as it finishes; cancels the frame
+        in flight and the passes still pending (see the module docstring)."""
         with self._condition:
-            self._pending = None
+            requests = []
+            for frame in passes:
+                self._serial += 1
+                requests.append(
+                    FrameRequest(
+                        self._serial, volume, frame.settings, frame.interactive, frame.label
+                    )
+                )
+            running = self._running
+            if running is not None and not (running.interactive and requests[0].interactive):
+                self._cancelled_through = running.serial
+            self._pending = deque(requests)
+            self._condition.notify()
+        return requests
+
+    def cancel(self) -> None:
+        """Drop the pending requests and cancel the frame in flight."""
+        with self._condition:
+            self._pending.clear()
             self._cancelled_through = self._serial
 
     def shutdown(self, timeout_s: float = 5.0) -> None:
         """Stop the worker thread (cancelling any frame) and wait for it."""
         with self._condition:
             self._stopping = True
-            self._pending = None
+            self._pending.clear()
             self._cancelled_through = self._serial
             self._condition.notify()
         self._thread.join(timeout_s)
@@ -118,11 +147,11 @@ class RenderWorker(QObject):
     def _next(self) -> FrameRequest | None:
         with self._condition:
             self._running = None
-            while self._pending is None and not self._stopping:
+            while not self._pending and not self._stopping:
                 self._condition.wait()
             if self._stopping:
                 return None
-            request, self._pending = self._pending, None
+            request = self._pending.popleft()
             self._running = request
             return request
 
@@ -137,6 +166,8 @@ class RenderWorker(QObject):
 
         if not self._ready(request.volume, request.settings):
             self.preparing.emit(request)
+            if self._prepare is not None:
+                self._prepare(request.volume, request.settings, lambda: self._is_cancelled(request))
         try:
             result = self._render(
                 request.volume,

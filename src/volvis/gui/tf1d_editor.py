@@ -22,17 +22,26 @@ from PySide6.QtWidgets import (
     QInputDialog,
     QMessageBox,
     QPushButton,
+    QToolTip,
     QVBoxLayout,
     QWidget,
 )
 
 from volvis.analysis.auto_tf import auto_tf1d
-from volvis.analysis.presets import apply_preset, is_hounsfield
+from volvis.analysis.presets import is_hounsfield
 from volvis.document import Document
-from volvis.gui.plot import Axis, ColourBar, plot_area, value_range_with
-from volvis.gui.tf_canvas import HIT_RADIUS_PX, TFCanvas, TFEditor
+from volvis.gui.plot import (
+    Axis,
+    ColourBar,
+    format_value,
+    plot_area,
+    value_caption,
+    value_range_with,
+)
+from volvis.gui.preset_box import PresetBox
+from volvis.gui.tf_canvas import HIT_RADIUS_PX, PROBE_COLOUR, TFCanvas, TFEditor
 from volvis.gui.widgets import ColourButton, ask_colour, float_spin, to_qcolor
-from volvis.io.presets import PresetError, check_name, presets_for, save_preset, saved_presets
+from volvis.io.presets import PresetError, check_name, save_preset, saved_presets
 from volvis.model.preset import Preset, PresetUnits
 from volvis.model.transfer import ControlPoint, TransferFunction1D
 from volvis.model.volume import Volume
@@ -40,10 +49,12 @@ from volvis.model.volume import Volume
 #: Coalesce keys: one undo step per drag and per run of edits of one field.
 DRAG_KEY = "tf1d.drag"
 FIELD_KEY = "tf1d.field"
-#: The preset box's first entries: its title and the automatic TF (not a preset: it is placed
+#: The preset box's prompt, and its first entry: the automatic TF (not a preset: it is placed
 #: on each volume's histogram).
-PRESETS_TITLE = "Presets…"
+PRESETS_PROMPT = "choose…"
 AUTOMATIC = "Automatic (from the histogram)"
+#: Pixels a dragged point may lag the pointer before the editor says why it stopped.
+LIMIT_SLACK_PX = 3.0
 
 
 def histogram_heights(counts: np.ndarray, log_scale: bool) -> np.ndarray:
@@ -72,6 +83,15 @@ def moved_value(function: TransferFunction1D, index: int, value: float, ends_fix
     low = points[index - 1].value if index > 0 else -np.inf
     high = points[index + 1].value if index < len(points) - 1 else np.inf
     return float(min(max(value, low), high))
+
+
+def limit_text(function: TransferFunction1D, index: int, value: float) -> str:
+    """Why point ``index``, asked to ``value``, stays where :func:`moved_value` puts it."""
+    points = function.points
+    if index in (0, len(points) - 1):
+        return "An end point moves only up and down"
+    neighbour = points[index - 1] if value < points[index].value else points[index + 1]
+    return f"Stopped at its neighbour at {format_value(neighbour.value)}: points keep their order"
 
 
 def inserted(
@@ -108,6 +128,7 @@ class TF1DCanvas(TFCanvas):
         self._counts: np.ndarray | None = None
         self._log_scale = True
         self._drag: int | None = None
+        self._probe: float | None = None
         self._follow_document()
 
     # -- state ------------------------------------------------------------------------------
@@ -122,6 +143,11 @@ class TF1DCanvas(TFCanvas):
         self._counts = None if counts is None else np.asarray(counts)
         self.update()
 
+    def set_probe(self, value: float | None) -> None:
+        """Mark the render view's probed value with a vertical line (None: no mark)."""
+        self._probe = value
+        self.update()
+
     def set_log_scale(self, log_scale: bool) -> None:
         """Draw the histogram on a log (True) or linear scale."""
         self._log_scale = bool(log_scale)
@@ -131,11 +157,14 @@ class TF1DCanvas(TFCanvas):
         """The values the horizontal axis spans: the volume's range and every control point."""
         return value_range_with(*self._volume_range, [p.value for p in self._function.points])
 
-    def _on_volume(self, volume: Volume) -> None:
-        self._volume_range = volume.value_range
+    def _on_volume(self, _volume: Volume) -> None:
         self._counts = None
         self.select(-1)
         self.update()
+
+    def captions(self) -> tuple[str, str]:
+        """The captions of the value axis and the opacity axis."""
+        return value_caption(self._value_unit), "opacity"
 
     # -- geometry ---------------------------------------------------------------------------
 
@@ -207,11 +236,28 @@ class TF1DCanvas(TFCanvas):
         if self._drag is None:
             return
         x_axis, y_axis = self.axes()
-        value = moved_value(self._function, self._drag, x_axis.to_value(event.position().x()), True)
-        opacity = y_axis.to_value(event.position().y())
+        position = event.position()
+        asked = x_axis.to_value(position.x())
+        value = moved_value(self._function, self._drag, asked, True)
+        limited = abs(x_axis.to_px(value) - x_axis.to_px(asked)) > LIMIT_SLACK_PX
+        self._show_limit(limit_text(self._function, self._drag, asked) if limited else "", position)
+        opacity = y_axis.to_value(position.y())
         function = with_point(self._function, self._drag, value=value, a=opacity)
         if function != self._function:
             self._commit(function, DRAG_KEY)
+
+    def mouseReleaseEvent(self, event: QMouseEvent) -> None:
+        self._show_limit("", event.position())
+        super().mouseReleaseEvent(event)
+
+    def _show_limit(self, text: str, position: QPointF) -> None:
+        """Say why the dragged point stops (a forbidden cursor and a tooltip); "": it does not."""
+        if text:
+            self.setCursor(Qt.CursorShape.ForbiddenCursor)
+            QToolTip.showText(self.mapToGlobal(position.toPoint()), text, self)
+        elif self.testAttribute(Qt.WidgetAttribute.WA_SetCursor):
+            self.unsetCursor()
+            QToolTip.hideText()
 
     def mouseDoubleClickEvent(self, event: QMouseEvent) -> None:
         index = self.point_at(event.position())
@@ -229,9 +275,17 @@ class TF1DCanvas(TFCanvas):
         painter.fillRect(rect, QColor(34, 34, 38))
         self._paint_histogram(painter, rect)
         self._paint_curve(painter)
-        scale = "log" if self._log_scale else "linear"
-        self._paint_frame(painter, rect, self.axes()[0], f"value (histogram: {scale})")
+        self._paint_probe(painter, rect)
+        self._paint_frame(painter, rect, *self.axes())
         painter.end()
+
+    def _paint_probe(self, painter: QPainter, rect: QRectF) -> None:
+        if self._probe is None:
+            return
+        x = self.axes()[0].to_px(self._probe)
+        if rect.left() <= x <= rect.right():
+            painter.setPen(QPen(PROBE_COLOUR, 1.5, Qt.PenStyle.DashLine))
+            painter.drawLine(QPointF(x, rect.top()), QPointF(x, rect.bottom()))
 
     def _paint_histogram(self, painter: QPainter, rect: QRectF) -> None:
         if self._counts is None or self._counts.size == 0:
@@ -283,7 +337,6 @@ class TF1DEditor(TFEditor):
 
     def __init__(self, document: Document, parent: QWidget | None = None) -> None:
         super().__init__(document, TF1DCanvas(document), parent)
-        self._presets: dict[str, Preset] = {}
         self.colour_bar = ColourBar(self)
         self.value_field = float_spin(-1e12, 1e12, 1.0, 3)
         self.opacity_field = float_spin(0.0, 1.0, 0.02, 3)
@@ -291,7 +344,7 @@ class TF1DEditor(TFEditor):
         self.remove_button = QPushButton("Remove point")
         self.log_box = QCheckBox("Log histogram")
         self.log_box.setChecked(True)
-        self.preset_box = QComboBox()
+        self.preset_box = PresetBox(document, "tf1d", {AUTOMATIC: self.automatic})
         self.save_preset_button = QPushButton("Save as preset…")
         self.reset_button = QPushButton("Reset")
         self.save_preset_button.setEnabled(False)  # until a volume is open
@@ -301,7 +354,6 @@ class TF1DEditor(TFEditor):
         self.colour_button.colour_chosen.connect(self._colour_selected)
         self.remove_button.clicked.connect(self.canvas.remove_selected)
         self.log_box.toggled.connect(self.canvas.set_log_scale)
-        self.preset_box.activated.connect(self._apply_preset)
         self.save_preset_button.clicked.connect(self.save_as_preset)
         self.reset_button.clicked.connect(self.reset)
         document.volume_changed.connect(self._on_volume)
@@ -310,7 +362,10 @@ class TF1DEditor(TFEditor):
         self._follow_document()
 
     def _layout(self) -> None:
-        self.preset_box.setToolTip("Replace the transfer function (and shading) by a preset")
+        self.preset_box.setToolTip(
+            "Replace the transfer function (and shading) by a preset; right-click to remove a "
+            "saved one"
+        )
         self.save_preset_button.setToolTip(
             "Save the transfer function and shading as a preset of your own"
         )
@@ -322,11 +377,18 @@ class TF1DEditor(TFEditor):
         colour_row.addWidget(self.colour_button, 1)
         colour_row.addWidget(self.remove_button)
         fields.addRow("Colour", colour_row)
+        self.preset_box.setPlaceholderText(PRESETS_PROMPT)
+        self.preset_box.setSizeAdjustPolicy(
+            QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon
+        )
+        self.preset_box.setMinimumContentsLength(12)
+        preset_row = QHBoxLayout()
+        preset_row.addWidget(self.preset_box, 1)
+        preset_row.addWidget(self.save_preset_button)
+        fields.addRow("Preset", preset_row)
         tools = QHBoxLayout()
         tools.addWidget(self.log_box)
         tools.addStretch(1)
-        tools.addWidget(self.preset_box)
-        tools.addWidget(self.save_preset_button)
         tools.addWidget(self.reset_button)
         layout = QVBoxLayout(self)
         layout.addWidget(self.canvas, 1)
@@ -371,28 +433,16 @@ class TF1DEditor(TFEditor):
         except (PresetError, OSError) as error:
             QMessageBox.critical(self, "Cannot save the preset", str(error))
             return
-        self._list_presets(volume)
+        self.preset_box.refresh()
 
-    def _on_volume(self, volume: Volume) -> None:
-        self.save_preset_button.setEnabled(True)
-        self._list_presets(volume)
-
-    def _list_presets(self, volume: Volume) -> None:
-        self._presets = {preset.name: preset for preset in presets_for(volume)}
-        with QSignalBlocker(self.preset_box):
-            self.preset_box.clear()
-            self.preset_box.addItems([PRESETS_TITLE, AUTOMATIC, *self._presets])
-
-    def _apply_preset(self, index: int) -> None:
-        name = self.preset_box.itemText(index)
+    def automatic(self) -> None:
+        """Tents on the materials the histogram shows."""
         volume = self._document.volume
-        if volume is not None and name == AUTOMATIC:
+        if volume is not None:
             self._update(auto_tf1d(volume))
-        elif volume is not None and name in self._presets:
-            settings = apply_preset(self._document.settings, self._presets[name], volume)
-            self._document.replace_settings(settings)
-        with QSignalBlocker(self.preset_box):
-            self.preset_box.setCurrentIndex(0)
+
+    def _on_volume(self, _volume: Volume) -> None:
+        self.save_preset_button.setEnabled(True)
 
     def _on_function(self, function: TransferFunction1D) -> None:
         self.colour_bar.set_function(function, self.canvas.value_range())

@@ -3,7 +3,9 @@
 Each widget (Levoy's triangle with the specification's g_base / g_min / g_max extension, §2.2.1)
 has handles: drag the apex (or the body) sideways for the intensity, a top corner for the
 radius, and the three dots on the rail beside the triangle for g_base, g_min and g_max. The
-order g_base ≤ g_min ≤ g_max is kept by pushing the neighbouring value along.
+order g_base ≤ g_min ≤ g_max is kept by pushing the neighbouring value along. Ctrl+wheel over
+the plot (or the field under it) zooms the |∇f| axis; what lies above its top is cut off, and its
+handles wait on the top edge.
 """
 
 from __future__ import annotations
@@ -12,21 +14,24 @@ from dataclasses import dataclass
 from enum import StrEnum
 
 import numpy as np
-from PySide6.QtCore import QPointF, QRectF, QSignalBlocker, QSize, Qt
+from PySide6.QtCore import QPointF, QRectF, QSignalBlocker, QSize, Qt, Signal
 from PySide6.QtGui import (
     QBrush,
     QColor,
+    QFontMetricsF,
     QImage,
     QMouseEvent,
     QPainter,
     QPaintEvent,
     QPen,
     QPolygonF,
+    QWheelEvent,
 )
 from PySide6.QtWidgets import (
     QComboBox,
     QFormLayout,
     QHBoxLayout,
+    QLabel,
     QPushButton,
     QVBoxLayout,
     QWidget,
@@ -34,15 +39,23 @@ from PySide6.QtWidgets import (
 
 from volvis.analysis.auto_tf import auto_tf2d
 from volvis.document import Document
-from volvis.gui.plot import Axis, format_value, plot_area, value_range_with
+from volvis.gui.plot import Axis, plot_area, spread, value_caption, value_range_with
+from volvis.gui.preset_box import PresetBox
 from volvis.gui.stats import VolumeStats
-from volvis.gui.tf_canvas import HIT_RADIUS_PX, TFCanvas, TFEditor
+from volvis.gui.tf_canvas import HIT_RADIUS_PX, PROBE_COLOUR, TFCanvas, TFEditor
 from volvis.gui.widgets import ColourButton, float_spin, to_qcolor
 from volvis.model.transfer import TransferFunction2D, TriangleWidget
 from volvis.model.volume import Volume
 
 #: Horizontal distance of the gradient rail from the triangle's top corner, pixels.
 RAIL_OFFSET_PX = 16.0
+#: Least distance of the rail from the plot's sides (its square handles fit inside), pixels.
+RAIL_INSET_PX = 6.0
+#: Gap between the rail and its handles' labels, pixels.
+LABEL_GAP_PX = 8.0
+#: Factor by which one wheel notch (with Ctrl) zooms the |∇f| axis; the most it zooms in.
+ZOOM_PER_NOTCH = 1.25
+MAX_ZOOM = 64.0
 #: Coalesce keys: one undo step per drag and per run of edits of one field.
 DRAG_KEY = "tf2d.drag"
 FIELD_KEY = "tf2d.field"
@@ -121,8 +134,16 @@ def histogram_image(counts: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(np.rint(grey).astype(np.uint8)[::-1])
 
 
+def shown_fraction(widget: TriangleWidget, g_top: float) -> float:
+    """The part of the widget's half width shown below a |∇f| axis that ends at ``g_top``."""
+    return min(max((g_top - widget.g_base) / (widget.g_max - widget.g_base), 0.0), 1.0)
+
+
 class TF2DCanvas(TFCanvas):
     """The histogram with the triangle widgets; edits go straight to the document."""
+
+    gradient_top_changed = Signal(float)
+    """The |∇f| value at the top of the plot changed (a zoom, another volume or function)."""
 
     SECTION = "tf2d"
     ITEMS = "widgets"
@@ -136,7 +157,13 @@ class TF2DCanvas(TFCanvas):
         self._image: QImage | None = None
         self._image_pixels: np.ndarray | None = None
         self._gradient_max = 1.0
+        self._zoom_top: float | None = None
+        self._shown_top = 0.0
         self._drag: Drag | None = None
+        self._probe: tuple[float, float | None] | None = None
+        self.setToolTip(
+            "Log counts of (value, |∇f|). Drag a triangle's handles; Ctrl+wheel zooms the |∇f| axis"
+        )
         self._follow_document()
 
     # -- state ------------------------------------------------------------------------------
@@ -152,48 +179,139 @@ class TF2DCanvas(TFCanvas):
             rows, cols = pixels.shape
             self._image_pixels = pixels  # QImage does not copy: keep its buffer alive
             self._image = QImage(pixels.data, cols, rows, cols, QImage.Format.Format_Grayscale8)
+        self._axis_changed()
+        self.update()
+
+    def set_probe(self, value: float | None, magnitude: float | None = None) -> None:
+        """Mark the render view's probed (value, |∇f|) with a cross; without a magnitude, the
+        value with a vertical line (None: no mark)."""
+        self._probe = None if value is None else (value, magnitude)
         self.update()
 
     def _on_volume(self, volume: Volume) -> None:
-        self._volume_range = volume.value_range
         self._gradient_max = max(volume.max_gradient, 1e-6) if volume.has_gradient else 1.0
+        self._zoom_top = None
         self.set_stats(None)
+
+    def set_function(self, function: TransferFunction2D) -> None:
+        super().set_function(function)
+        self._axis_changed()
+
+    def captions(self) -> tuple[str, str]:
+        """The captions of the value axis and the |∇f| axis (value units per voxel)."""
+        return value_caption(self._value_unit), f"|∇f| ({self._value_unit or 'value'}/voxel)"
+
+    # -- the |∇f| axis's zoom ---------------------------------------------------------------
+
+    def full_gradient_top(self) -> float:
+        """The top of the unzoomed |∇f| axis: the largest gradient and every widget's g_max."""
+        return max([self._gradient_max, *(w.g_max for w in self._function.widgets)])
+
+    def gradient_top(self) -> float:
+        """The |∇f| value at the top of the plot."""
+        full = self.full_gradient_top()
+        top = full if self._zoom_top is None else self._zoom_top
+        return min(max(top, full / MAX_ZOOM), full)
+
+    def set_gradient_top(self, top: float | None) -> None:
+        """Zoom the |∇f| axis to end at ``top`` (None: the full range)."""
+        self._zoom_top = top
+        self._axis_changed()
+        self.update()
+
+    def _axis_changed(self) -> None:
+        top = self.gradient_top()
+        if top != self._shown_top:
+            self._shown_top = top
+            self.gradient_top_changed.emit(top)
+
+    def wheelEvent(self, event: QWheelEvent) -> None:
+        if not event.modifiers() & Qt.KeyboardModifier.ControlModifier:
+            event.ignore()
+            return
+        notches = event.angleDelta().y() / 120.0
+        self.set_gradient_top(self.gradient_top() / ZOOM_PER_NOTCH**notches)
+        event.accept()
 
     # -- geometry ---------------------------------------------------------------------------
 
     def axes(self) -> tuple[Axis, Axis]:
-        """The value axis (x) and the gradient-magnitude axis (y) in widget pixels."""
+        """The value axis (x) and the gradient-magnitude axis (y) in widget pixels.
+
+        The value axis holds the volume's range and every widget's full width.
+        """
         rect = plot_area(self.width(), self.height())
-        low, high = value_range_with(
-            *self._volume_range, [w.intensity for w in self._function.widgets]
-        )
-        g_top = max([self._gradient_max, *(w.g_max for w in self._function.widgets)])
+        ends = [w.intensity + side * w.radius for w in self._function.widgets for side in (-1, 1)]
+        low, high = value_range_with(*self._volume_range, ends)
         return Axis(low, high, rect.left(), rect.right()), Axis(
-            0.0, g_top, rect.bottom(), rect.top()
+            0.0, self.gradient_top(), rect.bottom(), rect.top()
         )
 
     def handle_positions(self, widget: TriangleWidget) -> dict[Handle, QPointF]:
-        """Widget positions of the handles of ``widget`` (the body has none)."""
+        """Widget positions of the handles of ``widget`` (the body has none), all in the plot.
+
+        Above the |∇f| axis's top a handle sits on the top edge: the rail's there, the top
+        corners where the triangle's sides cross it.
+        """
         x_axis, y_axis = self.axes()
-        left_x = x_axis.to_px(widget.intensity - widget.radius)
-        right_x = x_axis.to_px(widget.intensity + widget.radius)
+        rect = plot_area(self.width(), self.height())
+        g_top = min(widget.g_max, y_axis.high)
+        half = widget.radius * shown_fraction(widget, g_top)
+        left_x, right_x = (
+            x_axis.to_px(widget.intensity - half),
+            x_axis.to_px(widget.intensity + half),
+        )
         rail_x = right_x + RAIL_OFFSET_PX
-        if rail_x > plot_area(self.width(), self.height()).right() - 4.0:
-            rail_x = left_x - RAIL_OFFSET_PX
-        top_y = y_axis.to_px(widget.g_max)
+        if rail_x > rect.right() - RAIL_INSET_PX:
+            rail_x = max(left_x - RAIL_OFFSET_PX, rect.left() + RAIL_INSET_PX)
+        top_y = y_axis.to_px(g_top)
         return {
-            Handle.G_MIN: QPointF(rail_x, y_axis.to_px(widget.g_min)),
+            Handle.G_MIN: QPointF(rail_x, y_axis.to_px(min(widget.g_min, y_axis.high))),
             Handle.G_MAX: QPointF(rail_x, top_y),
-            Handle.G_BASE: QPointF(rail_x, y_axis.to_px(widget.g_base)),
+            Handle.G_BASE: QPointF(rail_x, y_axis.to_px(min(widget.g_base, y_axis.high))),
             Handle.LEFT: QPointF(left_x, top_y),
             Handle.RIGHT: QPointF(right_x, top_y),
-            Handle.APEX: QPointF(x_axis.to_px(widget.intensity), y_axis.to_px(widget.g_base)),
+            Handle.APEX: QPointF(
+                x_axis.to_px(widget.intensity), y_axis.to_px(min(widget.g_base, y_axis.high))
+            ),
         }
 
-    def triangle(self, widget: TriangleWidget) -> QPolygonF:
-        """The full triangle (apex, top right, top left) in widget pixels."""
+    def label_rects(self, widget: TriangleWidget) -> list[tuple[QRectF, str]]:
+        """Where the names of the rail's handles go: beside the rail, inside the plot, apart.
+
+        Handles at one height share a label ("base = min").
+        """
         positions = self.handle_positions(widget)
-        return QPolygonF([positions[Handle.APEX], positions[Handle.RIGHT], positions[Handle.LEFT]])
+        rows: dict[float, list[str]] = {}
+        for handle, name in ((Handle.G_BASE, "base"), (Handle.G_MIN, "min"), (Handle.G_MAX, "max")):
+            rows.setdefault(round(positions[handle].y()), []).append(name)
+        metrics = QFontMetricsF(self.font())
+        line = metrics.height()
+        rect = plot_area(self.width(), self.height())
+        heights = sorted(rows)
+        centres = spread(heights, line, rect.top() + line / 2, rect.bottom() - line / 2)
+        rail_x = positions[Handle.G_MAX].x()
+        placed = []
+        for height, centre in zip(heights, centres, strict=True):
+            text = " = ".join(rows[height])
+            width = metrics.horizontalAdvance(text) + 2.0
+            left = rail_x + LABEL_GAP_PX
+            if left + width > rect.right():
+                left = rail_x - LABEL_GAP_PX - width
+            placed.append((QRectF(left, centre - line / 2, width, line), text))
+        return placed
+
+    def triangle(self, widget: TriangleWidget) -> QPolygonF:
+        """The full triangle (apex, top right, top left) in widget pixels, even where cut off."""
+        x_axis, y_axis = self.axes()
+        top_y = y_axis.to_px(widget.g_max)
+        return QPolygonF(
+            [
+                QPointF(x_axis.to_px(widget.intensity), y_axis.to_px(widget.g_base)),
+                QPointF(x_axis.to_px(widget.intensity + widget.radius), top_y),
+                QPointF(x_axis.to_px(widget.intensity - widget.radius), top_y),
+            ]
+        )
 
     def band(self, widget: TriangleWidget) -> QPolygonF:
         """The part of the triangle between g_min and g_max, where the widget has opacity."""
@@ -243,7 +361,10 @@ class TF2DCanvas(TFCanvas):
         if drag.handle is Handle.BODY:
             return adjusted(widget, "intensity", drag.start.intensity + value - drag.start_value)
         if drag.handle in (Handle.LEFT, Handle.RIGHT):
-            return adjusted(widget, "radius", abs(value - widget.intensity), value_step)
+            shown = shown_fraction(widget, min(widget.g_max, y_axis.high))
+            if shown <= 0.0:
+                return widget
+            return adjusted(widget, "radius", abs(value - widget.intensity) / shown, value_step)
         return adjusted(widget, str(drag.handle), gradient, gradient_step)
 
     def remove_selected(self) -> None:
@@ -285,6 +406,7 @@ class TF2DCanvas(TFCanvas):
         rect = plot_area(self.width(), self.height())
         painter.fillRect(rect, QColor(0, 0, 0))
         x_axis, y_axis = self.axes()
+        painter.setClipRect(rect)  # a zoomed histogram reaches above the plot
         if self._image is not None and self._stats is not None:
             edges = self._stats.joint
             target = QRectF(
@@ -292,30 +414,41 @@ class TF2DCanvas(TFCanvas):
                 QPointF(x_axis.to_px(edges.value_edges[-1]), y_axis.to_px(0.0)),
             )
             painter.drawImage(target, self._image)
+        painter.setClipping(False)
         painter.setRenderHint(QPainter.RenderHint.Antialiasing)
-        painter.setClipRect(rect.adjusted(-8, -8, 8, 8))
         for index, widget in enumerate(self._function.widgets):
             if index != self._selected:
-                self._paint_widget(painter, widget, selected=False)
+                self._paint_widget(painter, rect, widget, selected=False)
         if self._selected >= 0:
-            self._paint_widget(painter, self._function.widgets[self._selected], selected=True)
-        painter.setClipping(False)
-        self._paint_axes(painter, rect, x_axis, y_axis)
+            self._paint_widget(painter, rect, self._function.widgets[self._selected], selected=True)
+        self._paint_probe(painter, rect, x_axis, y_axis)
+        self._paint_frame(painter, rect, x_axis, y_axis)
         painter.end()
 
-    def _paint_axes(self, painter: QPainter, rect: QRectF, x_axis: Axis, y_axis: Axis) -> None:
-        self._paint_frame(painter, rect, x_axis, "value →   (|∇f| ↑, log counts)")
-        painter.drawText(
-            QRectF(rect.left() + 4, rect.top() + 2, rect.width(), 16),
-            Qt.AlignmentFlag.AlignLeft,
-            f"|∇f| {format_value(y_axis.high)}",
-        )
+    def _paint_probe(self, painter: QPainter, rect: QRectF, x_axis: Axis, y_axis: Axis) -> None:
+        if self._probe is None:
+            return
+        value, magnitude = self._probe
+        x = x_axis.to_px(value)
+        painter.setClipRect(rect)
+        painter.setPen(QPen(PROBE_COLOUR, 1.5))
+        if magnitude is None:
+            painter.drawLine(QPointF(x, rect.top()), QPointF(x, rect.bottom()))
+        else:
+            y = y_axis.to_px(magnitude)
+            painter.drawLine(QPointF(x - 7.0, y), QPointF(x + 7.0, y))
+            painter.drawLine(QPointF(x, y - 7.0), QPointF(x, y + 7.0))
+        painter.setClipping(False)
 
-    def _paint_widget(self, painter: QPainter, widget: TriangleWidget, selected: bool) -> None:
+    def _paint_widget(
+        self, painter: QPainter, rect: QRectF, widget: TriangleWidget, selected: bool
+    ) -> None:
+        """The widget's shape cut off at the plot's edges, then its handles (and labels)."""
         colour = to_qcolor(widget.color)
         fill = QColor(colour)
         fill.setAlphaF(0.2 + 0.5 * widget.opacity)
         outline = QColor(255, 255, 255) if selected else QColor(170, 170, 170)
+        painter.setClipRect(rect)
         painter.setPen(Qt.PenStyle.NoPen)
         painter.setBrush(fill)
         painter.drawPolygon(self.band(widget))
@@ -328,30 +461,22 @@ class TF2DCanvas(TFCanvas):
         rail_top, rail_bottom = positions[Handle.G_MAX], positions[Handle.G_BASE]
         painter.setPen(QPen(outline, 1.0, Qt.PenStyle.DotLine))
         painter.drawLine(rail_top, rail_bottom)
+        painter.setClipping(False)
         painter.setPen(QPen(QColor(20, 20, 20), 1.2))
         radius = 5.5 if selected else 4.0
         for handle in (Handle.APEX, Handle.LEFT, Handle.RIGHT):
             painter.setBrush(QBrush(colour if handle is not Handle.APEX else outline))
             painter.drawEllipse(positions[handle], radius, radius)
         painter.setBrush(QBrush(QColor(255, 210, 60)))
-        labels: dict[float, list[str]] = {}
-        for handle, label in (
-            (Handle.G_BASE, "base"),
-            (Handle.G_MIN, "min"),
-            (Handle.G_MAX, "max"),
-        ):
+        side = radius * 1.6
+        for handle in (Handle.G_BASE, Handle.G_MIN, Handle.G_MAX):
             centre = positions[handle]
-            painter.setPen(QPen(QColor(20, 20, 20), 1.2))
-            side = radius * 1.6
             painter.drawRect(QRectF(centre.x() - side / 2, centre.y() - side / 2, side, side))
-            labels.setdefault(round(centre.y()), []).append(label)
         if selected:
-            painter.setPen(QColor(255, 230, 150))
-            x = positions[Handle.G_MAX].x() + 8
-            area = plot_area(self.width(), self.height())
-            for y, names in labels.items():
-                baseline = min(max(y + 4, area.top() + 12), area.bottom() - 3)
-                painter.drawText(QPointF(x, baseline), " = ".join(names))
+            for label, text in self.label_rects(widget):
+                painter.fillRect(label, QColor(0, 0, 0, 150))  # legible over the histogram
+                painter.setPen(QColor(255, 230, 150))
+                painter.drawText(label, Qt.AlignmentFlag.AlignCenter, text)
 
 
 class TF2DEditor(TFEditor):
@@ -368,7 +493,10 @@ class TF2DEditor(TFEditor):
         self.remove_button = QPushButton("Remove")
         self.auto_button = QPushButton("Automatic")
         self.reset_button = QPushButton("Reset")
+        self.preset_box = PresetBox(document, "tf2d")
         self.colour_button = ColourButton("Colour of the triangle widget")
+        self.gradient_top_field = float_spin(1e-6, 1e12, 1.0, 3)
+        self.full_range_button = QPushButton("Full range")
         self.fields = {
             "intensity": float_spin(-1e12, 1e12, 1.0, 3),
             "radius": float_spin(1e-6, 1e12, 1.0, 3),
@@ -384,6 +512,10 @@ class TF2DEditor(TFEditor):
         self.auto_button.clicked.connect(self.automatic)
         self.reset_button.clicked.connect(self.reset)
         self.colour_button.colour_chosen.connect(lambda colour: self._edit("color", colour))
+        self.gradient_top_field.valueChanged.connect(self._zoom_to)
+        self.full_range_button.clicked.connect(lambda: self.canvas.set_gradient_top(None))
+        self.canvas.gradient_top_changed.connect(self._show_gradient_top)
+        self._show_gradient_top(self.canvas.gradient_top())
         for name, spin in self.fields.items():
             spin.valueChanged.connect(lambda value, name=name: self._edit(name, value))
         self._follow_document()
@@ -391,6 +523,18 @@ class TF2DEditor(TFEditor):
     def _layout(self) -> None:
         self.auto_button.setToolTip("Triangle widgets on the boundaries found in the histograms")
         self.reset_button.setToolTip("One template widget, as in VolVis")
+        self.preset_box.setToolTip(
+            "Replace the widgets by a 2-D preset (and switch to the 2-D mode); right-click to "
+            "remove a saved one"
+        )
+        self.gradient_top_field.setToolTip(
+            "The |∇f| value at the top of the plot (Ctrl+wheel over the plot zooms)"
+        )
+        self.full_range_button.setToolTip("Show the whole |∇f| range")
+        zoom = QHBoxLayout()
+        zoom.addWidget(QLabel("|∇f| axis up to"))
+        zoom.addWidget(self.gradient_top_field, 1)
+        zoom.addWidget(self.full_range_button)
         chooser = QHBoxLayout()
         chooser.addWidget(self.widget_box, 1)
         chooser.addWidget(self.add_button)
@@ -407,12 +551,14 @@ class TF2DEditor(TFEditor):
         for name in self.FIELDS:
             form.addRow(labels[name], self.fields[name])
         form.addRow("Colour", self.colour_button)
+        form.addRow("Preset", self.preset_box)
         tools = QHBoxLayout()
         tools.addStretch(1)
         tools.addWidget(self.auto_button)
         tools.addWidget(self.reset_button)
         layout = QVBoxLayout(self)
         layout.addWidget(self.canvas, 1)
+        layout.addLayout(zoom)
         layout.addLayout(chooser)
         layout.addLayout(form)
         layout.addLayout(tools)
@@ -420,6 +566,15 @@ class TF2DEditor(TFEditor):
     def set_stats(self, stats: VolumeStats | None) -> None:
         """Draw this volume's 2-D histogram."""
         self.canvas.set_stats(stats)
+
+    def _zoom_to(self, top: float) -> None:
+        self.canvas.set_gradient_top(top)
+        self._show_gradient_top(self.canvas.gradient_top())
+
+    def _show_gradient_top(self, top: float) -> None:
+        with QSignalBlocker(self.gradient_top_field):
+            self.gradient_top_field.setSingleStep(self.canvas.full_gradient_top() / 20.0)
+            self.gradient_top_field.setValue(top)
 
     def _template(self) -> TriangleWidget | None:
         volume = self._document.volume

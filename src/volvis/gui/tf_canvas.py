@@ -9,23 +9,28 @@ from __future__ import annotations
 
 from typing import Any, ClassVar
 
-from PySide6.QtCore import QRectF, QSize, Qt, Signal
+from PySide6.QtCore import QPointF, QRectF, QSize, Qt, Signal
 from PySide6.QtGui import QColor, QKeyEvent, QMouseEvent, QPainter
 from PySide6.QtWidgets import QSizePolicy, QWidget
 
 from volvis.document import Document
-from volvis.gui.plot import Axis, format_value
+from volvis.gui.plot import TICK_PX, Axis, format_value, value_unit
 from volvis.model.volume import Volume
 
 #: Pixels within which a click hits a control point or handle.
 HIT_RADIUS_PX = 7.0
+#: Colour of the mark of the render view's probed sample on the histograms.
+PROBE_COLOUR = QColor(255, 190, 40)
+#: Least distance between two ticks of the value axis and of the vertical axis, pixels.
+X_TICK_SPACING_PX = 64.0
+Y_TICK_SPACING_PX = 90.0
 
 
 class TFCanvas(QWidget):
     """A plot of one transfer function whose items can be selected, dragged and removed.
 
     Subclasses set :attr:`SECTION`, :attr:`ITEMS`, :attr:`MINIMUM_SIZE` and :attr:`SIZE_HINT`,
-    give :meth:`remove_selected` and :meth:`_on_volume`, and call
+    give :meth:`remove_selected`, :meth:`_on_volume` and :meth:`captions`, and call
     :meth:`_follow_document` at the end of their ``__init__``.
     """
 
@@ -46,6 +51,7 @@ class TFCanvas(QWidget):
         self._document = document
         self._function: Any = getattr(document.settings, self.SECTION)
         self._volume_range = (0.0, 255.0)
+        self._value_unit = ""
         self._selected = 0 if self.ALWAYS_SELECTED and self.items() else -1
         self._drag: object | None = None
         self.setMinimumSize(self.MINIMUM_SIZE)
@@ -55,9 +61,9 @@ class TFCanvas(QWidget):
     def _follow_document(self) -> None:
         """Follow the document's function and volume (the subclass's state is set up)."""
         getattr(self._document, f"{self.SECTION}_changed").connect(self.set_function)
-        self._document.volume_changed.connect(self._on_volume)
+        self._document.volume_changed.connect(self._set_volume)
         if self._document.volume is not None:
-            self._on_volume(self._document.volume)
+            self._set_volume(self._document.volume)
 
     def sizeHint(self) -> QSize:
         return self.SIZE_HINT
@@ -94,7 +100,16 @@ class TFCanvas(QWidget):
             self.select(count - 1)
         self.update()
 
+    def _set_volume(self, volume: Volume) -> None:
+        self._volume_range = volume.value_range
+        self._value_unit = value_unit(volume)
+        self._on_volume(volume)
+
     def _on_volume(self, volume: Volume) -> None:
+        raise NotImplementedError
+
+    def captions(self) -> tuple[str, str]:
+        """The captions of the value axis and of the vertical axis, with their units."""
         raise NotImplementedError
 
     # -- editing ----------------------------------------------------------------------------
@@ -126,15 +141,39 @@ class TFCanvas(QWidget):
 
     # -- painting ---------------------------------------------------------------------------
 
-    def _paint_frame(self, painter: QPainter, rect: QRectF, x_axis: Axis, caption: str) -> None:
-        """The plot area's outline, the value axis's end values and ``caption`` below it."""
+    def _paint_frame(self, painter: QPainter, rect: QRectF, x_axis: Axis, y_axis: Axis) -> None:
+        """The plot area's outline and both axes: ticks, their values and the captions."""
         painter.setPen(QColor(150, 150, 150))
         painter.setBrush(Qt.BrushStyle.NoBrush)
         painter.drawRect(rect)
-        labels = QRectF(rect.left(), rect.bottom() + 3, rect.width(), 16)
-        painter.drawText(labels, Qt.AlignmentFlag.AlignLeft, format_value(x_axis.low))
-        painter.drawText(labels, Qt.AlignmentFlag.AlignRight, format_value(x_axis.high))
-        painter.drawText(labels, Qt.AlignmentFlag.AlignHCenter, caption)
+        line = float(painter.fontMetrics().height())
+        x_caption, y_caption = self.captions()
+        for value in x_axis.ticks(X_TICK_SPACING_PX):
+            x = x_axis.to_px(value)
+            painter.drawLine(QPointF(x, rect.bottom()), QPointF(x, rect.bottom() + TICK_PX))
+            text = format_value(value)
+            width = float(painter.fontMetrics().horizontalAdvance(text)) + 2.0
+            left = min(max(x - width / 2, 0.0), self.width() - width)
+            label = QRectF(left, rect.bottom() + TICK_PX, width, line)
+            painter.drawText(label, Qt.AlignmentFlag.AlignCenter, text)
+        below = QRectF(rect.left(), rect.bottom() + TICK_PX + line, rect.width(), line)
+        painter.drawText(below, Qt.AlignmentFlag.AlignCenter, x_caption)
+        for value in y_axis.ticks(Y_TICK_SPACING_PX):
+            y = y_axis.to_px(value)
+            painter.drawLine(QPointF(rect.left() - TICK_PX, y), QPointF(rect.left(), y))
+            top = min(max(y - line / 2, 0.0), self.height() - line)
+            label = QRectF(line, top, rect.left() - line - TICK_PX - 2.0, line)
+            painter.drawText(
+                label,
+                Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter,
+                format_value(value),
+            )
+        painter.save()
+        painter.translate(0.0, rect.center().y())
+        painter.rotate(-90.0)
+        beside = QRectF(-rect.height() / 2, 0.0, rect.height(), line)
+        painter.drawText(beside, Qt.AlignmentFlag.AlignCenter, y_caption)
+        painter.restore()
 
 
 class TFEditor(QWidget):

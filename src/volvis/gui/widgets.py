@@ -7,7 +7,7 @@ from enum import Enum
 from typing import Any, TypeVar
 
 from pydantic import ValidationError
-from PySide6.QtCore import QEvent, QObject, QSignalBlocker, Qt, Signal
+from PySide6.QtCore import QEvent, QObject, QSignalBlocker, Qt, QTimer, Signal
 from PySide6.QtGui import QColor
 from PySide6.QtWidgets import (
     QAbstractSlider,
@@ -16,6 +16,7 @@ from PySide6.QtWidgets import (
     QComboBox,
     QDoubleSpinBox,
     QPushButton,
+    QScrollBar,
     QSpinBox,
     QWidget,
 )
@@ -24,8 +25,22 @@ from volvis.document import Document
 
 Colour = tuple[float, float, float]
 SpinBox = TypeVar("SpinBox", QDoubleSpinBox, QSpinBox)
-#: The controls a wheel turn would change: they take it only once clicked (focused).
+#: The controls a wheel turn would change: they take it only once clicked (focused). Scroll
+#: bars are not among them: the wheel is how a panel scrolls.
 WHEEL_CONTROLS = (QAbstractSpinBox, QComboBox, QAbstractSlider)
+#: The settings sections as the user reads them: Edit ▸ Undo ("Undo Camera"), the panels' groups.
+SECTION_NAMES = {
+    "mode": "Mode",
+    "camera": "Camera",
+    "image": "Image",
+    "sampling": "Sampling",
+    "window": "Grey window",
+    "tf1d": "Transfer function",
+    "tf2d": "2-D transfer function",
+    "shading": "Shading",
+    "slicer": "Slicer",
+    "isosurface": "Isosurface",
+}
 
 
 def to_qcolor(colour: Colour, alpha: float = 1.0) -> QColor:
@@ -78,26 +93,51 @@ class ColourButton(QPushButton):
             self.colour_chosen.emit(chosen)
 
 
+def is_wheel_control(widget: QWidget) -> bool:
+    """Whether a wheel turn over ``widget`` would change a value (a scroll bar's does not)."""
+    return isinstance(widget, WHEEL_CONTROLS) and not isinstance(widget, QScrollBar)
+
+
 class _WheelGuard(QObject):
-    """Passes a wheel event over its unfocused control on to the control's parents."""
+    """Watches every widget under its root: passes a wheel event over an unfocused control on
+    to the control's parents, and guards the widgets added later too."""
+
+    _EVENTS = (QEvent.Type.ChildAdded, QEvent.Type.ChildPolished)
+
+    def __init__(self, root: QWidget) -> None:
+        super().__init__(root)
+        self._root = root
+        self._rescan = QTimer(self)
+        self._rescan.setSingleShot(True)
+        self._rescan.setInterval(0)
+        self._rescan.timeout.connect(self.guard_all)
+        self.guard_all()
+
+    def guard_all(self) -> None:
+        """Watch the root and every widget under it; controls take focus only from a click."""
+        for widget in (self._root, *self._root.findChildren(QWidget)):
+            widget.installEventFilter(self)  # installing twice keeps one filter
+            if is_wheel_control(widget):
+                widget.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
 
     def eventFilter(self, watched: QObject, event: QEvent) -> bool:
-        if event.type() == QEvent.Type.Wheel and not watched.hasFocus():
+        kind = event.type()
+        if kind in self._EVENTS:
+            self._rescan.start()  # the child is whole only once its constructor is done
+        elif kind == QEvent.Type.Wheel and is_wheel_control(watched) and not watched.hasFocus():
             event.ignore()
             return True
         return False
 
 
 def guard_wheels(root: QWidget) -> None:
-    """Make every spin box, combo box and slider under ``root`` ignore the wheel until clicked.
+    """Make every spin box, combo box and slider under ``root``, now or added later, ignore the
+    wheel until clicked.
 
     Such a control then takes focus only from a click or Tab, and a wheel turn over it while
     it has no focus scrolls the panel around it instead of changing its value.
     """
-    for control in root.findChildren(QWidget):
-        if isinstance(control, WHEEL_CONTROLS):
-            control.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
-            control.installEventFilter(_WheelGuard(control))
+    _WheelGuard(root)
 
 
 def float_spin(

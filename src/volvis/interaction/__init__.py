@@ -1,5 +1,12 @@
-"""Pointer interaction without a toolkit: the trackball and the standard views."""
+"""Pointer interaction without a toolkit: the trackball, the standard views, movie paths."""
 
+from volvis.interaction.camera_paths import (
+    AXES,
+    camera_tour,
+    distinct_cameras,
+    interpolate_camera,
+    turntable,
+)
 from volvis.interaction.trackball import (
     DragMode,
     Trackball,
@@ -14,15 +21,20 @@ from volvis.interaction.trackball import (
 from volvis.interaction.views import STANDARD_VIEWS, standard_view
 
 __all__ = [
+    "AXES",
     "STANDARD_VIEWS",
     "DragMode",
     "Trackball",
     "Viewport",
+    "camera_tour",
+    "distinct_cameras",
+    "interpolate_camera",
     "orbit",
     "panned",
     "reset",
     "sphere_point",
     "standard_view",
+    "turntable",
     "world_per_pixel",
     "zoomed",
 ]

@@ -21,7 +21,7 @@ from enum import StrEnum
 
 import numpy as np
 
-from volvis.model.camera import Camera
+from volvis.model.camera import SCAN_VIEW, Camera, Quaternion
 
 #: Zoom factor per wheel notch (one notch = 120 eighths of a degree in most toolkits).
 ZOOM_PER_STEP = 1.1
@@ -125,9 +125,10 @@ def zoomed(camera: Camera, steps: float) -> Camera:
     return camera.model_copy(update={"zoom": zoom})
 
 
-def reset(camera: Camera) -> Camera:
-    """The default view (scan view, zoom 1, centred), keeping the projection and field of view."""
-    return Camera(projection=camera.projection, fov_deg=camera.fov_deg)
+def reset(camera: Camera, rotation: Quaternion = SCAN_VIEW) -> Camera:
+    """The default view (``rotation``, e.g. the volume's first view; zoom 1, centred), keeping
+    the projection and field of view."""
+    return Camera(rotation=rotation, projection=camera.projection, fov_deg=camera.fov_deg)
 
 
 class Trackball:

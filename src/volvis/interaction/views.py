@@ -1,4 +1,5 @@
-"""Standard views: the camera rotations that look at the volume along a world axis."""
+"""Standard views: the camera rotations that look at the volume along a world axis, and the
+view a volume is first shown in."""
 
 from __future__ import annotations
 
@@ -6,7 +7,15 @@ import math
 
 import numpy as np
 
-from volvis.model.camera import Camera, Quaternion
+from volvis.analysis.histograms import JointHistogram
+from volvis.analysis.upright import stands_on_first_row
+from volvis.interaction.orientation import patient_directions
+from volvis.model.camera import SCAN_VIEW, Camera, Quaternion
+from volvis.model.volume import Volume
+
+#: The scan view turned 180° about the screen's horizontal axis: y = 0 at the bottom, looking
+#: along −z from the last slice (the identity rotation).
+SCAN_VIEW_UPRIGHT: Quaternion = (1.0, 0.0, 0.0, 0.0)
 
 #: For each standard view, the side the camera sits on: (view direction, up vector) in world
 #: space. As in the default scan view, world −y (the first image row) is up where it can be;
@@ -59,3 +68,27 @@ def standard_view(camera: Camera, side: str) -> Camera:
         )
     rotation = looking(*STANDARD_VIEWS[side])
     return camera.model_copy(update={"rotation": rotation, "pan": (0.0, 0.0)})
+
+
+def anterior_view(patient_axes: np.ndarray) -> Quaternion:
+    """Camera rotation facing the patient (looking from anterior to posterior) with the head up.
+
+    ``patient_axes``: the LPS directions of the volume's x, y and z axes as rows
+    (``Volume.patient_axes``). The patient's left is on the right of the screen, as when facing
+    a person; the up vector is the superior direction made orthogonal to the view.
+    """
+    _, posterior, superior = patient_directions(patient_axes)
+    up = superior - (superior @ posterior) * posterior
+    return looking(tuple(posterior), tuple(up / np.linalg.norm(up)))
+
+
+def first_view(volume: Volume, joint: JointHistogram | None = None) -> Quaternion:
+    """The camera rotation ``volume`` is first shown with.
+
+    Facing the patient, head up (:func:`anterior_view`), when the volume records the patient's
+    axes; else the scan view, turned upright (:data:`SCAN_VIEW_UPRIGHT`) when the object rests
+    on its y = 0 end (:func:`~volvis.analysis.upright.stands_on_first_row`).
+    """
+    if volume.patient_axes is not None:
+        return anterior_view(volume.patient_axes)
+    return SCAN_VIEW_UPRIGHT if stands_on_first_row(volume, joint) else SCAN_VIEW

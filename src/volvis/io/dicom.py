@@ -4,7 +4,9 @@ Every file of one series is read: the series of the file given, the ``series`` o
 else the largest series in the folder. Slices are sorted by ImagePositionPatient projected on the
 slice normal (InstanceNumber where positions are missing); RescaleSlope/Intercept are applied
 (int16 where every result fits, float32 otherwise). Spacing comes from PixelSpacing and the
-distance between slice positions. One multi-frame file is read frame by frame as stored.
+distance between slice positions. One multi-frame file is read frame by frame as stored. A
+series sorted by position records where its axes point in the patient (ImageOrientationPatient
+and the slice normal) as ``metadata["patient_axes"]`` (``Volume.patient_axes``).
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ from volvis.io.common import (
 )
 from volvis.io.errors import VolumeReadError, VolumeReadWarning
 from volvis.io.registry import Format
+from volvis.model.volume import PATIENT_AXES
 
 _PREAMBLE_BYTES = 128
 _MAGIC = b"DICM"
@@ -60,6 +63,9 @@ def read_dicom(path: Path, progress: Progress = None, *, series: str | None = No
     data = _read_pixels(folder, slices, progress)
     row_mm, col_mm = _pixel_spacing(first)
     metadata = _metadata(first, len(slices))
+    axes = _orientation(first)
+    if axes is not None and slices[0].position is not None:
+        metadata[PATIENT_AXES] = [axis.tolist() for axis in axes]  # z: along the slice normal
     return Decoded(data=data, spacing=(col_mm, row_mm, spacing_z), origin=origin, metadata=metadata)
 
 

@@ -2,7 +2,9 @@
 
 nibabel's array is indexed ``[x, y, z]``; it is transposed to ``[z, y, x]``. ``scl_slope`` and
 ``scl_inter`` are applied only when they are not the identity, so integer data keeps its type.
-A 4-D image with one volume is squeezed; with several, the ``index`` option picks one.
+A 4-D image with one volume is squeezed; with several, the ``index`` option picks one. Where
+the header sets a qform or sform, the affine's directions are recorded as
+``metadata["patient_axes"]`` (``Volume.patient_axes``, turned from RAS to LPS).
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ from volvis.io.common import (
 )
 from volvis.io.errors import VolumeReadError, VolumeReadWarning
 from volvis.io.registry import Format, read_head
+from volvis.model.volume import PATIENT_AXES
 
 
 def read_nifti(path: Path, progress: Progress = None, *, index: int | None = None) -> Decoded:
@@ -45,6 +48,7 @@ def read_nifti(path: Path, progress: Progress = None, *, index: int | None = Non
         spacing, origin = _spacing(path, image), _origin(image)
         affine = np.asarray(image.affine).tolist()
         unit = _length_unit(image)
+        patient_axes = _patient_axes(image)
     data = _rescaled(volume_xyz.T, slope, intercept)
     report(progress, 1.0)
     metadata: dict[str, Any] = {
@@ -55,7 +59,26 @@ def read_nifti(path: Path, progress: Progress = None, *, index: int | None = Non
     }
     if unit is not None:
         metadata["spacing_unit"] = unit
+    if patient_axes is not None:
+        metadata[PATIENT_AXES] = patient_axes
     return Decoded(data=data, spacing=spacing, origin=origin, metadata=metadata)
+
+
+#: RAS (NIfTI's world) to LPS (``Volume.patient_axes``): x and y change sign.
+_RAS_TO_LPS = np.array([-1.0, -1.0, 1.0])
+
+
+def _patient_axes(image) -> list[list[float]] | None:
+    """Unit LPS directions of the x, y and z axes from the affine, when the header gives one
+    (``sform_code`` or ``qform_code`` above 0: an affine of the pixdims alone says nothing)."""
+    header = image.header
+    if not any(int(header.get(code, 0)) > 0 for code in ("sform_code", "qform_code")):
+        return None
+    columns = np.asarray(image.affine, dtype=np.float64)[:3, :3].T * _RAS_TO_LPS
+    lengths = np.linalg.norm(columns, axis=1)
+    if not np.all(np.isfinite(lengths)) or np.any(lengths <= 0):
+        return None
+    return (columns / lengths[:, None]).tolist()
 
 
 #: NIfTI's spatial units (``xyzt_units``, as nibabel names them) as volvis shows them.

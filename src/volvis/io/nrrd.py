@@ -3,6 +3,8 @@
 pynrrd parses the header and decodes each data file. What it lacks is done here: a detached
 header whose data is split over several files, named by a printf pattern
 (``data file: slice.%03d 1 93 1 [subdim]``) or listed after ``data file: LIST [subdim]``.
+A patient ``space`` (LPS, RAS, LAS) with ``space directions`` is recorded as
+``metadata["patient_axes"]`` (``Volume.patient_axes``).
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ from volvis.io.common import (
 )
 from volvis.io.errors import VolumeReadError
 from volvis.io.registry import Format
+from volvis.model.volume import PATIENT_AXES
 
 MAGIC = b"NRRD000"
 
@@ -82,6 +85,9 @@ def read_nrrd(path: Path, progress: Progress = None) -> Decoded:
     unit = _length_unit(header, axes)
     if unit is not None:
         metadata["spacing_unit"] = unit
+    patient_axes = _patient_axes(header, axes)
+    if patient_axes is not None:
+        metadata[PATIENT_AXES] = patient_axes
     return Decoded(data=data.reshape(shape), spacing=spacing, origin=origin, metadata=metadata)
 
 
@@ -299,6 +305,35 @@ def _length_unit(header: dict[str, Any], axes: tuple[int, ...]) -> str | None:
         units = [per_axis[axis] for axis in axes if axis < len(per_axis)] if per_axis else []
     names = {str(unit).strip() for unit in units} - {"", "???", "none"}
     return names.pop() if len(names) == 1 else None
+
+
+#: NRRD's patient spaces (``space``, full or abbreviated) and the signs that turn their axes
+#: into LPS.
+_PATIENT_SPACES = {
+    name: signs
+    for names, signs in (
+        (("left-posterior-superior", "lps"), (1.0, 1.0, 1.0)),
+        (("right-anterior-superior", "ras"), (-1.0, -1.0, 1.0)),
+        (("left-anterior-superior", "las"), (1.0, -1.0, 1.0)),
+    )
+    for name in names
+}
+
+
+def _patient_axes(header: dict[str, Any], axes: tuple[int, ...]) -> list[list[float]] | None:
+    """Unit LPS directions of the x, y and z axes (``Volume.patient_axes``) from ``space`` and
+    ``space directions``; None unless the space is a patient's and every direction is given."""
+    signs = _PATIENT_SPACES.get(str(header.get("space", "")).strip().lower())
+    directions = _directions(header)
+    if signs is None or directions is None or directions.shape[1] != 3:
+        return None
+    rows = [directions[axis] * signs for axis in axes if axis < len(directions)]
+    if len(rows) == 2:
+        rows.append(np.cross(rows[0], rows[1]))
+    lengths = [float(np.linalg.norm(row)) for row in rows]
+    if len(rows) != 3 or not all(math.isfinite(n) and n > 0 for n in lengths):
+        return None
+    return [(row / n).tolist() for row, n in zip(rows, lengths, strict=True)]
 
 
 def _geometry(header: dict[str, Any], axes: tuple[int, ...]) -> tuple[list[float], list[float]]:

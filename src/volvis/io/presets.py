@@ -2,12 +2,15 @@
 
 Saved presets are JSON files in ``$XDG_CONFIG_HOME/volvis/presets/`` (default
 ``~/.config/volvis/presets/``), one per preset, written atomically and listed after the
-built-ins (a saved preset replaces the built-in of its name). An import reads a 3D Slicer
+built-ins (a saved preset replaces the built-in of its name). They are read once and kept until
+a file in the folder changes (or volvis saves or removes one). An import reads a 3D Slicer
 presets XML file (``VolumeProperty`` elements), a Slicer ``.vp`` file or ParaView's colour-map
 JSON; the colour and opacity functions are merged onto one set of control points (each
 evaluated at the other's points), so the transfer function means the same. Slicer's gradient
 opacity has no 1-D equivalent: it is dropped, with a note in the preset's description where it
-is not constant 1. Every problem with a file is one :class:`PresetError` naming it.
+is not constant 1. A file that cannot be read is one :class:`PresetError` naming it; an entry
+of it that cannot be used (a bad name or value, a categorical ParaView colour map) is left out
+with a :class:`PresetWarning`, unless no entry can be used.
 """
 
 from __future__ import annotations
@@ -16,7 +19,8 @@ import json
 import os
 import warnings
 import xml.etree.ElementTree as ElementTree
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -34,6 +38,8 @@ MAX_FILE_BYTES = 4 * 1024 * 1024
 MAX_NAME_LENGTH = 100
 #: The key of volvis's own fields in an exported ParaView object (ParaView ignores it).
 VOLVIS_KEY = "volvis"
+#: The keys of a ParaView colour map for categories (a colour per listed value).
+CATEGORICAL_KEYS = frozenset({"IndexedColors", "Annotations"})
 
 
 class PresetError(ValueError):
@@ -41,7 +47,7 @@ class PresetError(ValueError):
 
 
 class PresetWarning(UserWarning):
-    """A saved preset file that cannot be read (it is left out of the list)."""
+    """A preset left out: a saved file that cannot be read, an unusable entry of an import."""
 
 
 # -- the user's store ------------------------------------------------------------------------
@@ -74,21 +80,76 @@ def save_preset(preset: Preset) -> Path:
     path = preset_folder() / f"{check_name(preset.name)}.json"
     path.parent.mkdir(parents=True, exist_ok=True)
     write_atomically(path, preset.model_dump_json(indent=2).encode("utf-8"))
+    _saved.clear()
     return path
 
 
-def saved_presets() -> tuple[Preset, ...]:
-    """The user's saved presets by name; an unreadable file is left out with a warning."""
-    found = []
-    for path in sorted(preset_folder().glob("*.json")):
+def remove_preset(name: str) -> tuple[Path, ...]:
+    """Delete the saved preset ``name`` (every file that holds it) and return the files.
+
+    Raises
+    ------
+    PresetError
+        ``name`` is a built-in preset or no preset at all, or a file cannot be deleted.
+    """
+    files = tuple(path for path, preset in _saved_files() if preset.name == name)
+    if not files:
+        if any(preset.name == name for preset in BUILT_IN):
+            raise PresetError(f"{name!r} is a built-in preset; only saved presets can be removed")
+        raise PresetError(f"no saved preset {name!r} (see `volvis presets list`)")
+    _saved.clear()
+    for path in files:
         try:
-            found.append(Preset.model_validate_json(_read_bounded(path)))
+            path.unlink()
+        except OSError as error:
+            raise PresetError(f"{path}: cannot delete it: {error.strerror or error}") from None
+    return files
+
+
+#: The saved presets last read, ``{stamp: ((file, preset), ...)}``: one entry at most, keyed on
+#: the folder and the name, size and modification time of each file in it.
+_saved: dict[tuple, tuple[tuple[Path, Preset], ...]] = {}
+
+
+def _stamp(folder: Path) -> tuple:
+    """What identifies the folder's contents without reading them."""
+    found = []
+    for path in sorted(folder.glob("*.json")):
+        try:
+            status = path.stat()
+        except OSError:
+            continue
+        found.append((path.name, status.st_size, status.st_mtime_ns))
+    return (folder, tuple(found))
+
+
+def _saved_files() -> tuple[tuple[Path, Preset], ...]:
+    """The saved presets with their files, read again only when the folder changed."""
+    folder = preset_folder()
+    stamp = _stamp(folder)
+    if stamp not in _saved:
+        _saved.clear()
+        _saved[stamp] = _read_saved(folder)
+    return _saved[stamp]
+
+
+def _read_saved(folder: Path) -> tuple[tuple[Path, Preset], ...]:
+    """Every readable preset file in ``folder``; an unreadable one is left out with a warning."""
+    found = []
+    for path in sorted(folder.glob("*.json")):
+        try:
+            found.append((path, Preset.model_validate_json(_read_bounded(path))))
         except (PresetError, ValidationError) as error:
             reason = (
                 describe_validation_error(error) if isinstance(error, ValidationError) else error
             )
-            warnings.warn(f"{path}: not a preset, left out: {reason}", PresetWarning, stacklevel=2)
+            warnings.warn(f"{path}: not a preset, left out: {reason}", PresetWarning, stacklevel=4)
     return tuple(found)
+
+
+def saved_presets() -> tuple[Preset, ...]:
+    """The user's saved presets by name; an unreadable file is left out with a warning."""
+    return tuple(preset for _, preset in _saved_files())
 
 
 def all_presets() -> tuple[Preset, ...]:
@@ -122,16 +183,23 @@ def import_presets(path: str | os.PathLike[str]) -> tuple[Preset, ...]:
     return presets
 
 
+#: One entry of a preset file: what it is called there and how to make its preset.
+Entry = tuple[str, Callable[[], Preset]]
+
+
 def read_preset_file(path: str | os.PathLike[str]) -> tuple[Preset, ...]:
     """The presets of a Slicer presets XML file, a Slicer ``.vp`` file or ParaView JSON.
 
     The format is told by the first character: ``<`` XML, ``[`` or ``{`` JSON, else ``.vp``.
+    An entry with a bad name or value, or a categorical ParaView colour map, is left out with a
+    :class:`PresetWarning` naming it.
 
     Raises
     ------
     PresetError
         The file is missing, larger than :data:`MAX_FILE_BYTES`, malformed, holds a document
-        type or entity declaration (XML), no preset, or a preset with a bad name or value.
+        type or entity declaration (XML), no preset, or no entry that can be used (the message
+        says what is wrong with the first).
     """
     path = Path(path)
     data = _read_bounded(path)
@@ -140,25 +208,43 @@ def read_preset_file(path: str | os.PathLike[str]) -> tuple[Preset, ...]:
     except UnicodeDecodeError:
         raise PresetError(f"{path}: not a preset file: not UTF-8 text") from None
     try:
-        if text.startswith("<"):
-            presets = _from_slicer_xml(text)
-        elif text.startswith(("[", "{")):
-            presets = _from_paraview(text)
-        elif path.suffix.lower() == ".vp" or _starts_with_a_number(text):
-            presets = (_from_slicer(path.stem, _vp_fields(text)),)
-        else:
-            raise ValueError(
-                "not a 3D Slicer presets XML file, a Slicer .vp file or ParaView colour-map JSON"
-            )
-        if not presets:
-            raise ValueError("it holds no preset")
-        for preset in presets:
-            check_name(preset.name)
-    except ValidationError as error:
-        raise PresetError(f"{path}: bad preset: {describe_validation_error(error)}") from None
+        entries = _entries(path, text)
     except (ValueError, TypeError, KeyError, RecursionError) as error:
         raise PresetError(f"{path}: bad preset file: {_reason(error)}") from None
-    return presets
+    presets, problems = [], []
+    for label, make in entries:
+        try:
+            preset = make()
+            check_name(preset.name)
+        except ValidationError as error:
+            problems.append((label, "bad preset", describe_validation_error(error)))
+        except (ValueError, TypeError, KeyError, RecursionError) as error:
+            problems.append((label, "bad preset file", _reason(error)))
+        else:
+            presets.append(preset)
+    if not presets:
+        _, kind, reason = problems[0]
+        raise PresetError(f"{path}: {kind}: {reason}")
+    for label, _, reason in problems:
+        warnings.warn(f"{path}: preset {label!r} left out: {reason}", PresetWarning, stacklevel=2)
+    return tuple(presets)
+
+
+def _entries(path: Path, text: str) -> list[Entry]:
+    """The entries of a preset file's ``text`` (at least one), by its format."""
+    if text.startswith("<"):
+        entries = _from_slicer_xml(text)
+    elif text.startswith(("[", "{")):
+        entries = _from_paraview(text)
+    elif path.suffix.lower() == ".vp" or _starts_with_a_number(text):
+        entries = [(path.stem, partial(_from_slicer, path.stem, _vp_fields(text)))]
+    else:
+        raise ValueError(
+            "not a 3D Slicer presets XML file, a Slicer .vp file or ParaView colour-map JSON"
+        )
+    if not entries:
+        raise ValueError("it holds no preset")
+    return entries
 
 
 def _starts_with_a_number(text: str) -> bool:
@@ -259,7 +345,7 @@ VP_FIELDS = (
 )
 
 
-def _from_slicer_xml(text: str) -> tuple[Preset, ...]:
+def _from_slicer_xml(text: str) -> list[Entry]:
     """The ``VolumeProperty`` elements of a Slicer presets (MRML) file."""
     lowered = text.lower()
     if "<!doctype" in lowered or "<!entity" in lowered:
@@ -268,10 +354,13 @@ def _from_slicer_xml(text: str) -> tuple[Preset, ...]:
         root = ElementTree.fromstring(text)
     except ElementTree.ParseError as error:
         raise ValueError(f"not well-formed XML: {error}") from None
-    return tuple(
-        _from_slicer(element.attrib.get("name", ""), element.attrib)
+    return [
+        (
+            element.attrib.get("name", ""),
+            partial(_from_slicer, element.attrib.get("name", ""), element.attrib),
+        )
         for element in root.iter("VolumeProperty")
-    )
+    ]
 
 
 def _vp_fields(text: str) -> dict[str, str]:
@@ -327,7 +416,7 @@ def _from_slicer(name: str, fields: Mapping[str, str]) -> Preset:
 # -- ParaView -------------------------------------------------------------------------------
 
 
-def _from_paraview(text: str) -> tuple[Preset, ...]:
+def _from_paraview(text: str) -> list[Entry]:
     """The colour maps of a ParaView presets JSON file (a list of objects, or one object)."""
     try:
         document = json.loads(text)
@@ -336,7 +425,10 @@ def _from_paraview(text: str) -> tuple[Preset, ...]:
     maps = [document] if isinstance(document, dict) else document
     if not isinstance(maps, list) or not all(isinstance(m, dict) for m in maps):
         raise ValueError("ParaView presets are a list of objects")
-    return tuple(_from_paraview_map(m) for m in maps)
+    return [
+        (str(m.get("Name", f"number {number}")), partial(_from_paraview_map, m))
+        for number, m in enumerate(maps, start=1)
+    ]
 
 
 def _from_paraview_map(colour_map: Mapping[str, Any]) -> Preset:
@@ -344,6 +436,11 @@ def _from_paraview_map(colour_map: Mapping[str, Any]) -> Preset:
     name = colour_map["Name"]
     if not isinstance(name, str):
         raise ValueError("Name must be a string")
+    if "RGBPoints" not in colour_map and CATEGORICAL_KEYS & set(colour_map):
+        raise ValueError(
+            "a categorical colour map (IndexedColors, Annotations): colours for single values, "
+            "not a transfer function"
+        )
     colour = _groups(colour_map["RGBPoints"], 4, f"{name}: RGBPoints")
     notes = ["imported from ParaView"]
     space = colour_map.get("ColorSpace", "RGB")
@@ -375,7 +472,17 @@ def paraview_json(preset: Preset) -> str:
 
     ``RGBPoints`` and ``Points`` share the preset's control points (opacity midpoint 0.5 and
     sharpness 0: linear); the units, shading and description go under :data:`VOLVIS_KEY`.
+
+    Raises
+    ------
+    PresetError
+        The preset has no 1-D function (a 2-D preset: ParaView's maps are 1-D).
     """
+    if preset.tf1d is None:
+        raise PresetError(
+            f"preset {preset.name!r} is a 2-D transfer function; ParaView's colour maps hold "
+            "1-D ones only"
+        )
     values, rgba = preset.tf1d.as_arrays()
     own = {"units": preset.units.value, "description": preset.description}
     if preset.shading is not None:

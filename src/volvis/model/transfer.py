@@ -92,10 +92,14 @@ class TriangleWidget(Frozen):
 
     @classmethod
     def template(cls, value_max: float, gradient_max: float, **fields) -> TriangleWidget:
-        """The VolVis template's widget: intensity max/2, radius 0.2·max, full gradient range."""
+        """The default widget: at the VolVis template's intensity max/2, over the full gradient
+        range, radius 0.35·max and opacity 0.6 in a light green (wide and opaque enough that
+        surfaces show bright and whole at a step of one voxel)."""
         defaults = {
             "intensity": value_max / 2.0,
-            "radius": max(0.2 * value_max, 1e-6),
+            "radius": max(0.35 * value_max, 1e-6),
+            "opacity": 0.6,
+            "color": (0.3, 0.95, 0.8),
             "g_base": 0.0,
             "g_min": 0.0,
             "g_max": max(gradient_max, 1e-6),

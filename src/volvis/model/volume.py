@@ -14,6 +14,9 @@ import numpy as np
 
 from volvis.model.gradient import compute_gradient
 
+#: The metadata key of the patient directions of the volume's axes (``Volume.patient_axes``).
+PATIENT_AXES = "patient_axes"
+
 #: dtypes a volume may hold; anything else is converted by the reader that produced it.
 SUPPORTED_DTYPES = tuple(
     np.dtype(t)
@@ -102,6 +105,21 @@ class Volume:
     def length_unit(self) -> str:
         """Unit of the spacing and extents: ``metadata["spacing_unit"]`` ("mm"), else "units"."""
         return str(self.metadata.get("spacing_unit", "units"))
+
+    @property
+    def patient_axes(self) -> np.ndarray | None:
+        """Where the x, y and z axes point in the patient: ``metadata[PATIENT_AXES]``.
+
+        A float64 ``(3, 3)`` array whose rows are the unit directions of the x, y and z axes in
+        the patient's LPS frame (DICOM's: +L to the patient's left, +P posterior, +S superior),
+        as the reader found them (DICOM ImageOrientationPatient, NRRD ``space``, a NIfTI
+        qform/sform); None when the file does not say.
+        """
+        rows = self.metadata.get(PATIENT_AXES)
+        if rows is None:
+            return None
+        axes = np.asarray(rows, dtype=np.float64)
+        return axes if axes.shape == (3, 3) and np.all(np.isfinite(axes)) else None
 
     def depth_along(self, direction: Any) -> float:
         """Length of the box's projection on the unit vector ``direction`` (x, y, z)."""

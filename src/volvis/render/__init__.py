@@ -4,6 +4,7 @@ from volvis.render import kernel_cache
 
 kernel_cache.install()
 
+from volvis.render.budget import FrameBudget, render_progressive  # noqa: E402
 from volvis.render.engine import (  # noqa: E402
     RenderCancelled,
     RenderResult,
@@ -12,4 +13,12 @@ from volvis.render.engine import (  # noqa: E402
 )
 from volvis.render.registry import MODES  # noqa: E402
 
-__all__ = ["MODES", "RenderCancelled", "RenderResult", "kernel_ready", "render"]
+__all__ = [
+    "MODES",
+    "FrameBudget",
+    "RenderCancelled",
+    "RenderResult",
+    "kernel_ready",
+    "render",
+    "render_progressive",
+]

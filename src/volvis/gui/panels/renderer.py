@@ -20,6 +20,7 @@ from PySide6.QtWidgets import (
 from volvis.document import Document
 from volvis.gui.frames import IDLE_DELAY_MS
 from volvis.gui.widgets import (
+    SECTION_NAMES,
     ColourButton,
     FieldBinding,
     bind_check,
@@ -32,16 +33,12 @@ from volvis.gui.widgets import (
 from volvis.model.camera import Camera, Projection
 from volvis.model.settings import GreyWindow, RenderMode, SlicerSettings
 from volvis.model.volume import Volume
+from volvis.render.budget import TARGET_FRAME_MS
 from volvis.render.registry import MODES
 
-#: The groups of fields that edit one settings section each, by section: a group is greyed out
-#: in the modes whose registry entry does not read its section.
-SECTION_GROUPS = {
-    "shading": "Shading (Phong)",
-    "slicer": "Slicer",
-    "window": "Grey window",
-    "isosurface": "Isosurface",
-}
+#: The sections whose fields have a group of their own (titled by ``SECTION_NAMES``): a group is
+#: greyed out in the modes whose registry entry does not read its section.
+SECTION_GROUPS = ("shading", "slicer", "window", "isosurface")
 #: Slicer offset slider positions per voxel (of the smallest spacing); arrow keys move a voxel.
 OFFSET_STEPS_PER_VOXEL = 10
 #: Coalesce key of the slicer offset slider.
@@ -60,6 +57,8 @@ class RendererPanel(QWidget):
     """The user asked for the image size to match the view."""
     idle_delay_changed = Signal(int)
     """The user changed the idle delay before the full frame, milliseconds."""
+    frame_budget_changed = Signal(int)
+    """The user changed the target frame time while editing, milliseconds (0: off)."""
 
     def __init__(self, document: Document, parent: QWidget | None = None) -> None:
         super().__init__(parent)
@@ -79,7 +78,7 @@ class RendererPanel(QWidget):
             ("window", self._window),
             ("isosurface", self._isosurface),
         ):
-            group = QGroupBox(SECTION_GROUPS.get(key, key))
+            group = QGroupBox(SECTION_NAMES[key] if key in SECTION_GROUPS else key)
             if key in SECTION_GROUPS:
                 group.setToolTip(f"Used by: {', '.join(_modes_reading(key))}")
             form = QFormLayout(group)
@@ -130,12 +129,21 @@ class RendererPanel(QWidget):
         self.termination_field.setToolTip("Stop a ray once its opacity reaches this (1 disables)")
         self.factor_field = int_spin(1, 16)
         self.factor_field.setToolTip(
-            "While you drag, every k-th pixel is cast and fills its k×k block"
+            "While you drag, every k-th pixel is cast and fills its k×k block (with a frame "
+            "time set, k adapts to it and this is the first frame's)"
         )
         self.idle_field = int_spin(0, 10_000, 100, " ms")
         self.idle_field.setValue(IDLE_DELAY_MS)
         self.idle_field.setToolTip("Time without input before the full-resolution frame")
         self.idle_field.valueChanged.connect(self.idle_delay_changed)
+        self.budget_field = int_spin(0, 1000, 1, " ms")
+        self.budget_field.setSpecialValueText("off")
+        self.budget_field.setValue(TARGET_FRAME_MS)
+        self.budget_field.setToolTip(
+            "Target time of a frame while you edit: k and, if need be, the step adapt to it "
+            "(off: k as set, the step unchanged)"
+        )
+        self.budget_field.valueChanged.connect(self.frame_budget_changed)
         self._bind(bind_spin(doc, "sampling", "step_voxels", self.step_field))
         self._bind(bind_spin(doc, "sampling", "early_termination", self.termination_field))
         self._bind(bind_spin(doc, "sampling", "interactive_factor", self.factor_field))
@@ -143,6 +151,7 @@ class RendererPanel(QWidget):
         form.addRow("Early termination", self.termination_field)
         form.addRow("Interactive factor k", self.factor_field)
         form.addRow("Idle delay", self.idle_field)
+        form.addRow("Frame time", self.budget_field)
 
     def _image(self, form: QFormLayout) -> None:
         doc = self._document
@@ -165,7 +174,7 @@ class RendererPanel(QWidget):
 
     def _shading(self, form: QFormLayout) -> None:
         doc = self._document
-        self.shading_box = QCheckBox("Enabled")
+        self.shading_box = QCheckBox("Enabled (Phong)")
         self.two_sided_box = QCheckBox("Two-sided lighting")
         self._bind(bind_check(doc, "shading", "enabled", self.shading_box))
         self._bind(bind_check(doc, "shading", "two_sided", self.two_sided_box))
@@ -230,6 +239,11 @@ class RendererPanel(QWidget):
 
     # -- custom bindings --------------------------------------------------------------------
 
+    def set_frame_budget(self, target_ms: int) -> None:
+        """Show the target frame time (from the saved preferences) without emitting."""
+        with QSignalBlocker(self.budget_field):
+            self.budget_field.setValue(int(target_ms))
+
     def set_idle_delay(self, delay_ms: int) -> None:
         """Show the idle delay (from the saved preferences) without emitting."""
         with QSignalBlocker(self.idle_field):
@@ -238,18 +252,21 @@ class RendererPanel(QWidget):
     def _on_volume(self, volume: Volume) -> None:
         self._offset_step = min(volume.spacing) / OFFSET_STEPS_PER_VOXEL
         self._on_camera(self._document.settings.camera)
+        self._on_slicer(self._document.settings.slicer)
         self._on_window(self._document.settings.window)
 
     def _on_camera(self, camera: Camera) -> None:
-        """Let the offset slider span the volume's depth along the view direction."""
+        """Let the offset slider span the volume's depth along the view direction (its range is
+        set only when that depth changes, not on every camera step)."""
         volume = self._document.volume
         if volume is None:
             return
         _right, _up, view = camera.basis()
         reach = round(volume.depth_along(view) / 2.0 / self._offset_step)
-        with QSignalBlocker(self.offset_slider):
-            self.offset_slider.setRange(-reach, reach)
-        self._on_slicer(self._document.settings.slicer)
+        if (self.offset_slider.minimum(), self.offset_slider.maximum()) != (-reach, reach):
+            with QSignalBlocker(self.offset_slider):
+                self.offset_slider.setRange(-reach, reach)
+            self._on_slicer(self._document.settings.slicer)
 
     def _on_mode(self, mode: RenderMode) -> None:
         sections = MODES[mode].sections

@@ -1,0 +1,235 @@
+"""What the render view draws over the frame: the orientation marker and the legend.
+
+The marker (bottom left) shows the patient's R–L, A–P and I–S axes when the volume records
+them (``Volume.patient_axes``), else its x, y and z axes, turning with the camera. The legend
+(top right) says what the colours mean: the 1-D transfer function's colour bar under its
+opacity curve (compositing, and the slicer through the TF), the 2-D transfer function's most
+opaque colour per value, the iso value's colour, or the grey window (slicer, MIP, MinIP,
+average); value ticks carry the unit where it is known (HU).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import StrEnum
+
+import numpy as np
+from PySide6.QtCore import QPointF, QRectF, Qt
+from PySide6.QtGui import QColor, QFont, QImage, QPainter, QPainterPath, QPen
+
+from volvis.gui.plot import format_value, nice_ticks, value_range_with, value_unit
+from volvis.interaction.orientation import marker_ends
+from volvis.model.camera import Camera
+from volvis.model.settings import RenderMode, RenderSettings
+from volvis.model.volume import Volume
+
+
+class Overlay(StrEnum):
+    """The drawings over the frame, each shown or hidden from the View menu."""
+
+    ORIENTATION = "orientation"
+    LEGEND = "legend"
+
+
+#: The View menu's entry of each overlay.
+OVERLAY_TEXTS = {Overlay.ORIENTATION: "&Orientation marker", Overlay.LEGEND: "Colour &legend"}
+#: Distance of the overlays from the frame's corners, pixels.
+MARGIN_PX = 8.0
+#: Length of the marker's axes, pixels.
+MARKER_RADIUS_PX = 34.0
+#: Colours of the marker's axes (x or L, y or P, z or S).
+AXIS_COLOURS = (QColor(235, 90, 80), QColor(100, 210, 100), QColor(95, 150, 255))
+#: The legend's panel, its colour bar and opacity plot, pixels.
+LEGEND_SIZE_PX = (220.0, 84.0)
+BAR_HEIGHT_PX = 12.0
+CURVE_HEIGHT_PX = 26.0
+#: Values sampled across the legend's bar.
+LEGEND_SAMPLES = 256
+#: Least distance between two value ticks of the legend, pixels.
+TICK_SPACING_PX = 56.0
+_PANEL = QColor(0, 0, 0, 150)
+_TEXT = QColor(225, 225, 225)
+
+
+# -- what the legend shows ---------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Legend:
+    """The legend of one frame.
+
+    Attributes
+    ----------
+    title
+        What it shows, with the value unit ("Transfer function (HU)").
+    low, high
+        The values its bar spans.
+    rgba
+        ``(LEGEND_SAMPLES, 4)`` colour and opacity at evenly spaced values from low to high.
+    opacity
+        Whether the opacity means something (else the bar is drawn opaque, without a curve).
+    """
+
+    title: str
+    low: float
+    high: float
+    rgba: np.ndarray
+    opacity: bool
+
+
+def _titled(title: str, volume: Volume) -> str:
+    unit = value_unit(volume)
+    return f"{title} ({unit})" if unit else title
+
+
+def _strongest_2d(settings: RenderSettings, values: np.ndarray) -> np.ndarray:
+    """Per value, the 2-D TF's colour and opacity at the |∇f| where it is most opaque (each
+    widget is most opaque along its top edge, g_max)."""
+    widgets = settings.tf2d.widgets
+    if not widgets:
+        return np.zeros((len(values), 4))
+    candidates = np.stack([settings.tf2d.evaluate(values, w.g_max) for w in widgets])
+    best = np.argmax(candidates[..., 3], axis=0)
+    return candidates[best, np.arange(len(values))]
+
+
+def legend_for(volume: Volume, settings: RenderSettings) -> Legend:
+    """The legend of a frame of ``volume`` rendered with ``settings``."""
+    mode = settings.mode
+    low, high = volume.value_range
+    if mode is RenderMode.TF2D:
+        low, high = value_range_with(low, high, [w.intensity for w in settings.tf2d.widgets])
+        values = np.linspace(low, high, LEGEND_SAMPLES)
+        return Legend(
+            _titled("2-D TF, most opaque per value", volume),
+            low,
+            high,
+            _strongest_2d(settings, values),
+            True,
+        )
+    if mode is RenderMode.ISOSURFACE:
+        iso = settings.isosurface.value
+        low, high = value_range_with(low, high, [iso])
+        values = np.linspace(low, high, LEGEND_SAMPLES)
+        rgba = np.zeros((LEGEND_SAMPLES, 4))
+        rgba[values >= iso] = (*settings.isosurface.color, 1.0)
+        title = _titled(f"Isosurface at {format_value(iso)}", volume)
+        return Legend(title, low, high, rgba, True)
+    if mode is RenderMode.COMPOSITE or (mode is RenderMode.SLICER and settings.slicer.use_tf):
+        low, high = value_range_with(low, high, [p.value for p in settings.tf1d.points])
+        values = np.linspace(low, high, LEGEND_SAMPLES)
+        rgba = settings.tf1d.evaluate(values)
+        return Legend(_titled("Transfer function", volume), low, high, rgba, True)
+    low, high = settings.window.resolve(volume.value_range)
+    grey = np.linspace(0.0, 1.0, LEGEND_SAMPLES)
+    rgba = np.column_stack([grey, grey, grey, np.ones(LEGEND_SAMPLES)])
+    return Legend(_titled("Grey window", volume), low, high, rgba, False)
+
+
+# -- drawing -----------------------------------------------------------------------------------
+
+
+def paint_overlays(
+    painter: QPainter,
+    frame: QRectF,
+    volume: Volume,
+    settings: RenderSettings,
+    shown: set[Overlay],
+) -> None:
+    """Draw the ``shown`` overlays over the frame drawn in ``frame`` (widget pixels)."""
+    painter.save()
+    painter.setRenderHint(QPainter.RenderHint.Antialiasing)
+    font = QFont(painter.font())
+    font.setPointSizeF(8.0)
+    painter.setFont(font)
+    if Overlay.LEGEND in shown:
+        paint_legend(painter, frame, legend_for(volume, settings))
+    if Overlay.ORIENTATION in shown:
+        paint_orientation(painter, frame, settings.camera, volume.patient_axes)
+    painter.restore()
+
+
+def paint_orientation(
+    painter: QPainter, frame: QRectF, camera: Camera, patient_axes: np.ndarray | None
+) -> None:
+    """The marker in the frame's bottom left corner: axes from its centre, labelled at the
+    ends, the far ends faint and the negative halves dashed."""
+    reach = MARKER_RADIUS_PX + 12.0
+    centre = QPointF(frame.left() + MARGIN_PX + reach, frame.bottom() - MARGIN_PX - reach)
+    painter.setPen(Qt.PenStyle.NoPen)
+    painter.setBrush(_PANEL)
+    painter.drawEllipse(centre, reach, reach)
+    bold = QFont(painter.font())
+    bold.setBold(True)
+    painter.setFont(bold)
+    for end in marker_ends(camera, patient_axes):
+        colour = QColor(AXIS_COLOURS[end.axis])
+        colour.setAlphaF(0.45 if end.depth > 0.2 else 1.0)
+        tip = QPointF(end.right, -end.up)
+        style = Qt.PenStyle.SolidLine if end.positive else Qt.PenStyle.DashLine
+        painter.setPen(QPen(colour, 2.0, style))
+        painter.drawLine(centre, centre + tip * MARKER_RADIUS_PX)
+        label = QRectF(-8.0, -8.0, 16.0, 16.0).translated(centre + tip * (MARKER_RADIUS_PX + 8.0))
+        painter.setPen(colour)
+        painter.drawText(label, Qt.AlignmentFlag.AlignCenter, end.label)
+
+
+def paint_legend(painter: QPainter, frame: QRectF, legend: Legend) -> None:
+    """The legend's panel in the frame's top right corner."""
+    width, height = LEGEND_SIZE_PX
+    panel = QRectF(frame.right() - MARGIN_PX - width, frame.top() + MARGIN_PX, width, height)
+    painter.setPen(Qt.PenStyle.NoPen)
+    painter.setBrush(_PANEL)
+    painter.drawRoundedRect(panel, 4.0, 4.0)
+    inner = panel.adjusted(8.0, 4.0, -8.0, -4.0)
+    painter.setPen(_TEXT)
+    painter.drawText(QRectF(inner.left(), inner.top(), inner.width(), 14.0), legend.title)
+    curve = QRectF(inner.left(), inner.top() + 16.0, inner.width(), CURVE_HEIGHT_PX)
+    bar = QRectF(inner.left(), curve.bottom() + 2.0, inner.width(), BAR_HEIGHT_PX)
+    if legend.opacity:
+        _paint_curve(painter, curve, legend.rgba[:, 3])
+    _paint_bar(painter, bar, legend.rgba)
+    _paint_ticks(painter, bar, legend.low, legend.high)
+
+
+def _paint_curve(painter: QPainter, rect: QRectF, opacity: np.ndarray) -> None:
+    """The opacity (0 at the bottom of ``rect``, 1 at its top) across the bar."""
+    xs = np.linspace(rect.left(), rect.right(), len(opacity))
+    ys = rect.bottom() - np.clip(opacity, 0.0, 1.0) * rect.height()
+    path = QPainterPath(QPointF(xs[0], rect.bottom()))
+    for x, y in zip(xs, ys, strict=True):
+        path.lineTo(x, y)
+    path.lineTo(xs[-1], rect.bottom())
+    painter.fillPath(path, QColor(255, 255, 255, 60))
+    painter.setPen(QPen(QColor(255, 255, 255), 1.2))
+    painter.setBrush(Qt.BrushStyle.NoBrush)
+    painter.drawPath(path)
+
+
+def _paint_bar(painter: QPainter, rect: QRectF, rgba: np.ndarray) -> None:
+    """The colours (drawn opaque: the curve above says how opaque)."""
+    pixels = np.rint(np.clip(rgba, 0.0, 1.0) * 255).astype(np.uint8)
+    pixels[:, 3] = 255
+    pixels = np.ascontiguousarray(pixels[None])
+    image = QImage(
+        pixels.data, pixels.shape[1], 1, pixels.shape[1] * 4, QImage.Format.Format_RGBA8888
+    )
+    painter.drawImage(rect, image)
+    painter.setPen(QColor(130, 130, 130))
+    painter.setBrush(Qt.BrushStyle.NoBrush)
+    painter.drawRect(rect)
+
+
+def _paint_ticks(painter: QPainter, bar: QRectF, low: float, high: float) -> None:
+    """Round values under the bar, with short tick lines."""
+    span = high - low if high > low else 1.0
+    step = span * TICK_SPACING_PX / max(bar.width(), 1.0)
+    painter.setPen(_TEXT)
+    for value in nice_ticks(low, high, step):
+        x = bar.left() + (value - low) / span * bar.width()
+        painter.drawLine(QPointF(x, bar.bottom()), QPointF(x, bar.bottom() + 3.0))
+        left = min(
+            max(x - TICK_SPACING_PX / 2, bar.left() - 6.0), bar.right() + 6.0 - TICK_SPACING_PX
+        )
+        label = QRectF(left, bar.bottom() + 3.0, TICK_SPACING_PX, 14.0)
+        painter.drawText(label, Qt.AlignmentFlag.AlignHCenter, format_value(value))
