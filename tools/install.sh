@@ -20,14 +20,14 @@ extras="gui"
 [ "${1:-}" = "--test" ] && extras="gui,test"
 python3 -m pip install --quiet --disable-pip-version-check -e ".[${extras}]"
 # Compile the render kernels once (cached on disk) so frames do not wait for them. The tests use
-# every kernel: compile them all now. For the app, compile what the demo and 8-bit scans need now
-# and the other voxel types in the background, so the app opens within seconds.
+# every kernel: compile them all now. For the app, compile the technique it opens with now and
+# the others in the background, so the demo is on screen about half a minute after installing.
 if [ "${1:-}" = "--test" ]; then
   volvis warmup
 else
-  volvis warmup --dtype uint8
+  volvis warmup --mode composite --jobs 1
   log="${XDG_CACHE_HOME:-$HOME/.cache}/volvis/warmup.log"
   mkdir -p "$(dirname "$log")"
   nohup nice volvis warmup >"$log" 2>&1 &
-  echo "volvis: the kernels for the other voxel types compile in the background (log: $log)"
+  echo "volvis: the other techniques compile in the background (log: $log)"
 fi

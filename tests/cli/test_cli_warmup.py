@@ -35,3 +35,10 @@ def test_warmup_refuses_no_jobs(volvis):
     result = volvis("warmup", "--jobs", "0")
     assert result.code == 2
     assert "--jobs" in result.err
+
+
+def test_warmup_compiles_only_the_techniques_asked_for(volvis):
+    result = volvis("warmup", "--mode", "tf2d", "--mode", "mip", "--jobs", "1")
+    assert result.code == 0, result.err
+    assert "composite, tf2d for uint8:" in result.out and "mip for uint8:" in result.out
+    assert "isosurface" not in result.out and "slicer" not in result.out

@@ -6,12 +6,13 @@ import argparse
 import time
 
 from volvis.cli.arguments import add_command, positive_int
+from volvis.model.settings import RenderMode
 
 WARMUP_EXAMPLES = """\
 examples:
-  volvis warmup                 compile for every voxel type (about a minute or two)
-  volvis warmup --dtype uint8   only what uint8 volumes (pig8, the demo) need
-  volvis warmup --jobs 1        in this process only
+  volvis warmup                    every technique (76 s on 2 cores)
+  volvis warmup --mode composite   only what the app's first frame needs
+  volvis warmup --jobs 1           in this process only
 """
 
 #: Every voxel type a volume may have (the kernels read the rarer ones as a wider type).
@@ -34,6 +35,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         action="append",
         choices=VOXEL_TYPES,
         help="voxel type to compile for (repeat; default: all)",
+    )
+    parser.add_argument(
+        "--mode",
+        action="append",
+        choices=[str(mode) for mode in RenderMode],
+        help="technique to compile (repeat; default: all)",
     )
     parser.add_argument(
         "--jobs",
@@ -59,7 +66,10 @@ def run_warmup(args: argparse.Namespace) -> int:
 
     start = time.perf_counter()
     print("compiling the render kernels (once; cached for later runs)", flush=True)
-    renders = warm_up(tuple(args.dtype or VOXEL_TYPES), report=report, processes=args.jobs)
+    modes = tuple(RenderMode(mode) for mode in args.mode) if args.mode else None
+    renders = warm_up(
+        tuple(args.dtype or VOXEL_TYPES), report=report, processes=args.jobs, modes=modes
+    )
     elapsed_s = time.perf_counter() - start
     print(f"rendered {renders} warm-up frames in {elapsed_s:.0f} s; kernels cached in")
     print(f"  {cache_folder()}")

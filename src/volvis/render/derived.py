@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from volvis.model.volume import Volume
+from volvis.render.sampling import GRID_DTYPES
 
 _cache: weakref.WeakKeyDictionary[Volume, dict[str, Any]] = weakref.WeakKeyDictionary()
 _lock = threading.RLock()  # derived values may be built from other derived values
@@ -34,11 +35,11 @@ def _widen(array: np.ndarray) -> np.ndarray:
     return array
 
 
-#: The voxel types the kernels are compiled for; every kernel is compiled once per type.
-KERNEL_DTYPES = tuple(np.dtype(t) for t in ("uint8", "int16", "uint16", "float32", "float64"))
+#: The voxel types the kernels read (``sampling.GRID_DTYPES``).
+KERNEL_DTYPES = GRID_DTYPES
 
-#: The rarer voxel types, read by the kernels of a wider type that holds every value exactly
-#: (fewer compiled kernels: a cold compile takes seconds per type and technique).
+#: The rarer voxel types, read as a wider type that holds every value exactly (fewer branches
+#: in the kernels' voxel reads, fewer block-range kernels).
 _WIDER = {np.dtype("int8"): np.dtype("int16"), np.dtype("int32"): np.dtype("float64")}
 _WIDER[np.dtype("uint32")] = np.dtype("float64")
 

@@ -13,12 +13,13 @@ import numpy as np
 from volvis.model.settings import RenderSettings
 from volvis.model.volume import Volume
 from volvis.render.arguments import START_SHIFT, background_rgb
-from volvis.render.derived import kernel_data, kernel_dtype
+from volvis.render.derived import kernel_data
 from volvis.render.kernels.cast import Frame
 from volvis.render.kernels.rgba8 import fill_rgba8
 from volvis.render.ray_starts import NO_STARTS, ray_starts
 from volvis.render.rays import ray_parameters
 from volvis.render.registry import MODES
+from volvis.render.sampling import grid_of
 
 #: A frame is cast in about this many bands of rows; cancel() and progress() run in between.
 _BANDS = 12
@@ -64,31 +65,18 @@ class RenderResult:
         return out
 
 
-#: Position of the voxel array among a kernel's arguments (image, counts, frame, data, params).
-_DATA_ARGUMENT = 3
-
-
-def _data_types(signatures) -> set:
-    """The voxel types of a kernel's signatures."""
-    return {signature[_DATA_ARGUMENT].dtype for signature in signatures}
-
-
 def kernel_ready(volume: Volume, settings: RenderSettings) -> bool:
-    """Whether the kernel of ``settings.mode`` is loaded in this process for ``volume``'s voxel
-    type; if not, the next such frame first loads it from Numba's cache or compiles it (a
-    compile takes from seconds to a minute), so a front end can say so."""
-    voxel_type = numba.from_dtype(kernel_dtype(volume.data.dtype))
-    return voxel_type in _data_types(MODES[settings.mode].kernel.signatures)
+    """Whether the kernel of ``settings.mode`` is loaded in this process (one kernel reads every
+    voxel type); if not, the next such frame first loads it from Numba's cache or compiles it
+    (a compile takes seconds), so a front end can say so."""
+    return bool(MODES[settings.mode].kernel.signatures)
 
 
 def kernel_cached(volume: Volume, settings: RenderSettings) -> bool:
-    """Whether the kernel of ``settings.mode`` for ``volume``'s voxel type is loaded or in the
-    on-disk cache (loading it takes a fraction of a second; else it must be compiled)."""
-    if kernel_ready(volume, settings):
-        return True
-    voxel_type = numba.from_dtype(kernel_dtype(volume.data.dtype))
-    index = MODES[settings.mode].kernel._cache._cache_file._load_index()
-    return voxel_type in _data_types(key[0] for key in index)
+    """Whether the kernel of ``settings.mode`` is loaded or in the on-disk cache (loading it
+    takes a fraction of a second; else it must be compiled)."""
+    kernel = MODES[settings.mode].kernel
+    return kernel_ready(volume, settings) or bool(kernel._cache._cache_file._load_index())
 
 
 def _bands(rows: int, count: int) -> list[tuple[int, int]]:
@@ -132,6 +120,7 @@ def render(
     k = settings.sampling.interactive_factor if interactive else 1
     width, height = settings.image.width, settings.image.height
     data = kernel_data(volume)
+    grid = grid_of(data)
     rays = ray_parameters(volume, data.shape, settings.camera, width, height)
     params = entry.arguments(volume, settings, entry.gradient_of(volume, settings))
     starts = NO_STARTS
@@ -147,7 +136,7 @@ def render(
         if cancel is not None and cancel():
             raise RenderCancelled("render cancelled")
         frame = Frame(row_start, row_stop, threads, k, rays, starts, background)
-        entry.kernel(image, counts, frame, data, params)
+        entry.kernel(image, counts, frame, grid, params)
         if progress is not None:
             progress(row_stop / block_rows)
     return RenderResult(

@@ -12,12 +12,14 @@ side in one step. The blocks' value ranges include the rim voxels their cells to
 on a block face is covered either way. Marches that read gradients prefetch the cells a few
 samples ahead (``prefetch_cell``).
 
-Compile cost: Numba's own inlining (``inline="always"``) copies a helper's IR into every caller,
-and type-infers it there again, for every voxel type; that was most of a cold compile. So only
-what runs once per sample or per block of a march is inlined; what runs once per ray or per
-row (ray set-up, sample counts, the walk's start) is an ordinary compiled function, shared by
-every caller, and compiled once when it does not read the voxels. On pig8 this cut a cold
-compile of every uint8 kernel from 172 to 72 CPU seconds with the frames as fast as before
+Compile cost. One kernel per technique reads every voxel type: the voxels travel as their bytes
+and a type index (:class:`Grid`), and each read branches on the type (a branch that goes the
+same way all frame; the projections choose the type once per segment of samples). Numba's own
+inlining (``inline="always"``) copies a helper's IR into every caller and types it again; so
+only what runs once per sample or per block of a march is inlined, and what runs once per ray
+or per row (ray set-up, sample counts, the start of a walk) is an ordinary compiled function
+shared by its callers. A cold ``volvis warmup`` went from 385 s (four voxel types) to 76 s
+(every type) on 2 cores, with frames as fast as before within a few per cent
 (benchmarks/NOTES.md).
 """
 
@@ -168,21 +170,40 @@ def inner_cell(position, n):  # pragma: no cover - compiled
     return i, position - i
 
 
-class Grid(NamedTuple):
-    """The voxels as the march functions read them (``grid_of``)."""
+#: The voxel types the kernels read, in the order of :class:`Grid`'s arrays.
+GRID_DTYPES = tuple(np.dtype(t) for t in ("uint8", "int16", "uint16", "float32", "float64"))
 
-    flat: np.ndarray
-    """The ``data[z, y, x]`` array as a flat C-order view."""
+
+def _readonly(array: np.ndarray) -> np.ndarray:
+    """A read-only view of ``array`` (one array type for Numba, whoever made the array)."""
+    view = array.view()
+    view.flags.writeable = False
+    return view
+
+
+class Grid(NamedTuple):
+    """The voxels as the march functions read them (``grid_of``).
+
+    The voxels' bytes and the index of their type in :data:`GRID_DTYPES`: one compiled kernel
+    reads every voxel type, through a branch per read that goes the same way all frame, where
+    one kernel per type took seconds to compile each.
+    """
+
+    raw: np.ndarray
+    """The ``data[z, y, x]`` array's bytes, flat in C order."""
+    kind: int
+    """Index of the voxel type in :data:`GRID_DTYPES`."""
+    itemsize: int
     nx: int
     ny: int
     nz: int
 
 
-@numba.njit(cache=True, fastmath=FASTMATH)
-def grid_of(data):  # pragma: no cover - compiled
-    """The :class:`Grid` of a ``data[z, y, x]`` array."""
+def grid_of(data: np.ndarray) -> Grid:
+    """The :class:`Grid` of a C-contiguous ``data[z, y, x]`` array of a type of GRID_DTYPES."""
     nz, ny, nx = data.shape
-    return Grid(data.reshape(-1), nx, ny, nz)
+    raw = _readonly(np.ascontiguousarray(data).reshape(-1).view(np.uint8))
+    return Grid(raw, GRID_DTYPES.index(data.dtype), data.itemsize, nx, ny, nz)
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
@@ -208,28 +229,57 @@ def trilinear(grid, x, y, z):  # pragma: no cover - compiled
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def trilinear_cell(grid, x0, y0, z0, a, b, c):  # pragma: no cover - compiled
     """Trilinear value in the cell with lower corner (x0, y0, z0) at weights (a, b, c)."""
+    kind, raw = grid.kind, grid.raw
+    if kind == 0:
+        return trilinear_in((raw, np.uint8(0)), grid, x0, y0, z0, a, b, c)
+    if kind == 1:
+        return trilinear_in((raw, np.int16(0)), grid, x0, y0, z0, a, b, c)
+    if kind == 2:
+        return trilinear_in((raw, np.uint16(0)), grid, x0, y0, z0, a, b, c)
+    if kind == 3:
+        return trilinear_in((raw, np.float32(0)), grid, x0, y0, z0, a, b, c)
+    return trilinear_in((raw, np.float64(0)), grid, x0, y0, z0, a, b, c)
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def trilinear_in(voxels, grid, x0, y0, z0, a, b, c):  # pragma: no cover - compiled
+    """``trilinear_cell`` reading ``voxels``, the grid's bytes and a value of its voxel type
+    (for a loop that chose the type once, outside it)."""
     index, sy, sz = _corner(grid, x0, y0, z0, 1)
-    return _interpolate(grid.flat, index, np.uint64(1), sy, sz, a, b, c)
+    return _interpolate(voxels, index, np.uint64(1), sy, sz, a, b, c)
 
 
 #: float64 value of each byte: for 8-bit voxels a table look-up is cheaper than a conversion
-#: (the uint8 → float64 conversion took a sixth of a MIP frame); int8 voxels index it by their
-#: bit pattern.
-_UNSIGNED_BYTE_VALUES = np.arange(256, dtype=np.float64)
-_SIGNED_BYTE_VALUES = np.arange(256).astype(np.uint8).view(np.int8).astype(np.float64)
+#: (the uint8 → float64 conversion took a sixth of a MIP frame).
+_BYTE_VALUES = np.arange(256, dtype=np.float64)
+
+
+@intrinsic
+def _load(typingctx, raw, index, like):  # pragma: no cover - typing function
+    """Element ``index`` of the bytes ``raw`` read as an array of ``like``'s type."""
+
+    def codegen(context, builder, signature, args):
+        array = context.make_array(signature.args[0])(context, builder, args[0])
+        typed = builder.bitcast(array.data, context.get_value_type(like).as_pointer())
+        return builder.load(builder.gep(typed, [args[1]]))
+
+    return like(raw, index, like), codegen
 
 
 def voxel(flat, i):
-    """``flat[i]`` as float64 (compiled code uses the overload below, with the byte tables)."""
+    """``flat[i]`` as float64, ``flat`` an array or (bytes, a value of the voxel type) (compiled
+    code uses the overload below)."""
+    if isinstance(flat, tuple):
+        return np.float64(flat[0].view(type(flat[1]))[i])
     return np.float64(flat[i])
 
 
 @overload(voxel, inline="always", jit_options={"cache": True})
 def _voxel(flat, i):  # pragma: no cover - typing function
-    if flat.dtype == types.uint8:
-        return lambda flat, i: _UNSIGNED_BYTE_VALUES[flat[i]]
-    if flat.dtype == types.int8:
-        return lambda flat, i: _SIGNED_BYTE_VALUES[np.uint8(flat[i])]
+    if isinstance(flat, types.BaseTuple):
+        if flat.types[1] == types.uint8:
+            return lambda flat, i: _BYTE_VALUES[flat[0][i]]
+        return lambda flat, i: np.float64(_load(flat[0], i, flat[1]))
     return lambda flat, i: np.float64(flat[i])
 
 
@@ -312,7 +362,9 @@ def prefetch_cell(grid, grad, x, y, z):  # pragma: no cover - compiled
     x0 = min(max(int(x), 0), nx - 2)
     y0 = min(max(int(y), 0), ny - 2)
     z0 = min(max(int(z), 0), nz - 2)
-    _prefetch_rows(grid.flat, _corner(grid, x0, y0, z0, 1))
+    index, sy, sz = _corner(grid, x0, y0, z0, 1)
+    size = np.uint64(grid.itemsize)
+    _prefetch_rows(grid.raw, (index * size, sy * size, sz * size))
     _prefetch_rows(grad, _corner(grid, x0, y0, z0, 4))
 
 

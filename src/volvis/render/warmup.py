@@ -68,12 +68,14 @@ def _render_modes(modes: tuple[RenderMode, ...], dtype: str) -> Compiled:
     return Compiled(modes, dtype, time.perf_counter() - start)
 
 
-def _kernel_modes() -> list[tuple[RenderMode, ...]]:
-    """The modes grouped by the kernel they run (compositing and the 2-D TF share one)."""
+def _kernel_modes(wanted: tuple[RenderMode, ...] | None = None) -> list[tuple[RenderMode, ...]]:
+    """The modes grouped by the kernel they run (compositing and the 2-D TF share one); only
+    the kernels of ``wanted`` modes if given."""
     groups: dict[int, list[RenderMode]] = {}
     for mode, entry in MODES.items():
         groups.setdefault(id(entry.kernel), []).append(RenderMode(mode))
-    return [tuple(modes) for modes in groups.values()]
+    kernels = [tuple(modes) for modes in groups.values()]
+    return [modes for modes in kernels if wanted is None or set(modes) & set(wanted)]
 
 
 def _compile_kernel(modes: tuple[RenderMode, ...], dtypes: tuple[str, ...], queue) -> None:
@@ -102,12 +104,14 @@ def warm_up(
     dtypes: tuple[str, ...] = tuple(str(d) for d in KERNEL_DTYPES),
     report: Report | None = None,
     processes: int | None = None,
+    modes: tuple[RenderMode, ...] | None = None,
 ) -> int:
-    """Remove other kernel versions' caches, then compile every kernel for each voxel type of
-    ``dtypes`` on ``processes`` processes (default: one per core, at most one per kernel);
-    returns the number of renders of the last pass. ``report`` hears of each compile."""
+    """Remove other kernel versions' caches, then compile every kernel (those of ``modes`` if
+    given) for each voxel type of ``dtypes`` on ``processes`` processes (default: one per core,
+    at most one per kernel); returns the number of renders of the last pass. ``report`` hears
+    of each compile."""
     with _one_at_a_time():
-        return _warm_up(dtypes, report, processes)
+        return _warm_up(dtypes, report, processes, _kernel_modes(modes))
 
 
 def _compile_in_parallel(
@@ -132,11 +136,15 @@ def _compile_in_parallel(
             future.result()  # a worker's error is raised here
 
 
-def _warm_up(dtypes: tuple[str, ...], report: Report | None, processes: int | None) -> int:
-    """:func:`warm_up` under the lock."""
+def _warm_up(
+    dtypes: tuple[str, ...],
+    report: Report | None,
+    processes: int | None,
+    kernels: list[tuple[RenderMode, ...]],
+) -> int:
+    """:func:`warm_up` of ``kernels`` under the lock."""
     prune_other_versions()
     types = _distinct(dtypes)
-    kernels = _kernel_modes()
     workers = min(processes or os.cpu_count() or 1, len(kernels))
     if workers > 1:
         _compile_in_parallel(kernels, types, workers, report or (lambda _compiled, _done: None))

@@ -8,8 +8,8 @@ Each technique has a per-ray *march* function,
 origin and direction, its interval inside the box, the ray parameter before which nothing can be
 visible (``ray_starts``), the unit world direction, a tuple of the arrays and scalars the
 technique needs, and a hint passed on from the previous ray of the row, see ``cast``), a row
-function ``row(image, block_row, view, data, params)`` that casts one block row with it, and a
-parallel kernel ``kernel(image, counts, frame, data, params)`` (``frame`` a ``cast.Frame``) that
+function ``row(image, block_row, view, grid, params)`` that casts one block row with it, and a
+parallel kernel ``kernel(image, counts, frame, grid, params)`` (``frame`` a ``cast.Frame``) that
 casts block rows ``frame.row_start .. frame.row_stop - 1`` of the float32 ``image (H, W, 3)`` with
 it on ``frame.threads`` threads (block size ``frame.k``, ``k = 1`` is a full frame) and
 writes the samples taken per block row into ``counts``. ``params`` is the technique's own named

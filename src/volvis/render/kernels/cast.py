@@ -6,9 +6,9 @@ parameters and clipped to the volume's box, and the technique's march function t
 colour. For interactive frames only the centre pixel of each ``k × k`` block is cast and its
 colour fills the block (specification §2.1.5), so a frame costs about ``1/k²`` of a full one.
 
-Each technique has a *row function*, ``x_row(image, block_row, view, data, params) =
-cast_row(image, block_row, view, data, march_x, params)``, and a kernel written out as ``for slot
-in prange(frame_slots(frame)): cast_slot(image, counts, frame, slot, data, x_row, params)``,
+Each technique has a *row function*, ``x_row(image, block_row, view, grid, params) =
+cast_row(image, block_row, view, grid, march_x, params)``, and a kernel written out as ``for slot
+in prange(frame_slots(frame)): cast_slot(image, counts, frame, slot, grid, x_row, params)``,
 where ``frame`` is a :class:`Frame` and ``view`` its :class:`View` (the arrays written stay
 arguments of their own, as Numba's parallel loops did not write back to an array held in a
 tuple). The march function is inlined into the
@@ -36,7 +36,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from volvis.render.sampling import FASTMATH, grid_of, parallel_rays, ray_direction, setup_ray
+from volvis.render.sampling import FASTMATH, parallel_rays, ray_direction, setup_ray
 
 
 class View(NamedTuple):
@@ -88,24 +88,23 @@ def spread_row(slot, row_start, row_stop, threads):  # pragma: no cover - compil
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
-def cast_slot(image, counts, frame, slot, data, row, params):  # pragma: no cover - compiled
+def cast_slot(image, counts, frame, slot, grid, row, params):  # pragma: no cover - compiled
     """Cast the block row of ``prange`` slot ``slot`` (see ``spread_row``), if it has one, with
     the technique's row function ``row`` and store its samples taken in ``counts``."""
     block_row = spread_row(slot, frame.row_start, frame.row_stop, frame.threads)
     if block_row < frame.row_stop:
         view = View(frame.k, frame.rays, frame.starts, frame.background)
-        counts[block_row] = row(image, block_row, view, data, params)
+        counts[block_row] = row(image, block_row, view, grid, params)
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
-def cast_row(image, block_row, view, data, march, params):  # pragma: no cover
+def cast_row(image, block_row, view, grid, march, params):  # pragma: no cover
     """Cast one row of k×k blocks of ``image`` with ``march``; returns the samples taken."""
     k, starts, background = view.k, view.starts, view.background
     rays = view.rays[0]
-    nz, ny, nx = data.shape
+    nx, ny, nz = grid.nx, grid.ny, grid.nz
     height, width, _ = image.shape
     row = min(block_row * k + k // 2, height - 1)
-    grid = grid_of(data)
     parallel = parallel_rays(rays)
     direction = ray_direction(0, 0, rays)
     taken = 0

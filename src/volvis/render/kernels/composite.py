@@ -213,13 +213,13 @@ def march_composite(
 
 
 @numba.njit(cache=True, fastmath=FASTMATH)
-def composite_row(image, block_row, view, data, params):  # pragma: no cover - compiled
+def composite_row(image, block_row, view, grid, params):  # pragma: no cover - compiled
     """Compositing: casts one block row (see ``cast_row``)."""
-    return cast_row(image, block_row, view, data, march_composite, params)
+    return cast_row(image, block_row, view, grid, march_composite, params)
 
 
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
-def composite_kernel(image, counts, frame, data, params):  # pragma: no cover
+def composite_kernel(image, counts, frame, grid, params):  # pragma: no cover
     """Compositing kernel: casts the block rows of ``frame`` (see ``cast_slot``)."""
     for slot in numba.prange(frame_slots(frame)):
-        cast_slot(image, counts, frame, slot, data, composite_row, params)
+        cast_slot(image, counts, frame, slot, grid, composite_row, params)

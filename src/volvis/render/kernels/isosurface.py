@@ -105,13 +105,13 @@ def march_isosurface(
 
 
 @numba.njit(cache=True, fastmath=FASTMATH)
-def isosurface_row(image, block_row, view, data, params):  # pragma: no cover - compiled
+def isosurface_row(image, block_row, view, grid, params):  # pragma: no cover - compiled
     """Isosurface: casts one block row (see ``cast_row``)."""
-    return cast_row(image, block_row, view, data, march_isosurface, params)
+    return cast_row(image, block_row, view, grid, march_isosurface, params)
 
 
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
-def isosurface_kernel(image, counts, frame, data, params):  # pragma: no cover
+def isosurface_kernel(image, counts, frame, grid, params):  # pragma: no cover
     """Isosurface kernel: casts the block rows of ``frame`` (see ``cast_slot``)."""
     for slot in numba.prange(frame_slots(frame)):
-        cast_slot(image, counts, frame, slot, data, isosurface_row, params)
+        cast_slot(image, counts, frame, slot, grid, isosurface_row, params)

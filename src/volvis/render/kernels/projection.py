@@ -26,6 +26,7 @@ from volvis.render.sampling import (
     sample_count,
     samples_before,
     trilinear_cell,
+    trilinear_in,
     walk_block,
     walk_next,
     walk_start,
@@ -90,7 +91,7 @@ def _extreme(grid, ox, oy, oz, ix, iy, iz, t_in, t_out, params, sign, hint):  # 
     return sign * best, n, taken
 
 
-@numba.njit(cache=True, fastmath=FASTMATH)
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def _extreme_pass(grid, ray, params, leaps, sign, best, floor):  # pragma: no cover - compiled
     """Raise ``best`` to the largest ``sign * value`` in the blocks whose bound exceeds
     ``max(best, floor)``, passing over the others (leaping where the leap map of the highest
@@ -136,7 +137,23 @@ def _extreme_pass(grid, ray, params, leaps, sign, best, floor):  # pragma: no co
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def _segment_extreme(grid, ray, step, s, s_end, sign, best):  # pragma: no cover - compiled
-    """``best`` raised to the largest ``sign * value`` of samples ``s .. s_end − 1``."""
+    """``best`` raised to the largest ``sign * value`` of samples ``s .. s_end − 1`` (the voxel
+    type chosen once per segment: this loop is the whole cost of a projection)."""
+    kind, raw = grid.kind, grid.raw
+    if kind == 0:
+        return _segment_extreme_in((raw, np.uint8(0)), grid, ray, step, s, s_end, sign, best)
+    if kind == 1:
+        return _segment_extreme_in((raw, np.int16(0)), grid, ray, step, s, s_end, sign, best)
+    if kind == 2:
+        return _segment_extreme_in((raw, np.uint16(0)), grid, ray, step, s, s_end, sign, best)
+    if kind == 3:
+        return _segment_extreme_in((raw, np.float32(0)), grid, ray, step, s, s_end, sign, best)
+    return _segment_extreme_in((raw, np.float64(0)), grid, ray, step, s, s_end, sign, best)
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def _segment_extreme_in(voxels, grid, ray, step, s, s_end, sign, best):  # pragma: no cover
+    """``_segment_extreme`` reading ``voxels`` (see ``trilinear_in``)."""
     ox, oy, oz, ix, iy, iz, _rx, _ry, _rz, t_in, _n = ray
     nx, ny, nz = grid.nx, grid.ny, grid.nz
     t = t_in + s * step
@@ -146,7 +163,7 @@ def _segment_extreme(grid, ray, step, s, s_end, sign, best):  # pragma: no cover
         x0, a = inner_cell(x, nx)
         y0, b = inner_cell(y, ny)
         z0, c = inner_cell(z, nz)
-        best = max(best, sign * trilinear_cell(grid, x0, y0, z0, a, b, c))
+        best = max(best, sign * trilinear_in(voxels, grid, x0, y0, z0, a, b, c))
         x += ex
         y += ey
         z += ez
@@ -206,39 +223,39 @@ def march_mean(
 
 
 @numba.njit(cache=True, fastmath=FASTMATH)
-def maximum_row(image, block_row, view, data, params):  # pragma: no cover - compiled
+def maximum_row(image, block_row, view, grid, params):  # pragma: no cover - compiled
     """MIP: casts one block row (see ``cast_row``)."""
-    return cast_row(image, block_row, view, data, march_maximum, params)
+    return cast_row(image, block_row, view, grid, march_maximum, params)
 
 
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
-def maximum_kernel(image, counts, frame, data, params):  # pragma: no cover
+def maximum_kernel(image, counts, frame, grid, params):  # pragma: no cover
     """MIP kernel: casts the block rows of ``frame`` (see ``cast_slot``)."""
     for slot in numba.prange(frame_slots(frame)):
-        cast_slot(image, counts, frame, slot, data, maximum_row, params)
+        cast_slot(image, counts, frame, slot, grid, maximum_row, params)
 
 
 @numba.njit(cache=True, fastmath=FASTMATH)
-def minimum_row(image, block_row, view, data, params):  # pragma: no cover - compiled
+def minimum_row(image, block_row, view, grid, params):  # pragma: no cover - compiled
     """MinIP: casts one block row (see ``cast_row``)."""
-    return cast_row(image, block_row, view, data, march_minimum, params)
+    return cast_row(image, block_row, view, grid, march_minimum, params)
 
 
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
-def minimum_kernel(image, counts, frame, data, params):  # pragma: no cover
+def minimum_kernel(image, counts, frame, grid, params):  # pragma: no cover
     """MinIP kernel: casts the block rows of ``frame`` (see ``cast_slot``)."""
     for slot in numba.prange(frame_slots(frame)):
-        cast_slot(image, counts, frame, slot, data, minimum_row, params)
+        cast_slot(image, counts, frame, slot, grid, minimum_row, params)
 
 
 @numba.njit(cache=True, fastmath=FASTMATH)
-def mean_row(image, block_row, view, data, params):  # pragma: no cover - compiled
+def mean_row(image, block_row, view, grid, params):  # pragma: no cover - compiled
     """Average: casts one block row (see ``cast_row``)."""
-    return cast_row(image, block_row, view, data, march_mean, params)
+    return cast_row(image, block_row, view, grid, march_mean, params)
 
 
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
-def mean_kernel(image, counts, frame, data, params):  # pragma: no cover
+def mean_kernel(image, counts, frame, grid, params):  # pragma: no cover
     """Average kernel: casts the block rows of ``frame`` (see ``cast_slot``)."""
     for slot in numba.prange(frame_slots(frame)):
-        cast_slot(image, counts, frame, slot, data, mean_row, params)
+        cast_slot(image, counts, frame, slot, grid, mean_row, params)

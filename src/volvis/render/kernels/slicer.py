@@ -85,13 +85,13 @@ def march_slice(
 
 
 @numba.njit(cache=True, fastmath=FASTMATH)
-def slice_row(image, block_row, view, data, params):  # pragma: no cover - compiled
+def slice_row(image, block_row, view, grid, params):  # pragma: no cover - compiled
     """Slicer: casts one block row (see ``cast_row``)."""
-    return cast_row(image, block_row, view, data, march_slice, params)
+    return cast_row(image, block_row, view, grid, march_slice, params)
 
 
 @numba.njit(parallel=True, nogil=True, cache=True, fastmath=FASTMATH)
-def slice_kernel(image, counts, frame, data, params):  # pragma: no cover
+def slice_kernel(image, counts, frame, grid, params):  # pragma: no cover
     """Slicer kernel: casts the block rows of ``frame`` (see ``cast_slot``)."""
     for slot in numba.prange(frame_slots(frame)):
-        cast_slot(image, counts, frame, slot, data, slice_row, params)
+        cast_slot(image, counts, frame, slot, grid, slice_row, params)
