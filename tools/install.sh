@@ -20,14 +20,14 @@ extras="gui"
 [ "${1:-}" = "--test" ] && extras="gui,test"
 python3 -m pip install --quiet --disable-pip-version-check -e ".[${extras}]"
 # Compile the render kernels once (cached on disk) so frames do not wait for them. The tests use
-# every kernel: compile them all now. For the app, compile the technique it opens with now and
-# the others in the background, so the demo is on screen about half a minute after installing.
+# every kernel: compile them all now. For the app, compile in the background (the app's first
+# technique first, about half a minute): the app opens at once, shows a preview of the volume
+# and its first real frame as soon as that kernel is cached.
 if [ "${1:-}" = "--test" ]; then
   volvis warmup
 else
-  volvis warmup --mode composite --jobs 1
   log="${XDG_CACHE_HOME:-$HOME/.cache}/volvis/warmup.log"
   mkdir -p "$(dirname "$log")"
   nohup nice volvis warmup >"$log" 2>&1 &
-  echo "volvis: the other techniques compile in the background (log: $log)"
+  echo "volvis: the render kernels compile in the background for about a minute (log: $log)"
 fi

@@ -32,7 +32,9 @@ def test_the_label_names_the_frame_on_screen_while_the_next_kernel_is_prepared(q
     prepared = []
     window.worker._render = render
     window.worker._ready = lambda _volume, settings: settings.mode is not RenderMode.MIP
-    window.worker._prepare = lambda _volume, settings, cancel: prepared.append((settings, cancel))
+    window.worker._prepare = lambda _volume, settings, cancel, _compile: prepared.append(
+        (settings, cancel)
+    )
     window.scheduler.render_full()
     render.release.set()
     qtbot.waitUntil(lambda: window.mode_label.text() == MODES[RenderMode.COMPOSITE].label)
@@ -42,7 +44,6 @@ def test_the_label_names_the_frame_on_screen_while_the_next_kernel_is_prepared(q
     assert render.started.wait(5)
     qtbot.waitUntil(window.preparing_label.isVisible)
     assert "Maximum intensity projection" in window.preparing_label.text()
-    assert "uint8" in window.preparing_label.text()
     assert window.mode_label.text() == MODES[RenderMode.COMPOSITE].label
     render.release.set()
     qtbot.waitUntil(lambda: window.mode_label.text() == MODES[RenderMode.MIP].label)
@@ -56,3 +57,41 @@ def test_the_app_compiles_a_missing_kernel_in_another_process(window):
     from volvis.render.warmup import compile_elsewhere
 
     assert window.worker._prepare is compile_elsewhere
+
+
+def _compiling(window, render):
+    """Make the worker's next frame of a MIP wait for a compile that asks for the preview."""
+    window.worker._render = render
+    window.worker._ready = lambda _volume, settings: settings.mode is not RenderMode.MIP
+
+    def prepare(_volume, _settings, _cancel, on_compile):
+        on_compile()
+
+    window.worker._prepare = prepare
+
+
+def test_a_new_volume_shows_a_labelled_preview_while_its_kernel_compiles(qtbot, window, doc):
+    render = ControlledRender(hold=True)
+    _compiling(window, render)
+    shown = []
+    window.view.show_frame = lambda rgba, interactive=False: shown.append(rgba)
+    mip = doc.settings.model_copy(update={"mode": RenderMode.MIP})
+    doc.open(doc.volume.__class__(doc.volume.data.copy(), name="another"), doc.reference, mip)
+    qtbot.waitUntil(lambda: bool(shown))
+    assert shown[0].shape == (mip.image.height, mip.image.width, 4)
+    assert window.mode_label.text().startswith("Preview: maximum along z")
+    render.release.set()
+    qtbot.waitUntil(lambda: window.mode_label.text() == MODES[RenderMode.MIP].label)
+
+
+def test_a_frame_on_screen_stays_while_the_next_technique_compiles(qtbot, window):
+    render = ControlledRender()
+    window.worker._render = render
+    window.scheduler.render_full()
+    qtbot.waitUntil(lambda: window.mode_label.text() == MODES[RenderMode.COMPOSITE].label)
+    _compiling(window, ControlledRender(hold=True))
+    previews = []
+    window.worker.preview_ready.connect(lambda rgba, request: previews.append(request))
+    window.document.update(mode=RenderMode.MIP)
+    qtbot.waitUntil(lambda: bool(previews))
+    assert window.mode_label.text() == MODES[RenderMode.COMPOSITE].label

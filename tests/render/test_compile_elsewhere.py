@@ -31,7 +31,11 @@ def _volume(dtype: str = "int8") -> Volume:
 def test_a_cached_kernel_needs_no_process(monkeypatch):
     monkeypatch.setattr(warmup, "kernel_cached", lambda _volume, _settings: True)
     monkeypatch.setattr(warmup, "_compile_process", lambda *_args: (_ for _ in ()).throw(OSError))
-    assert warmup.compile_elsewhere(_volume(), RenderSettings(mode=RenderMode.MIP))
+    asked = []
+    ready = warmup.compile_elsewhere(
+        _volume(), RenderSettings(mode=RenderMode.MIP), on_compile=lambda: asked.append(1)
+    )
+    assert ready and not asked, "no compile, no preview"
 
 
 def test_a_missing_kernel_is_compiled_by_one_process_for_its_kernel_and_kernel_type(monkeypatch):
@@ -41,10 +45,15 @@ def test_a_missing_kernel_is_compiled_by_one_process_for_its_kernel_and_kernel_t
         warmup, "_compile_process", lambda *args: started.append(args) or _Running()
     )
     polls = iter([False, False, True])
+    asked = []
     done = warmup.compile_elsewhere(
-        _volume("int8"), RenderSettings(mode=RenderMode.TF2D), cancel=lambda: next(polls)
+        _volume("int8"),
+        RenderSettings(mode=RenderMode.TF2D),
+        cancel=lambda: next(polls),
+        on_compile=lambda: asked.append(1),
     )
     assert done is False, "a cancelled wait says the kernel is not ready"
+    assert asked == [1], "the front end hears of the compile before it starts"
     ((modes, dtype),) = started
     assert RenderMode.COMPOSITE in modes and RenderMode.TF2D in modes  # one kernel, both modes
     assert dtype == "int16"  # the kernel type that reads int8 volumes
@@ -67,3 +76,24 @@ def test_frames_waiting_for_the_same_kernel_share_its_process(monkeypatch):
     assert warmup._compile_process(modes, "float64") is first
     assert warmup._compile_process(modes, "uint16") is not first
     assert len(created) == 2
+
+
+def test_a_running_warm_up_is_waited_for_instead_of_compiling_twice(monkeypatch):
+    cached = iter([False, False, True])
+    monkeypatch.setattr(warmup, "kernel_cached", lambda _volume, _settings: next(cached))
+    monkeypatch.setattr(warmup, "warming_up", lambda: True)
+    monkeypatch.setattr(warmup, "_compile_process", lambda *_args: (_ for _ in ()).throw(OSError))
+    monkeypatch.setattr(warmup.time, "sleep", lambda _s: None)
+    assert warmup.compile_elsewhere(_volume(), RenderSettings(mode=RenderMode.MIP))
+
+
+def test_the_warm_up_lock_tells_whether_a_warm_up_runs(monkeypatch, tmp_path):
+    monkeypatch.setattr(warmup, "cache_folder", lambda: tmp_path)
+    assert not warmup.warming_up()
+    with warmup._one_at_a_time():
+        assert warmup.warming_up()
+    assert not warmup.warming_up()
+
+
+def test_the_apps_first_technique_compiles_first():
+    assert RenderSettings().mode in warmup._kernel_modes()[0]

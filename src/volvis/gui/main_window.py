@@ -48,6 +48,7 @@ from volvis.io.scenes import save_scene
 from volvis.model.camera import Projection
 from volvis.model.settings import ImageSettings, RenderSettings
 from volvis.render.budget import TARGET_FRAME_MS
+from volvis.render.preview import preview_axis, preview_image
 from volvis.render.registry import MODES
 from volvis.render.warmup import compile_elsewhere
 
@@ -105,7 +106,10 @@ class MainWindow(QMainWindow):
         super().__init__()
         self.preferences = preferences if preferences is not None else QSettings("volvis", "volvis")
         self.document = document if document is not None else Document()
-        self.worker = RenderWorker(parent=self, prepare_function=compile_elsewhere)
+        self.worker = RenderWorker(
+            parent=self, prepare_function=compile_elsewhere, preview_function=preview_image
+        )
+        self._frame_volume: Any = None
         self.scheduler = FrameScheduler(self.document, self.worker, parent=self)
         self.tasks = TaskRunner(self)
         self.view = RenderView(self.document, self)
@@ -287,6 +291,7 @@ class MainWindow(QMainWindow):
         self.worker.frame_ready.connect(self._on_frame)
         self.worker.frame_failed.connect(self._on_frame_failed)
         self.worker.preparing.connect(self._on_preparing)
+        self.worker.preview_ready.connect(self._on_preview)
         self.worker.progressed.connect(self._on_render_progress)
         self.tasks.started.connect(self._on_task_started)
         self.tasks.progressed.connect(self._on_task_progress)
@@ -568,6 +573,7 @@ class MainWindow(QMainWindow):
         if request.volume is not self.document.volume:
             return
         self.last_frame = result
+        self._frame_volume = request.volume
         interactive = result.interactive_factor > 1
         self.view.show_frame(result.rgba8(), interactive)
         self.preparing_label.hide()
@@ -586,10 +592,19 @@ class MainWindow(QMainWindow):
             return
         label = MODES[request.settings.mode].label
         self.preparing_label.setText(
-            f"Preparing {label} for {request.volume.data.dtype} voxels: loading its kernel, "
-            "or compiling it on first use (up to a minute; cached afterwards)…"
+            f"Preparing {label}: loading its kernel, or compiling it on first use "
+            "(about half a minute; cached afterwards)…"
         )
         self.preparing_label.show()
+
+    def _on_preview(self, rgba: Any, request: FrameRequest) -> None:
+        """Show the quick picture while a kernel compiles, unless a frame of this volume is on
+        screen already (that one stays, named by the mode label)."""
+        if request.volume is not self.document.volume or self._frame_volume is request.volume:
+            return
+        self.view.show_frame(rgba, False)
+        axis = "xyz"[preview_axis(request.settings)]
+        self.mode_label.setText(f"Preview: maximum along {axis} (not the chosen technique)")
 
     def _on_render_progress(self, request: FrameRequest, fraction: float) -> None:
         if fraction < 1.0:

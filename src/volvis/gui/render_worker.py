@@ -11,7 +11,8 @@ Before a frame whose kernel is not yet loaded for the volume's voxel type (the f
 technique: Numba loads it from its cache or compiles it, up to a minute), the worker says so
 (``preparing``), so the app never shows a stale frame without a word; with a ``prepare_function``
 (the app's: :func:`volvis.render.warmup.compile_elsewhere`) a compile runs in another process,
-so the window stays responsive meanwhile.
+so the window stays responsive meanwhile, and with a ``preview_function`` a quick picture of
+the volume (``preview_ready``) comes before a compile.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
 from PySide6.QtCore import QObject, Signal
 
 from volvis.model.settings import RenderSettings
@@ -31,7 +33,9 @@ from volvis.render.budget import FramePass, level_label
 
 RenderFunction = Callable[..., Any]
 ReadyFunction = Callable[[Volume, RenderSettings], bool]
-PrepareFunction = Callable[[Volume, RenderSettings, Callable[[], bool]], object]
+PrepareFunction = Callable[..., object]
+"""``prepare(volume, settings, cancel, on_compile)``: see ``RenderWorker``."""
+PreviewFunction = Callable[[Volume, RenderSettings], np.ndarray]
 
 
 @dataclass(frozen=True, eq=False)
@@ -58,8 +62,12 @@ class RenderWorker(QObject):
         ``ready(volume, settings) -> bool``: whether that frame's kernel is loaded;
         :func:`volvis.render.kernel_ready` unless given.
     prepare_function
-        ``prepare(volume, settings, cancel)``: makes a frame's kernel ready before the frame
-        whose kernel is not (the render itself does it unless given).
+        ``prepare(volume, settings, cancel, on_compile)``: makes a frame's kernel ready before
+        the frame whose kernel is not, calling ``on_compile()`` if it must compile (the render
+        itself does it unless given).
+    preview_function
+        ``preview(volume, settings) -> float32 (H, W, 3)``: a quick picture shown while a
+        kernel compiles (:func:`volvis.render.preview.preview_image` in the app).
     """
 
     frame_ready = Signal(object, object)
@@ -70,6 +78,8 @@ class RenderWorker(QObject):
     """Progress of a full frame: ``(FrameRequest, fraction)``."""
     preparing = Signal(object)
     """A frame starts whose kernel must first be loaded or compiled: ``FrameRequest``."""
+    preview_ready = Signal(object, object)
+    """A preview while that frame's kernel compiles: ``(uint8 RGBA (H, W, 4), FrameRequest)``."""
 
     def __init__(
         self,
@@ -77,11 +87,13 @@ class RenderWorker(QObject):
         parent: QObject | None = None,
         ready_function: ReadyFunction = kernel_ready,
         prepare_function: PrepareFunction | None = None,
+        preview_function: PreviewFunction | None = None,
     ) -> None:
         super().__init__(parent)
         self._render = render_function
         self._ready = ready_function
         self._prepare = prepare_function
+        self._preview = preview_function
         self._condition = threading.Condition()
         self._pending: deque[FrameRequest] = deque()
         self._running: FrameRequest | None = None
@@ -159,6 +171,14 @@ class RenderWorker(QObject):
         while (request := self._next()) is not None:
             self._render_one(request)
 
+    def _send_preview(self, request: FrameRequest) -> None:
+        """Emit ``preview_ready`` for ``request`` (if there is a preview function)."""
+        if self._preview is not None:
+            image = self._preview(request.volume, request.settings)
+            rgba = np.full((*image.shape[:2], 4), 255, dtype=np.uint8)
+            rgba[..., :3] = np.rint(np.clip(image, 0.0, 1.0) * np.float32(255.0))
+            self.preview_ready.emit(rgba, request)
+
     def _render_one(self, request: FrameRequest) -> None:
         def progress(fraction: float) -> None:
             if not request.interactive:
@@ -167,7 +187,12 @@ class RenderWorker(QObject):
         if not self._ready(request.volume, request.settings):
             self.preparing.emit(request)
             if self._prepare is not None:
-                self._prepare(request.volume, request.settings, lambda: self._is_cancelled(request))
+                self._prepare(
+                    request.volume,
+                    request.settings,
+                    lambda: self._is_cancelled(request),
+                    lambda: self._send_preview(request),
+                )
         try:
             result = self._render(
                 request.volume,

@@ -69,12 +69,14 @@ def _render_modes(modes: tuple[RenderMode, ...], dtype: str) -> Compiled:
 
 
 def _kernel_modes(wanted: tuple[RenderMode, ...] | None = None) -> list[tuple[RenderMode, ...]]:
-    """The modes grouped by the kernel they run (compositing and the 2-D TF share one); only
-    the kernels of ``wanted`` modes if given."""
+    """The modes grouped by the kernel they run (compositing and the 2-D TF share one), the
+    kernel of the default technique (the app's first frame) first; only the kernels of
+    ``wanted`` modes if given."""
     groups: dict[int, list[RenderMode]] = {}
     for mode, entry in MODES.items():
         groups.setdefault(id(entry.kernel), []).append(RenderMode(mode))
-    kernels = [tuple(modes) for modes in groups.values()]
+    first = RenderSettings().mode
+    kernels = sorted((tuple(modes) for modes in groups.values()), key=lambda m: first not in m)
     return [modes for modes in kernels if wanted is None or set(modes) & set(wanted)]
 
 
@@ -90,14 +92,30 @@ def _distinct(dtypes: tuple[str, ...]) -> tuple[str, ...]:
     return tuple(kernel_types)
 
 
-@contextlib.contextmanager
-def _one_at_a_time() -> Iterator[None]:
-    """Hold the warm-up lock of the running kernel version (waits for another warm-up)."""
+def _lock_path():
+    """The warm-up lock file of the running kernel version (its folder made if need be)."""
     folder = cache_folder()
     folder.mkdir(parents=True, exist_ok=True)
-    with open(folder / "warmup.lock", "w") as lock:
+    return folder / "warmup.lock"
+
+
+@contextlib.contextmanager
+def _one_at_a_time() -> Iterator[None]:
+    """Hold the warm-up lock (waits for another warm-up)."""
+    with open(_lock_path(), "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         yield
+
+
+def warming_up() -> bool:
+    """Whether a warm-up of the running kernel version is compiling now (holds the lock)."""
+    with open(_lock_path(), "w") as lock:
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return True
+        fcntl.flock(lock, fcntl.LOCK_UN)
+        return False
 
 
 def warm_up(
@@ -174,15 +192,38 @@ def _compile_process(modes: tuple[RenderMode, ...], dtype: str):
         return process
 
 
+def _wait_for_warm_up(
+    volume: Volume, settings: RenderSettings, cancel: Callable[[], bool] | None
+) -> bool | None:
+    """While a warm-up runs, wait for it to cache the kernel: True once cached, False if
+    cancelled, None when no warm-up is running (or it ended without the kernel)."""
+    while warming_up():
+        if kernel_cached(volume, settings):
+            return True
+        if cancel is not None and cancel():
+            return False
+        time.sleep(0.1)
+    return True if kernel_cached(volume, settings) else None
+
+
 def compile_elsewhere(
-    volume: Volume, settings: RenderSettings, cancel: Callable[[], bool] | None = None
+    volume: Volume,
+    settings: RenderSettings,
+    cancel: Callable[[], bool] | None = None,
+    on_compile: Callable[[], object] | None = None,
 ) -> bool:
-    """Compile the kernel of ``settings.mode`` for ``volume``'s voxel type into the on-disk
-    cache in another process, and wait for it (polling ``cancel``; a cancelled wait leaves the
-    compile running for the next frame). Returns whether it finished successfully; after that,
-    a render loads the kernel from the cache (at once when it is there already)."""
+    """Make the kernel of ``settings.mode`` cached on disk without compiling in this process:
+    wait for a running warm-up to cache it, or compile it in a process of its own (polling
+    ``cancel``; a cancelled wait leaves the compile running for the next frame).
+    ``on_compile`` is called first when the kernel is not cached already. Returns whether the
+    kernel is now cached; a render then loads it."""
     if kernel_cached(volume, settings):
         return True
+    if on_compile is not None:
+        on_compile()
+    waited = _wait_for_warm_up(volume, settings, cancel)
+    if waited is not None:
+        return waited
     modes = next(group for group in _kernel_modes() if settings.mode in group)
     process = _compile_process(modes, str(kernel_dtype(volume.data.dtype)))
     while process.is_alive():
