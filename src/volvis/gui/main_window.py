@@ -591,9 +591,10 @@ class MainWindow(QMainWindow):
         if request.volume is not self.document.volume:
             return
         label = MODES[request.settings.mode].label
-        self.preparing_label.setText(
-            f"Preparing {label}: loading its kernel, or compiling it on first use "
-            "(about half a minute; cached afterwards)…"
+        self.preparing_label.setText(f"Preparing {label}: loading or compiling its kernel…")
+        self.preparing_label.setToolTip(
+            "A technique's kernel is compiled once (about half a minute, in another process) "
+            "and cached; later it loads in a fraction of a second."
         )
         self.preparing_label.show()
 
