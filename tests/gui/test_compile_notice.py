@@ -95,3 +95,33 @@ def test_a_frame_on_screen_stays_while_the_next_technique_compiles(qtbot, window
     window.document.update(mode=RenderMode.MIP)
     qtbot.waitUntil(lambda: bool(previews))
     assert window.mode_label.text() == MODES[RenderMode.COMPOSITE].label
+
+
+def test_a_new_request_while_a_compile_waits_still_gets_its_frame(qtbot, window):
+    import threading
+
+    compiled = threading.Event()
+    waits = []
+    window.worker._render = ControlledRender()
+    window.worker._ready = lambda _volume, _settings: compiled.is_set()
+
+    def prepare(_volume, settings, cancel, on_compile):
+        waits.append(settings)
+        on_compile()
+        while not compiled.is_set():
+            if cancel():
+                return False
+            threading.Event().wait(0.005)
+        return True
+
+    window.worker._prepare = prepare
+    frames = []
+    window.worker.frame_ready.connect(lambda result, request: frames.append(request))
+    window.scheduler.render_full()
+    qtbot.waitUntil(lambda: bool(waits))
+    window.document.resize_image(40, 30)  # the view's size changes while the compile waits
+    qtbot.waitUntil(lambda: len(waits) >= 2)  # the waiting frame gave way, even interactive
+    compiled.set()
+    qtbot.waitUntil(lambda: bool(frames))
+    assert frames[-1].settings.image.width == 40
+    assert window.mode_label.text() == MODES[RenderMode.COMPOSITE].label

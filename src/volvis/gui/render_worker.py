@@ -5,10 +5,10 @@ new request replaces the pending passes and cancels the frame in flight through 
 ``cancel`` callback, so the newest scene always wins. One exception keeps a drag fluid: an
 interactive frame in flight is left to finish when the new request starts with an interactive
 frame too (it is a few milliseconds from done, and cancelling every frame of a fast drag would
-show none).
+show none), unless it is still waiting for its kernel.
 
-Before a frame whose kernel is not yet loaded for the volume's voxel type (the first frame of a
-technique: Numba loads it from its cache or compiles it, up to a minute), the worker says so
+Before a frame whose kernel is not yet loaded (the first frame of a technique: Numba loads it
+from its cache or compiles it, up to a minute), the worker says so
 (``preparing``), so the app never shows a stale frame without a word; with a ``prepare_function``
 (the app's: :func:`volvis.render.warmup.compile_elsewhere`) a compile runs in another process,
 so the window stays responsive meanwhile, and with a ``preview_function`` a quick picture of
@@ -94,6 +94,7 @@ class RenderWorker(QObject):
         self._ready = ready_function
         self._prepare = prepare_function
         self._preview = preview_function
+        self._preparing = False
         self._condition = threading.Condition()
         self._pending: deque[FrameRequest] = deque()
         self._running: FrameRequest | None = None
@@ -132,7 +133,8 @@ class RenderWorker(QObject):
                     )
                 )
             running = self._running
-            if running is not None and not (running.interactive and requests[0].interactive):
+            keep = running is not None and running.interactive and not self._preparing
+            if running is not None and not (keep and requests[0].interactive):
                 self._cancelled_through = running.serial
             self._pending = deque(requests)
             self._condition.notify()
@@ -187,12 +189,16 @@ class RenderWorker(QObject):
         if not self._ready(request.volume, request.settings):
             self.preparing.emit(request)
             if self._prepare is not None:
-                self._prepare(
-                    request.volume,
-                    request.settings,
-                    lambda: self._is_cancelled(request),
-                    lambda: self._send_preview(request),
-                )
+                self._preparing = True  # a frame waiting for its kernel is not nearly done
+                try:
+                    self._prepare(
+                        request.volume,
+                        request.settings,
+                        lambda: self._is_cancelled(request),
+                        lambda: self._send_preview(request),
+                    )
+                finally:
+                    self._preparing = False
         try:
             result = self._render(
                 request.volume,
