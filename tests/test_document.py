@@ -91,12 +91,13 @@ def test_values_are_validated_and_coerced(doc: Document):
 
 def test_undo_and_redo_walk_the_snapshots(doc: Document):
     start = doc.settings
+    shaded = start.shading.enabled
     doc.update(mode="mip")
-    doc.update(shading=Shading(enabled=True))
+    doc.update(shading=Shading(enabled=not shaded))
     after = doc.settings
     modes = record(doc.mode_changed)
     assert doc.undo()
-    assert doc.settings.mode is RenderMode.MIP and not doc.settings.shading.enabled
+    assert doc.settings.mode is RenderMode.MIP and doc.settings.shading.enabled == shaded
     assert doc.undo()
     assert doc.settings == start
     assert modes == [(start.mode,)]
@@ -118,7 +119,7 @@ def test_a_new_edit_clears_the_redo_list(doc: Document):
 def test_a_history_step_knows_the_sections_it_changes(doc: Document):
     assert doc.undo_sections == () and doc.redo_sections == ()
     doc.update(mode="mip")
-    doc.update(camera=Camera(zoom=2.0), shading=Shading(enabled=True))
+    doc.update(camera=Camera(zoom=2.0), shading=Shading(enabled=not doc.settings.shading.enabled))
     assert doc.undo_sections == ("camera", "shading")
     doc.undo()
     assert doc.undo_sections == ("mode",) and doc.redo_sections == ("camera", "shading")
@@ -142,8 +143,9 @@ def test_a_drag_is_one_undo_step_and_continuous(doc: Document, clock: Clock):
 
 
 def test_edits_of_other_kinds_or_after_a_pause_start_new_steps(doc: Document, clock: Clock):
+    initial = doc.settings.shading.enabled
     doc.update(camera=Camera(zoom=2.0), coalesce="camera")
-    doc.update(shading=Shading(enabled=True), coalesce="shading.enabled")
+    doc.update(shading=Shading(enabled=not initial), coalesce="shading.enabled")
     clock.now += 0.1
     doc.update(camera=Camera(zoom=3.0), coalesce="camera")
     clock.now += 10.0
@@ -151,7 +153,8 @@ def test_edits_of_other_kinds_or_after_a_pause_start_new_steps(doc: Document, cl
     undone = []
     while doc.undo():
         undone.append((doc.settings.camera.zoom, doc.settings.shading.enabled))
-    assert undone == [(3.0, True), (2.0, True), (2.0, False), (1.0, False)]
+    flipped = not initial
+    assert undone == [(3.0, flipped), (2.0, flipped), (2.0, initial), (1.0, initial)]
 
 
 def test_modified_follows_the_saved_snapshot(doc: Document, tmp_path):

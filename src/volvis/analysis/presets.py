@@ -351,10 +351,12 @@ def first_transfer_functions(
     CT data (:func:`is_hounsfield`) gets the presets :data:`FIRST_CT` (1-D, with its shading)
     and :data:`FIRST_CT_2D` (2-D); other data the automatic 1-D TF
     (:func:`~volvis.analysis.auto_tf.auto_tf1d`, on ``joint`` if given), which shows its
-    materials.
+    materials, shaded (unshaded, pig8's outer material was a flat white silhouette; shaded, the
+    flowers on its surface show).
     """
     if not is_hounsfield(volume):
-        return settings.model_copy(update={"tf1d": auto_tf1d(volume, joint)})
+        shading = settings.shading.model_copy(update={"enabled": True})
+        return settings.model_copy(update={"tf1d": auto_tf1d(volume, joint), "shading": shading})
     first = built_in(FIRST_CT)
     return settings.model_copy(
         update={
