@@ -328,33 +328,30 @@ def run_compile_probe() -> dict:
     return json.loads(out.strip().splitlines()[-1])
 
 
-def cell(record: dict, key: str, fmt: str) -> str:
-    return format(record[key], fmt) if key in record else "–"
+#: The table's columns after data and mode: heading and the cell of one record.
+_COLUMNS = (
+    ("drag ms", lambda r: f"{r['drag_median_ms']:.0f}"),
+    ("drag fps", lambda r: f"{r['drag_fps']:.1f}"),
+    ("k, step", lambda r: "{}, {:g}".format(*r["drag_plan"])),
+    ("release → full s", lambda r: f"{r['release_to_full_s']:.2f}"),
+    ("full s", lambda r: f"{r['full_frame_s']:.2f}"),
+    ("UI late ms", lambda r: f"{r['ui_late_ms']:.0f}"),
+)
 
 
 def table(records: list[dict]) -> str:
-    """The per-case results as a Markdown table."""
-    lines = [
-        "| data | TF | mode | drag ms | drag fps | k, step | release → full s | full s "
-        "| UI late ms | first frame s | UI late ms (first) |",
-        "|---|---|---|---:|---:|---|---:|---:|---:|---:|---:|",
-    ]
+    """The per-case results as a Markdown table: a row per data set and mode, each cell
+    "default TF / semi-transparent TF" where the mode reads a TF."""
+    rows: dict[tuple[str, str], list[dict]] = {}
     for r in records:
-        k, step = r["drag_plan"]
-        cells = [
-            r["dataset"],
-            r["tf"],
-            r["mode"],
-            f"{r['drag_median_ms']:.0f}",
-            f"{r['drag_fps']:.1f}",
-            f"{k}, {step:g}",
-            f"{r['release_to_full_s']:.2f}",
-            f"{r['full_frame_s']:.2f}",
-            f"{r['ui_late_ms']:.0f}",
-            cell(r, "first_frame_s", ".1f"),
-            cell(r, "first_frame_late_ms", ".0f"),
-        ]
-        lines.append("| " + " | ".join(cells) + " |")
+        rows.setdefault((r["dataset"], r["mode"]), []).append(r)
+    lines = [
+        "| data | mode | " + " | ".join(name for name, _ in _COLUMNS) + " |",
+        "|---|---|" + "---:|" * len(_COLUMNS),
+    ]
+    for (dataset, mode), cases in rows.items():
+        cells = [" / ".join(show(r) for r in cases) for _, show in _COLUMNS]
+        lines.append(f"| {dataset} | {mode} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
@@ -371,6 +368,13 @@ def summary_lines(report: dict) -> list[str]:
         f"UI thread: largest tick lateness during drags and refinement "
         f"{max(r['ui_late_ms'] for r in records):.0f} ms",
     ]
+    first = [r for r in records if "first_frame_s" in r]
+    if first:
+        lines.append(
+            f"first frame of a technique not yet loaded in the process ({len(first)} cases): "
+            f"at most {max(r['first_frame_s'] for r in first):.1f} s, UI at most "
+            f"{max(r['first_frame_late_ms'] for r in first):.0f} ms late"
+        )
     if "compile" in report:
         c = report["compile"]
         lines.append(

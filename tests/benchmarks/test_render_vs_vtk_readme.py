@@ -56,4 +56,4 @@ def test_the_committed_readme_shows_the_committed_results(bench, report):
     assert bench.with_results(readme, report) == readme, (
         "run `python benchmarks/render_vs_vtk.py --update-readme`"
     )
-    assert len(readme.splitlines()) < 250  # two benchmarks, each with its method and table
+    assert len(readme.splitlines()) < 150
