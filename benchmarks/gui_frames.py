@@ -46,7 +46,7 @@ os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 from PySide6.QtCore import QEventLoop, QPointF, QSettings, Qt, QTimer
 from PySide6.QtGui import QMouseEvent
 from PySide6.QtWidgets import QApplication, QMessageBox
-from render_vs_vtk import machine_info
+from render_vs_vtk import machine_info, with_section
 
 from volvis.gui.main_window import MainWindow
 from volvis.model import ControlPoint, RenderMode, RenderSettings, TransferFunction1D
@@ -406,11 +406,8 @@ def results_section(report: dict) -> str:
 def write_readme(report: dict) -> None:
     """Rewrite the section of ``benchmarks/README.md`` between the markers from ``report``."""
     readme = README.read_text(encoding="utf-8")
-    begin, end = readme.find(RESULTS_BEGIN), readme.find(RESULTS_END)
-    if begin < 0 or end < begin:
-        raise ValueError(f"the README has no {RESULTS_BEGIN!r} ... {RESULTS_END!r} section")
-    head = readme[: begin + len(RESULTS_BEGIN)]
-    README.write_text(f"{head}\n\n{results_section(report)}\n\n{readme[end:]}", encoding="utf-8")
+    section = results_section(report)
+    README.write_text(with_section(readme, RESULTS_BEGIN, RESULTS_END, section), encoding="utf-8")
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:

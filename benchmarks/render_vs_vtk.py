@@ -478,14 +478,19 @@ def results_section(report: dict) -> str:
     return "\n\n".join([textwrap.fill(run, width=100), table(report["modes"]), "\n".join(bullets)])
 
 
+def with_section(readme: str, begin_marker: str, end_marker: str, section: str) -> str:
+    """``readme`` with the text between the two marker lines replaced by ``section``."""
+    begin, end = readme.find(begin_marker), readme.find(end_marker)
+    if begin < 0 or end < begin:
+        raise ValueError(f"the README has no {begin_marker!r} ... {end_marker!r} section")
+    head = readme[: begin + len(begin_marker)]
+    return f"{head}\n\n{section}\n\n{readme[end:]}"
+
+
 def with_results(readme: str, report: dict) -> str:
     """``readme`` with the text between :data:`RESULTS_BEGIN` and :data:`RESULTS_END` replaced
     by :func:`results_section` of ``report``."""
-    begin, end = readme.find(RESULTS_BEGIN), readme.find(RESULTS_END)
-    if begin < 0 or end < begin:
-        raise ValueError(f"the README has no {RESULTS_BEGIN!r} ... {RESULTS_END!r} section")
-    head = readme[: begin + len(RESULTS_BEGIN)]
-    return f"{head}\n\n{results_section(report)}\n\n{readme[end:]}"
+    return with_section(readme, RESULTS_BEGIN, RESULTS_END, results_section(report))
 
 
 def write_readme(report: dict) -> None:

@@ -45,3 +45,20 @@ def preferences(tmp_path):
     from PySide6.QtCore import QSettings
 
     return QSettings(str(tmp_path / "volvis.ini"), QSettings.Format.IniFormat)
+
+
+@pytest.fixture
+def shown_window(qtbot, monkeypatch, preferences, doc):
+    """A main window showing ``doc``, on screen; unsaved changes are discarded at the end."""
+    from PySide6.QtWidgets import QMessageBox
+
+    from volvis.gui.main_window import MainWindow
+
+    discard = QMessageBox.StandardButton.Discard
+    monkeypatch.setattr(QMessageBox, "question", lambda *_args, **_kwargs: discard)
+    main = MainWindow(preferences, doc)
+    qtbot.addWidget(main)
+    main.show()
+    qtbot.waitExposed(main)
+    yield main
+    main.close()

@@ -8,23 +8,15 @@ import pytest
 pytest.importorskip("PySide6")
 
 from gui_fakes import ControlledRender
-from PySide6.QtWidgets import QMessageBox
 
-from volvis.gui.main_window import MainWindow
 from volvis.model import RenderMode
 from volvis.render import MODES
 
 
 @pytest.fixture
-def window(qtbot, monkeypatch, preferences, doc):
-    discard = QMessageBox.StandardButton.Discard
-    monkeypatch.setattr(QMessageBox, "question", lambda *_args, **_kwargs: discard)
-    main = MainWindow(preferences, doc)
-    qtbot.addWidget(main)
-    main.show()
-    qtbot.waitExposed(main)
-    yield main
-    main.close()
+def window(shown_window):
+    """The shown main window (``conftest.shown_window``)."""
+    return shown_window
 
 
 def test_the_label_names_the_frame_on_screen_while_the_next_kernel_is_prepared(qtbot, window):

@@ -8,7 +8,7 @@ import pytest
 pytest.importorskip("PySide6")
 
 from PySide6.QtCore import QEvent, QPoint, QPointF
-from PySide6.QtWidgets import QApplication, QMessageBox
+from PySide6.QtWidgets import QApplication
 
 from volvis.gui.main_window import MainWindow
 from volvis.gui.overlays import Overlay, legend_for
@@ -143,14 +143,9 @@ def test_the_probe_reads_the_latest_pixel_at_most_once_per_interval(qtbot, view,
 
 
 @pytest.fixture
-def window(qtbot, preferences, monkeypatch, doc):
-    monkeypatch.setattr(QMessageBox, "question", lambda *a, **k: QMessageBox.StandardButton.Discard)
-    main = MainWindow(preferences, doc)
-    qtbot.addWidget(main)
-    main.show()
-    qtbot.waitExposed(main)
-    yield main
-    main.close()
+def window(shown_window):
+    """The shown main window (``conftest.shown_window``)."""
+    return shown_window
 
 
 def test_the_probe_shows_in_the_status_bar_and_on_both_histograms(qtbot, window, doc):

@@ -40,8 +40,10 @@ KERNEL_DTYPES = GRID_DTYPES
 
 #: The rarer voxel types, read as a wider type that holds every value exactly (fewer branches
 #: in the kernels' voxel reads, fewer block-range kernels).
-_WIDER = {np.dtype("int8"): np.dtype("int16"), np.dtype("int32"): np.dtype("float64")}
-_WIDER[np.dtype("uint32")] = np.dtype("float64")
+_WIDER = {
+    np.dtype(narrow): np.dtype(wide)
+    for narrow, wide in (("int8", "int16"), ("int32", "float64"), ("uint32", "float64"))
+}
 
 
 def kernel_dtype(dtype: np.dtype) -> np.dtype:
