@@ -108,7 +108,7 @@ def test_set_applies_after_the_shortcuts(volvis, npy_volume, tmp_path):
         ("camera.zom=2", "unknown setting 'camera.zom' (camera has rotation, zoom"),
         ("colour=1", "unknown setting 'colour'"),
         ("tf2d.widgets.5.opacity=1", "tf2d.widgets has indices 0..0"),
-        ("camera.zoom=-1", "camera.zoom: Input should be greater than 0 (got -1)"),
+        ("camera.zoom=-1", "camera.zoom: Input should be greater than or equal to 0.001 (got -1)"),
         ("mode=volume", "mode: Input should be 'slicer'"),
         ("shading.enabled=maybe", "shading.enabled: Input should be a valid boolean"),
         ("image.background=[0,0,2]", "image.background.2: Input should be less than or equal to 1"),

@@ -1,5 +1,7 @@
-"""A render function the tests control: it can block until released, records cancels and
-reports the frame time a test gives it."""
+"""Stand-ins the GUI tests control: a render function that can block until released, records
+cancels and reports the frame time a test gives it; a job that waits the same way; message
+boxes that record what they showed and answer questions; a comparison of settings that ignores
+the image size, which follows the window."""
 
 from __future__ import annotations
 
@@ -9,6 +11,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from PySide6.QtWidgets import QMessageBox
 
 from volvis.render import RenderCancelled
 
@@ -55,3 +58,72 @@ class ControlledRender:
             progress(1.0)
         k = settings.sampling.interactive_factor if interactive else 1
         return FakeResult(settings, k, self.cost_s(settings, k))
+
+
+class HeldJob:
+    """Wraps a task job ``job(*args, task)``: waits until ``release`` is set (checking for
+    cancel), then runs ``job``. ``tasks`` holds the task of each call."""
+
+    def __init__(self, job: Callable[..., object]) -> None:
+        self.job = job
+        self.started = threading.Event()
+        self.release = threading.Event()
+        self.tasks: list[object] = []
+
+    def __call__(self, *args):
+        task = args[-1]
+        self.tasks.append(task)
+        self.started.set()
+        while not self.release.wait(0.001):
+            task.check()
+        return self.job(*args)
+
+
+class Answers:
+    """Stands in for the message boxes: records what was shown and answers questions."""
+
+    def __init__(self) -> None:
+        self.errors: list[tuple[str, str]] = []
+        self.warnings: list[tuple[str, str]] = []
+        self.questions = 0
+        self.answer = QMessageBox.StandardButton.Discard
+
+    def critical(self, _parent, title, text, *args, **kwargs):
+        self.errors.append((title, text))
+        return QMessageBox.StandardButton.Ok
+
+    def warning(self, _parent, title, text, *args, **kwargs):
+        self.warnings.append((title, text))
+        return QMessageBox.StandardButton.Ok
+
+    def question(self, *args, **kwargs):
+        self.questions += 1
+        return self.answer
+
+    def install(self, monkeypatch) -> Answers:
+        """Put this recorder in place of ``QMessageBox.critical``, ``warning`` and ``question``."""
+        for name in ("critical", "warning", "question"):
+            monkeypatch.setattr(QMessageBox, name, getattr(self, name))
+        return self
+
+
+def same_but_size(first, second) -> bool:
+    """Whether two ``RenderSettings`` agree except for the image size (it follows the window)."""
+    return first.model_copy(update={"image": second.image}) == second
+
+
+def drop_file(window, path) -> None:
+    """Drop the file ``path`` on ``window`` as a file manager would."""
+    from PySide6.QtCore import QMimeData, QPointF, Qt, QUrl
+    from PySide6.QtGui import QDropEvent
+
+    mime = QMimeData()
+    mime.setUrls([QUrl.fromLocalFile(str(path))])
+    event = QDropEvent(
+        QPointF(10, 10),
+        Qt.DropAction.CopyAction,
+        mime,
+        Qt.MouseButton.LeftButton,
+        Qt.KeyboardModifier.NoModifier,
+    )
+    window.dropEvent(event)

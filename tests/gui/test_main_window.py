@@ -11,10 +11,9 @@ import pytest
 
 pytest.importorskip("PySide6")
 
-from PySide6.QtCore import QMimeData, QPointF, Qt, QUrl
-from PySide6.QtGui import QDropEvent
 from PySide6.QtWidgets import QApplication, QMessageBox
 from tests.analysis.test_first_picture import potted
+from tests.gui.gui_fakes import Answers, drop_file
 
 from volvis.gui.main_window import MainWindow, open_filter
 from volvis.interaction.views import SCAN_VIEW_UPRIGHT
@@ -28,34 +27,9 @@ DATA = Path(__file__).resolve().parents[2].parent / "shared" / "data"
 LOAD_MS = 60_000
 
 
-class Answers:
-    """Stands in for the message boxes: records what was shown and answers questions."""
-
-    def __init__(self) -> None:
-        self.errors: list[tuple[str, str]] = []
-        self.warnings: list[tuple[str, str]] = []
-        self.questions = 0
-        self.answer = QMessageBox.StandardButton.Discard
-
-    def critical(self, _parent, title, text, *args, **kwargs):
-        self.errors.append((title, text))
-        return QMessageBox.StandardButton.Ok
-
-    def warning(self, _parent, title, text, *args, **kwargs):
-        self.warnings.append((title, text))
-        return QMessageBox.StandardButton.Ok
-
-    def question(self, *args, **kwargs):
-        self.questions += 1
-        return self.answer
-
-
 @pytest.fixture
 def answers(monkeypatch) -> Answers:
-    answers = Answers()
-    for name in ("critical", "warning", "question"):
-        monkeypatch.setattr(QMessageBox, name, getattr(answers, name))
-    return answers
+    return Answers().install(monkeypatch)
 
 
 @pytest.fixture
@@ -84,7 +58,7 @@ def wait_for_full_frame(qtbot, window) -> None:
 
 def open_and_wait(qtbot, window, path) -> None:
     window.open_path(path)
-    qtbot.waitUntil(lambda: not window.tasks.busy, timeout=LOAD_MS)
+    qtbot.waitUntil(lambda: not window.loads.busy, timeout=LOAD_MS)
 
 
 def test_the_demo_renders_and_the_view_can_be_grabbed(qtbot, window):
@@ -178,7 +152,7 @@ def test_export_writes_a_png_of_the_chosen_size_with_its_scene(
     open_and_wait(qtbot, window, volume_file)
     target = tmp_path / "picture.png"
     window.export_image(str(target), 64, 48)
-    qtbot.waitUntil(lambda: target.exists() and not window.tasks.busy, timeout=LOAD_MS)
+    qtbot.waitUntil(lambda: target.exists() and not window.exports.busy, timeout=LOAD_MS)
     pixels, _ = read_png(target)
     assert pixels.shape[:2] == (48, 64)
     scene = read_png_scene(target)
@@ -225,10 +199,10 @@ def test_a_volume_opens_upright_and_reset_camera_goes_back_there(qtbot, window, 
 
 def test_a_cancelled_load_leaves_the_session_as_it_was(qtbot, window, volume_file):
     window.open_path(volume_file)
-    assert window.progress_bar.isVisible() and window.cancel_button.isVisible()
-    window.cancel_button.click()
-    assert not window.progress_bar.isVisible()
-    window.tasks.wait()
+    assert window.load_progress.isVisible()
+    window.load_progress.cancel_button.click()
+    assert not window.load_progress.isVisible()
+    window.loads.wait()
     QApplication.processEvents()
     assert window.document.volume is None
 
@@ -254,16 +228,7 @@ def test_geometry_and_recent_files_persist(qtbot, window, volume_file, preferenc
 
 
 def test_dropping_a_file_opens_it(qtbot, window, volume_file):
-    mime = QMimeData()
-    mime.setUrls([QUrl.fromLocalFile(volume_file)])
-    event = QDropEvent(
-        QPointF(10, 10),
-        Qt.DropAction.CopyAction,
-        mime,
-        Qt.MouseButton.LeftButton,
-        Qt.KeyboardModifier.NoModifier,
-    )
-    window.dropEvent(event)
+    drop_file(window, volume_file)
     qtbot.waitUntil(lambda: window.document.volume is not None, timeout=LOAD_MS)
 
 

@@ -100,7 +100,7 @@ def test_a_small_turntable_movie_shows_the_rendered_frames(qtbot, window, small_
     frames = dialog.frames()
     movie = tmp_path / "spin.gif"
     window.export_movie(str(movie), frames, dialog.fps())
-    qtbot.waitUntil(lambda: movie.exists() and not window.tasks.busy, timeout=LOAD_MS)
+    qtbot.waitUntil(lambda: movie.exists() and not window.exports.busy, timeout=LOAD_MS)
     written = gif_frames(movie)
     assert len(written) == 3
     for frame, image in zip(frames, written, strict=True):
@@ -119,9 +119,9 @@ def test_cancel_leaves_no_movie(qtbot, window, small_volume, tmp_path, monkeypat
     folder.mkdir()
     window.export_movie(str(folder / "spin.mp4"), [settings] * 3, 24)
     qtbot.waitUntil(held.started.is_set, timeout=LOAD_MS)
-    assert not window.cancel_button.isHidden()
-    window.cancel_button.click()
-    window.tasks.wait()
+    assert not window.export_progress.isHidden()
+    window.export_progress.cancel_button.click()
+    window.exports.wait()
     assert held.cancelled, "the frame in flight stopped"
     assert list(folder.iterdir()) == []
     assert window.errors == []

@@ -299,3 +299,13 @@ def test_the_selected_points_fields_clear_when_another_volume_loads(qtbot, edito
     assert not editor.value_field.isEnabled()
     qtbot.mouseClick(editor.canvas, Qt.MouseButton.LeftButton, pos=at_point(editor.canvas, 0))
     assert editor.value_field.value() == pytest.approx(-1000) and editor.value_field.text()
+
+
+def test_a_click_adds_no_point_beyond_the_limit(qtbot, editor, doc):
+    from volvis.model.transfer import MAX_CONTROL_POINTS
+
+    values = np.linspace(0.0, 250.0, MAX_CONTROL_POINTS)
+    doc.update(tf1d=opacity_curve(*((float(v), 0.5) for v in values)))
+    full = doc.settings.tf1d
+    qtbot.mouseClick(editor.canvas, Qt.MouseButton.LeftButton, pos=pixel(editor.canvas, 101.3, 0.9))
+    assert doc.settings.tf1d == full

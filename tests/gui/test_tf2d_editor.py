@@ -306,3 +306,14 @@ def test_a_zoomed_top_corner_follows_the_pointer(qtbot, editor, doc, small_volum
     drag(qtbot, canvas, start, start + QPoint(20, 0))
     assert handle_pixel(canvas, Handle.RIGHT).x() == pytest.approx(start.x() + 20, abs=1)
     assert doc.settings.tf2d.widgets[0].g_max == small_volume.max_gradient
+
+
+def test_no_widget_is_added_beyond_the_limit(qtbot, editor, doc, triangle):
+    from volvis.model.transfer import MAX_WIDGETS, TransferFunction2D
+
+    doc.update(tf2d=TransferFunction2D(widgets=(triangle,) * (MAX_WIDGETS - 1)))
+    editor.add_button.click()
+    assert len(doc.settings.tf2d.widgets) == MAX_WIDGETS
+    assert not editor.add_button.isEnabled()
+    editor.add_widget()
+    assert len(doc.settings.tf2d.widgets) == MAX_WIDGETS

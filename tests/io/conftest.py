@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import bz2
 import gzip
 from pathlib import Path
 from types import SimpleNamespace
@@ -61,7 +62,8 @@ def write_fld(
 
 
 def write_nrrd(path: Path, data: np.ndarray, *, fields: str = "", encoding: str = "raw") -> Path:
-    """An attached-header NRRD file holding ``data`` ([z, y, x]) little-endian."""
+    """An attached-header NRRD file holding ``data`` ([z, y, x]) little-endian, encoded as
+    :func:`nrrd_body` does."""
     nz, ny, nx = data.shape
     names = {
         "u1": "uint8",
@@ -77,11 +79,18 @@ def write_nrrd(path: Path, data: np.ndarray, *, fields: str = "", encoding: str 
         + (f"{fields}\n" if fields else "")
         + "\n"
     )
-    body = data.astype(data.dtype.newbyteorder("<")).tobytes()
-    if encoding == "gzip":
-        body = gzip.compress(body)
-    path.write_bytes(header.encode() + body)
+    path.write_bytes(header.encode() + nrrd_body(data, encoding))
     return path
+
+
+def nrrd_body(data: np.ndarray, encoding: str = "raw") -> bytes:
+    """``data`` encoded as NRRD stores it: little-endian ``raw``, ``gzip``, ``bzip2`` or
+    ``ascii`` (one value a line)."""
+    if encoding == "ascii":
+        return "".join(f"{value}\n" for value in data.ravel().tolist()).encode()
+    body = data.astype(data.dtype.newbyteorder("<")).tobytes()
+    packers = {"raw": bytes, "gzip": gzip.compress, "bzip2": bz2.compress}
+    return packers[encoding](body)
 
 
 def write_mhd(
@@ -206,6 +215,7 @@ def files() -> SimpleNamespace:
         ramp=ramp,
         fld=write_fld,
         nrrd=write_nrrd,
+        nrrd_body=nrrd_body,
         mhd=write_mhd,
         nifti=write_nifti,
         dicom=write_dicom_series,

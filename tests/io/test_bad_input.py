@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from volvis.io import VolumeReadError, read_volume
+from volvis.model.memory import MEMORY_HEADROOM_MIN_BYTES
 
 
 def _fld(tmp, files, data):
@@ -134,8 +135,9 @@ def test_nan_or_infinite_values(tmp_path, files, fmt, bad):
 @pytest.mark.parametrize("fmt", FORMATS)
 def test_memory_is_checked_before_the_voxels_are_read(tmp_path, files, fmt, monkeypatch):
     path, _ = WRITERS[fmt][0](tmp_path, files, _ramp(files))
-    monkeypatch.setattr("volvis.io.common.physical_memory_bytes", lambda: 1000)
-    _refused(path, "more than this machine's 1000 B of memory")
+    available = MEMORY_HEADROOM_MIN_BYTES + 1000  # leaves 1000 bytes for the volume
+    monkeypatch.setattr("volvis.model.memory.available_memory_bytes", lambda: available)
+    _refused(path, "more than the 1000 B of memory free for it now")
 
 
 def test_nifti_header_dims_beyond_memory(tmp_path, files):
@@ -143,4 +145,4 @@ def test_nifti_header_dims_beyond_memory(tmp_path, files):
     header = bytearray(path.read_bytes())
     header[42:48] = np.array([32000, 32000, 32000], "<i2").tobytes()  # dim[1..3]
     path.write_bytes(bytes(header))
-    _refused(path, "more than this machine's")
+    _refused(path, "of memory free for it now")

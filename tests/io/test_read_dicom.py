@@ -95,9 +95,9 @@ def test_uneven_slice_distances_warn(tmp_path, files):
     import pydicom
 
     moved = pydicom.dcmread(paths[4])
-    moved.ImagePositionPatient = [-10.0, 20.0, 120.0]
+    moved.ImagePositionPatient = [-10.0, 20.0, 108.5]  # 2.5 mm on, not a gap (> 1.5 × 2 mm)
     moved.save_as(paths[4])
-    with pytest.warns(VolumeReadWarning, match="slice distances vary"):
+    with pytest.warns(VolumeReadWarning, match="slice distances vary from 2 to 2.5 mm"):
         read_volume(tmp_path / "ct")
 
 
@@ -167,3 +167,11 @@ def test_one_multi_frame_file_is_a_volume(tmp_path, files):
     assert volume.data.dtype == np.int16
     np.testing.assert_array_equal(volume.data, stored.astype(np.int16) * 2 - 1024)
     assert volume.spacing == pytest.approx((0.5, 0.75, 1.25))
+
+
+def test_slices_whose_pixel_data_is_read_later_from_the_file_decode(tmp_path, files):
+    """Pixel data over pydicom's deferral size (4 KB here) is read back from the file later."""
+    data = np.arange(3 * 64 * 64, dtype=np.uint16).reshape(3, 64, 64) % 4000
+    files.dicom(tmp_path / "ct", data, intercept=0.0)
+    volume = read_volume(tmp_path / "ct")
+    assert np.array_equal(volume.data, data.astype(volume.data.dtype))

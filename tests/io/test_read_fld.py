@@ -155,7 +155,7 @@ def test_dims_beyond_physical_memory_are_refused_before_reading(tmp_path, files)
     path = files.fld(
         tmp_path / "big.fld", files.ramp(), extra="dim1=100000\ndim2=100000\ndim3=100000"
     )
-    with pytest.raises(VolumeReadError, match="more than this machine's"):
+    with pytest.raises(VolumeReadError, match="of memory free for it now"):
         read_volume(path)
 
 

@@ -83,7 +83,7 @@ def test_real_multi_channel_data_is_refused(tmp_path, files):
         (("DimSize = 5 3 4", "DimSize = 5 3"), "needs 3 numbers"),
         (("h.raw", "missing.raw"), "ElementDataFile 'missing.raw' does not exist"),
         (("NDims = 3", "NDims = 4\nXX"), "a header line is not Key = Value"),
-        (("DimSize = 5 3 4", "DimSize = 50000 50000 50000"), "more than this machine's"),
+        (("DimSize = 5 3 4", "DimSize = 50000 50000 50000"), "of memory free for it now"),
         (("ElementDataFile = h.raw", "ElementDataFile = slice%03d.raw 1 4 1"), "not supported"),
     ],
 )
@@ -104,5 +104,5 @@ def test_header_without_element_data_file(tmp_path):
 def test_corrupt_compressed_data(tmp_path, files):
     path = files.mhd(tmp_path / "z.mhd", files.ramp(), fields="CompressedData = True\n")
     (tmp_path / "z.raw").write_bytes(b"certainly not zlib")
-    with pytest.raises(VolumeReadError, match="compressed data is corrupt"):
+    with pytest.raises(VolumeReadError, match="zlib data is corrupt"):
         read_volume(path)

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import gzip
+
 import numpy as np
 import pytest
 
-from volvis.io import VolumeReadError, read_volume
+from volvis.io import VolumeReadError, VolumeReadWarning, read_volume
 
 
 @pytest.mark.parametrize("name", ["v.nii", "v.nii.gz"])
@@ -59,7 +61,9 @@ def test_truncated_file(tmp_path, files):
 def test_truncated_gzip_file(tmp_path, files):
     path = files.nifti(tmp_path / "t.nii.gz", files.ramp((16, 16, 16), "f4") * 1.5)
     path.write_bytes(path.read_bytes()[:-200])
-    with pytest.raises(VolumeReadError, match="cannot read the NIfTI data: Compressed file ended"):
+    with pytest.raises(
+        VolumeReadError, match=r"truncated: the header declares 16,736 bytes .* gzip"
+    ):
         read_volume(path)
 
 
@@ -93,3 +97,52 @@ def test_the_affine_gives_the_patient_axes_turned_from_ras_to_lps(tmp_path, file
     image.set_qform(None, code=0)
     nibabel.save(image, str(tmp_path / "unknown.nii"))
     assert read_volume(tmp_path / "unknown.nii").patient_axes is None
+
+
+def test_a_gzip_series_is_inflated_only_up_to_the_volume_picked(tmp_path, files):
+    series = np.stack([files.ramp((4, 3, 5), "u1") + k for k in range(3)])
+    path = files.nifti(tmp_path / "series.nii.gz", series)
+    np.testing.assert_array_equal(read_volume(path, index=2).data, series[2])
+    path.write_bytes(path.read_bytes() + gzip.compress(bytes(1000)))  # data after the image
+    np.testing.assert_array_equal(read_volume(path, index=1).data, series[1])
+    with pytest.raises(VolumeReadError, match="inflates to more than the 532 bytes"):
+        read_volume(path, index=2)
+
+
+def test_a_gzip_file_under_another_name_and_a_plain_file_named_nii_gz(tmp_path, files):
+    data = files.ramp((4, 3, 5), "i2")
+    gzipped = files.nifti(tmp_path / "v.nii.gz", data).rename(tmp_path / "v.nii")
+    np.testing.assert_array_equal(read_volume(gzipped).data, data)
+    plain = files.nifti(tmp_path / "p.nii", data).rename(tmp_path / "p.nii.gz")
+    np.testing.assert_array_equal(read_volume(plain).data, data)
+
+
+@pytest.mark.parametrize("name", ["v.nii", "v.nii.gz"])
+def test_header_repairs_nibabel_logs_are_warnings_not_printed(tmp_path, files, capfd, name):
+    path = files.nifti(tmp_path / "v.nii", files.ramp())
+    raw = bytearray(path.read_bytes())
+    raw[0:4] = np.array([0], "<i4").tobytes()  # sizeof_hdr must be 348
+    target = tmp_path / name
+    target.write_bytes(gzip.compress(bytes(raw)) if name.endswith(".gz") else bytes(raw))
+    with pytest.warns(VolumeReadWarning, match="nibabel: sizeof_hdr should be 348"):
+        volume = read_volume(target)
+    np.testing.assert_array_equal(volume.data, files.ramp())
+    assert capfd.readouterr().err == ""
+
+
+def test_a_data_offset_inside_the_header_is_refused(tmp_path, files):
+    path = files.nifti(tmp_path / "o.nii.gz", files.ramp())
+    raw = bytearray(gzip.decompress(path.read_bytes()))
+    raw[108:112] = np.array([0.0], "<f4").tobytes()  # vox_offset
+    path.write_bytes(gzip.compress(bytes(raw)))
+    with pytest.raises(VolumeReadError, match=r"vox_offset 0\.0 lies inside the 348-byte header"):
+        read_volume(path)
+
+
+def test_negative_dims_are_refused(tmp_path, files):
+    path = files.nifti(tmp_path / "d.nii", files.ramp())
+    raw = bytearray(path.read_bytes())
+    raw[42:44] = np.array([-5], "<i2").tobytes()  # dim[1]
+    path.write_bytes(bytes(raw))
+    with pytest.raises(VolumeReadError, match=r"dims -5×3×4 include a size below 1"):
+        read_volume(path)

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import io
+import zipfile
+
 import numpy as np
 import pytest
 
@@ -88,5 +91,33 @@ def test_huge_shape_in_the_header_is_refused_before_reading(tmp_path):
     header = b"{'descr': '<f8', 'fortran_order': False, 'shape': (100000, 100000, 100000), }"
     header += b" " * (117 - len(header)) + b"\n"
     path.write_bytes(b"\x93NUMPY\x01\x00" + len(header).to_bytes(2, "little") + header + bytes(64))
-    with pytest.raises(VolumeReadError, match="more than this machine's"):
+    with pytest.raises(VolumeReadError, match="of memory free for it now"):
+        read_volume(path)
+
+
+@pytest.mark.parametrize("save", [np.savez, np.savez_compressed])
+def test_npz_member_in_fortran_order(tmp_path, files, save):
+    data = np.asfortranarray(files.ramp((4, 3, 5), "u2"))
+    save(tmp_path / "f.npz", ct=data)
+    np.testing.assert_array_equal(read_volume(tmp_path / "f.npz").data, data)
+
+
+def test_npz_member_whose_header_disagrees_with_its_size(tmp_path, files):
+    payload = io.BytesIO()
+    np.save(payload, files.ramp((4, 3, 5), "u1"))
+    with zipfile.ZipFile(tmp_path / "short.npz", "w", zipfile.ZIP_DEFLATED) as archive:
+        archive.writestr("arr_0.npy", payload.getvalue()[:-7])
+    with pytest.raises(
+        VolumeReadError, match=r"truncated: the array 'arr_0.npy' \(4×3×5 uint8\) needs 60 bytes"
+    ):
+        read_volume(tmp_path / "short.npz")
+
+
+def test_npy_header_longer_than_the_limit_is_refused(tmp_path):
+    path = tmp_path / "long.npy"
+    header = b"{'descr': '<u1', 'fortran_order': False, 'shape': (2,), }" + b" " * 70000 + b"\n"
+    path.write_bytes(
+        b"\x93NUMPY\x02\x00" + len(header).to_bytes(4, "little") + header + b"\x01\x02"
+    )
+    with pytest.raises(VolumeReadError, match=r"bad \.npy header: EOF"):
         read_volume(path)

@@ -115,7 +115,7 @@ def test_vector_data_is_refused(tmp_path, files):
         (("endian: little\n", ""), "endian"),
         (("NRRD0004", "NRRX0004"), "not a NRRD file"),
         (("dimension: 3", "dimension: 2"), "dimension: 2 but sizes has 3 entries"),
-        (("sizes: 5 3 4", "sizes: 5 3 400000000000"), "more than this machine's"),
+        (("sizes: 5 3 4", "sizes: 5 3 400000000000"), "of memory free for it now"),
         (("encoding: raw", "encoding: zip"), "cannot decode the NRRD data"),
     ],
 )
@@ -146,22 +146,28 @@ def test_pattern_count_must_match_the_sizes(tmp_path):
         read_volume(header)
 
 
-def test_gzip_data_of_the_wrong_size_is_refused_before_inflating(tmp_path, files, monkeypatch):
+@pytest.mark.parametrize(
+    ("sizes", "problem"),
+    [
+        ("5 3 8", "declares 120 bytes of data, but the gzip data inflates to only 60"),
+        ("5 3 2", "inflates to more than the 30 bytes the header declares"),
+    ],
+)
+def test_gzip_data_of_the_wrong_size_is_refused(tmp_path, files, monkeypatch, sizes, problem):
     import nrrd
 
     path = files.nrrd(tmp_path / "w.nrrd", files.ramp((4, 3, 5), "u1"), encoding="gzip")
-    path.write_bytes(path.read_bytes().replace(b"sizes: 5 3 4", b"sizes: 5 3 8"))
-    monkeypatch.setattr(nrrd, "read_data", None)  # must not be reached
-    with pytest.raises(
-        VolumeReadError, match="needs 120 bytes of data, but the gzip size trailer says 60"
-    ):
+    path.write_bytes(path.read_bytes().replace(b"sizes: 5 3 4", f"sizes: {sizes}".encode()))
+    monkeypatch.setattr(nrrd, "read_data", None)  # pynrrd inflates without a cap: never used
+    with pytest.raises(VolumeReadError, match=problem):
         read_volume(path)
 
 
-def test_truncated_gzip_data(tmp_path, files):
+@pytest.mark.parametrize("cut_bytes", [4, 40])  # in the gzip trailer, in the deflate data
+def test_truncated_gzip_data(tmp_path, files, cut_bytes):
     path = files.nrrd(tmp_path / "t.nrrd", files.ramp((8, 8, 8), "f4"), encoding="gzip")
-    path.write_bytes(path.read_bytes()[:-40])
-    with pytest.raises(VolumeReadError, match="truncated or does not match"):
+    path.write_bytes(path.read_bytes()[:-cut_bytes])
+    with pytest.raises(VolumeReadError, match="truncated"):
         read_volume(path)
 
 

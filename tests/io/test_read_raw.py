@@ -49,7 +49,7 @@ def test_any_file_can_be_read_as_raw(tmp_path):
         ({"shape": (5, 3)}, "three positive numbers"),
         ({"byte_order": "middle"}, "byte_order='middle'"),
         ({"offset": -2}, "must not be negative"),
-        ({"shape": (100000, 100000, 100000)}, "more than this machine's"),
+        ({"shape": (100000, 100000, 100000)}, "of memory free for it now"),
     ],
 )
 def test_bad_raw_options(tmp_path, files, options, problem):
@@ -95,5 +95,5 @@ def test_tuwien_dims_beyond_physical_memory(tmp_path):
             stream.truncate(6 + 2 * int(np.prod(dims, dtype=np.int64)))
         except OSError:
             pytest.skip("this file system cannot hold a sparse 9 TB file")
-    with pytest.raises(VolumeReadError, match="more than this machine's"):
+    with pytest.raises(VolumeReadError, match="of memory free for it now"):
         read_volume(path)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from volvis.io import VolumeReadError, read_volume
+from volvis.io import VolumeReadError, VolumeReadWarning, read_volume
 
 
 def test_multi_page_file_pages_are_z_slices(tmp_path, files):
@@ -69,4 +69,37 @@ def test_truncated_tiff(tmp_path, files):
     path = files.tiff(tmp_path / "t.tif", files.ramp((8, 16, 16), "u2"))
     path.write_bytes(path.read_bytes()[:-2000])
     with pytest.raises(VolumeReadError, match=r"t\.tif"):
+        read_volume(path)
+
+
+@pytest.mark.parametrize(
+    "options",
+    [
+        {"compression": "zlib"},
+        {"compression": "zlib", "rowsperstrip": 3},
+        {"compression": "zlib", "tile": (16, 16)},
+        {"compression": "zlib", "predictor": True},
+    ],
+    ids=["one strip", "strips", "tiles", "predictor"],
+)
+def test_deflate_pages_pass_the_size_checks(tmp_path, files, options):
+    data = files.ramp((3, 20, 40), "u2") * 7
+    volume = read_volume(files.tiff(tmp_path / "z.tif", data, **options))
+    np.testing.assert_array_equal(volume.data, data)
+
+
+def test_tifffile_warnings_are_volume_read_warnings(tmp_path, files, monkeypatch):
+    import warnings
+
+    import tifffile
+
+    path = files.tiff(tmp_path / "w.tif", files.ramp())
+    real = tifffile.TiffFile.series.func
+
+    def warning_series(tif):
+        warnings.warn("a tifffile warning", UserWarning, stacklevel=1)
+        return real(tif)
+
+    monkeypatch.setattr(tifffile.TiffFile, "series", property(warning_series))
+    with pytest.warns(VolumeReadWarning, match=r"w\.tif: tifffile: a tifffile warning"):
         read_volume(path)

@@ -55,7 +55,7 @@ def test_loading_an_old_scene_file_migrates_it(version):
         (
             '{"schema_version": 1, "volume": {"demo": true, "sha256": "' + "0" * 64 + '"},'
             ' "settings": {"camera": {"zoom": -1}}}',
-            "settings.camera.zoom: Input should be greater than 0",
+            "settings.camera.zoom: Input should be greater than or equal to 0.001",
         ),
     ],
 )

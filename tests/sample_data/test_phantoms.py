@@ -90,11 +90,24 @@ def test_make_phantom_unknown_parameter_lists_the_accepted_ones():
         (marschner_lobb, {"f_m": 0.0}, "f_m"),
         (marschner_lobb, {"alpha": float("nan")}, "alpha"),
         (demo_volume, {"size": 16}, "size must be in"),
+        (sphere, {"n": 10**9}, r"n must be in \[2, 512\], got 1000000000"),
+        (sphere, {"n": -1}, r"n must be in \[2, 512\], got -1"),
+        (sphere, {"n": 1.5}, "n must be an integer, got 1.5"),
+        (sphere, {"n": True}, "n must be an integer, got True"),
+        (marschner_lobb, {"n": 1e999}, "n must be an integer, got inf"),
+        (ramp, {"shape_xyz": (4096, 4096, 4096)}, "4096×4096×4096 voxels is too large"),
     ],
 )
 def test_invalid_parameters_raise_clear_value_errors(builder, params, message):
     with pytest.raises(ValueError, match=message):
         builder(**params)
+
+
+@pytest.mark.parametrize("name", sorted(PHANTOMS))
+def test_a_phantom_beyond_the_free_memory_is_refused_before_it_is_built(name, monkeypatch):
+    monkeypatch.setattr("volvis.data.parameters.usable_memory_bytes", lambda: 1000)
+    with pytest.raises(ValueError, match=r"bytes to build, more than the 1,000 bytes of memory"):
+        make_phantom(name)
 
 
 # --------------------------------------------------------------------------- analytic phantoms

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from volvis.cli.arguments import add_command, check_output, positive_int
+from volvis.cli.arguments import add_command, at_most, check_output
+from volvis.cli.errors import sigterm_interrupts
 from volvis.cli.progress import ensure_gradient_for, progress_bar
 from volvis.cli.sources import add_scene_source_arguments, scene_and_volume
 from volvis.cli.view import add_view_arguments
@@ -21,6 +22,12 @@ Frame i shows the camera turned by i * 360 / N degrees about the world axis, so 
 """
 
 
+#: The most frames ``--frames`` takes (over an hour at 24 frames per second).
+MAX_FRAMES = 100_000
+#: The most frames per second ``--fps`` takes (a GIF shows at most 100).
+MAX_FPS = 240
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``animate`` subcommand."""
     parser = add_command(
@@ -33,13 +40,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     add_scene_source_arguments(parser, "scene JSON with the first frame's settings")
     parser.add_argument(
-        "--frames", type=positive_int, default=36, metavar="N", help="number of frames (default 36)"
+        "--frames",
+        type=at_most(MAX_FRAMES),
+        default=36,
+        metavar="N",
+        help="number of frames (default 36)",
     )
     parser.add_argument(
         "--axis", choices=sorted(AXES), default="y", help="world axis to turn about (default y)"
     )
     parser.add_argument(
-        "--fps", type=positive_int, default=24, help="frames per second (default 24)"
+        "--fps", type=at_most(MAX_FPS), default=24, help="frames per second (default 24)"
     )
     add_view_arguments(parser)
     parser.add_argument(
@@ -49,11 +60,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run_animate(args: argparse.Namespace) -> int:
-    """Render the turntable and write the movie."""
+    """Render the turntable and write the movie, frame by frame; Ctrl+C or SIGTERM leaves no
+    file behind."""
     check_output(args.output, tuple(MOVIE_FORMATS))
     source, settings = scene_and_volume(args)
     ensure_gradient_for(source.volume, settings)
-    with progress_bar("frames") as update:
+    with sigterm_interrupts(), progress_bar("frames") as update:
         write_movie(
             args.output,
             source.volume,

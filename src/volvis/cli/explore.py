@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import argparse
 
-from volvis.cli.arguments import add_command
+from volvis.cli.arguments import add_command, check_output_folder, whole_number
 from volvis.cli.errors import CliError
 from volvis.cli.progress import ensure_gradient, progress_bar
-from volvis.cli.sources import add_source_arguments, load_source
+from volvis.cli.sources import add_source_arguments, load_source, require_recordable_path
 from volvis.cli.view import add_view_arguments, apply_assignments, view_assignments
 from volvis.document import first_settings
 
@@ -21,6 +21,10 @@ The report holds the slicer, MIP, compositing, 2-D TF and shaded 2-D TF images (
 PNG carrying its scene), the volume's metadata and histograms with the automatic transfer
 functions drawn on them, and the specification's Table 4.1 with measured frame times.
 """
+
+
+#: The most timed frames per technique and kind ``--repeats`` takes.
+MAX_REPEATS = 1000
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -37,7 +41,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_view_arguments(parser, with_mode=False, with_preset=False)
     parser.add_argument(
         "--repeats",
-        type=int,
+        type=whole_number,
         default=5,
         metavar="N",
         help="timed frames per technique and kind (default 5)",
@@ -52,8 +56,12 @@ def run_explore(args: argparse.Namespace) -> int:
     """Explore the volume and write the report."""
     from volvis.report.explore import explore, write_report
 
-    if args.repeats < 1:
-        raise CliError(f"--repeats must be at least 1, got {args.repeats}")
+    if not 1 <= args.repeats <= MAX_REPEATS:
+        raise CliError(
+            f"--repeats must be at least 1 and at most {MAX_REPEATS:,}, got {args.repeats}"
+        )
+    check_output_folder(args.output)
+    require_recordable_path(args)
     assignments = view_assignments(args)
     source = load_source(args)
     ensure_gradient(source.volume)

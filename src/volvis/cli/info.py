@@ -7,7 +7,7 @@ import json
 from typing import Any
 
 from volvis.cli.arguments import add_command
-from volvis.cli.sources import add_source_arguments, load_source
+from volvis.cli.sources import add_source_arguments, describe_source, load_source
 from volvis.report.facts import volume_facts
 
 INFO_EXAMPLES = """\
@@ -63,6 +63,6 @@ def _short(value: Any, limit: int = 100) -> str:
 def run_info(args: argparse.Namespace) -> int:
     """Print the facts of the volume."""
     source = load_source(args)
-    facts = volume_facts(source.volume, source.reference.describe())
+    facts = volume_facts(source.volume, describe_source(source))
     print(json.dumps(facts) if args.json else format_facts(facts))
     return 0

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import difflib
+import logging
 import os
 import sys
 import warnings
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 from pydantic import ValidationError
@@ -15,12 +17,13 @@ from pydantic import ValidationError
 from volvis import __version__
 from volvis.cli import animate, explore, gui, info, presets, render, scenes, warmup
 from volvis.cli.arguments import HelpFormatter
-from volvis.cli.errors import CliError, warn
+from volvis.cli.errors import CliError, Terminated, printable, warn
 from volvis.io.errors import VolumeReadError
 from volvis.io.png import PngError
-from volvis.io.presets import PresetError, PresetWarning
+from volvis.io.presets import PresetError
 from volvis.io.scenes import SceneFileError, describe_validation_error
 from volvis.model.scene import SceneFormatError
+from volvis.model.settings import FrameTooCostly
 
 #: Subcommand modules, in the order ``--help`` lists them.
 COMMANDS = (gui, info, render, scenes, animate, explore, presets, warmup)
@@ -49,7 +52,17 @@ USER_ERRORS = (
     SceneFormatError,
     PngError,
     PresetError,
+    FrameTooCostly,
     OSError,
+)
+
+#: Warnings of the libraries volvis uses that a user cannot act on: not shown.
+SILENCED_WARNINGS = (
+    DeprecationWarning,
+    PendingDeprecationWarning,
+    FutureWarning,
+    ImportWarning,
+    ResourceWarning,
 )
 
 
@@ -99,14 +112,13 @@ def _with_command(argv: list[str], commands: list[str]) -> list[str]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``volvis`` with ``argv`` (default ``sys.argv[1:]``) and return the exit status."""
+    _escape_unencodable_output()
     parser = build_parser()
     try:
         args = parser.parse_args(
             _with_command(list(sys.argv[1:] if argv is None else argv), _command_names(parser))
         )
-        with warnings.catch_warnings():
-            warnings.simplefilter("default", PresetWarning)
-            warnings.showwarning = _showing_preset_warnings(warnings.showwarning)
+        with _one_line_warnings():
             return int(args.handler(args))
     except BrokenPipeError:  # the reader of our output (`volvis info x | head`) stopped reading
         _discard_stdout()
@@ -115,11 +127,28 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _fail(_message(error))
     except ValidationError as error:
         return _fail(f"invalid value: {describe_validation_error(error)}")
+    except (MemoryError, RecursionError, OverflowError, UnicodeError) as error:
+        return _fail(_limit_message(error))
     except SystemExit as exit_:  # --help and --version
         return exit_.code if isinstance(exit_.code, int) else 0
-    except KeyboardInterrupt:
-        print("volvis: interrupted; nothing was written", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as interrupt:
+        terminated = isinstance(interrupt, Terminated)
+        print(
+            f"volvis: {'terminated' if terminated else 'interrupted'}; nothing was written",
+            file=sys.stderr,
+        )
+        return 143 if terminated else 130  # 128 + SIGTERM or SIGINT, as a shell reports them
+
+
+def _limit_message(error: BaseException) -> str:
+    """The one line for input past a limit of this machine or of Python itself."""
+    if isinstance(error, MemoryError):
+        return "not enough memory for this (a smaller volume or --size needs less)"
+    if isinstance(error, RecursionError):
+        return "the input is nested too deeply"
+    if isinstance(error, OverflowError):
+        return f"a number is too large: {error}"
+    return f"text that is not valid UTF-8 (a file name?): {error}"
 
 
 def _message(error: BaseException) -> str:
@@ -141,22 +170,74 @@ def _discard_stdout() -> None:
     os.close(null)
 
 
-def _showing_preset_warnings(show):
-    """``warnings.showwarning`` that prints a warning about the user's own saved presets as one
-    ``volvis: warning:`` line and leaves any other warning to ``show``."""
+@contextlib.contextmanager
+def _one_line_warnings() -> Iterator[None]:
+    """While the command runs, every warning is one ``volvis: warning:`` line (those of
+    :data:`SILENCED_WARNINGS` none), and so is what a library logs at warning level or above."""
+    handler = _OneLineLogHandler()
+    root = logging.getLogger()
+    with warnings.catch_warnings():
+        warnings.simplefilter("default")
+        for category in SILENCED_WARNINGS:
+            warnings.simplefilter("ignore", category)
+        warnings.showwarning = _show_warning
+        root.addHandler(handler)
+        try:
+            yield
+        finally:
+            root.removeHandler(handler)
 
-    def show_warning(message, category, *args, **kwargs) -> None:
-        if issubclass(category, PresetWarning):
-            warn(str(message))
-        else:
-            show(message, category, *args, **kwargs)
 
-    return show_warning
+def _show_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: object = None,
+    line: str | None = None,
+) -> None:
+    """``warnings.showwarning``: the message's first line, after the library that warned."""
+    origin = _library(filename)
+    warn(f"{origin}: {_first_line(message)}" if origin else _first_line(message))
+
+
+class _OneLineLogHandler(logging.Handler):
+    """Prints a record of warning level or above as ``volvis: warning: LOGGER: message``."""
+
+    def __init__(self) -> None:
+        super().__init__(logging.WARNING)
+
+    def emit(self, record: logging.LogRecord) -> None:
+        warn(f"{record.name}: {_first_line(record.getMessage())}")
+
+
+def _library(filename: str) -> str | None:
+    """The installed package a source file belongs to (None for volvis and the standard
+    library)."""
+    parts = Path(filename).parts
+    for index, part in enumerate(parts[:-1]):
+        if part in ("site-packages", "dist-packages"):
+            name = parts[index + 1].removesuffix(".py")
+            return None if name == "volvis" else name
+    return None
+
+
+def _first_line(message: object) -> str:
+    lines = str(message).strip().splitlines()
+    return lines[0] if lines else ""
 
 
 def _fail(message: str) -> int:
-    print(f"volvis: error: {message}", file=sys.stderr)
+    print(f"volvis: error: {printable(message)}", file=sys.stderr)
     return 2
+
+
+def _escape_unencodable_output() -> None:
+    """Let stdout and stderr write what their encoding cannot (a file name's undecodable bytes)
+    escaped, instead of failing on it."""
+    for stream in (sys.stdout, sys.stderr):
+        if getattr(stream, "errors", None) == "strict" and hasattr(stream, "reconfigure"):
+            stream.reconfigure(errors="backslashreplace")
 
 
 def run() -> None:

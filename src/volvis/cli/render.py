@@ -8,7 +8,12 @@ import numpy as np
 
 from volvis.cli.arguments import add_command, check_output
 from volvis.cli.progress import render_frame
-from volvis.cli.sources import add_scene_source_arguments, load_reference, scene_and_volume
+from volvis.cli.sources import (
+    add_scene_source_arguments,
+    load_reference,
+    require_recordable_path,
+    scene_and_volume,
+)
 from volvis.cli.view import add_view_arguments
 from volvis.io.png import read_png, read_png_scene, write_png
 from volvis.model import RenderSettings
@@ -87,6 +92,7 @@ def run_render(args: argparse.Namespace) -> int:
     from volvis.render.build import current_build
 
     check_output(args.output, (".png",))
+    require_recordable_path(args)
     source, settings = scene_and_volume(args)
     result = render_frame(source.volume, settings)
     scene = Scene(volume=source.reference, settings=settings, build=current_build())
@@ -97,11 +103,15 @@ def run_render(args: argparse.Namespace) -> int:
 
 def run_rerender(args: argparse.Namespace) -> int:
     """Render the embedded scene of a PNG again and say how the pixels compare (the status is
-    :data:`DIFFERS` beyond 1/255 or where they cannot be compared)."""
+    :data:`DIFFERS` beyond 1/255 or where they cannot be compared).
+
+    The image's pixels are read first, so ``-o`` may name the image itself.
+    """
     from volvis.render.build import current_build
 
     check_output(args.output, (".png",))
     scene = read_png_scene(args.image)
+    original, _ = read_png(args.image)
     volume = load_reference(scene.volume, scene_path=args.image, force=args.force)
     pixels = render_frame(volume, scene.settings).rgba8()
     build = current_build()
@@ -112,7 +122,6 @@ def run_rerender(args: argparse.Namespace) -> int:
         }
     )
     write_png(args.output, pixels, written)
-    original, _ = read_png(args.image)
     comparison, status = _compare(pixels, original, args.image)
     print(
         f"wrote {args.output} ({_describe(scene.settings)}); {comparison} "

@@ -6,9 +6,14 @@ import argparse
 import json
 from pathlib import Path
 
-from volvis.cli.arguments import add_command
+from volvis.cli.arguments import add_command, check_output
 from volvis.cli.progress import ensure_gradient
-from volvis.cli.sources import add_source_arguments, has_source, load_source
+from volvis.cli.sources import (
+    add_source_arguments,
+    has_source,
+    load_source,
+    require_recordable_path,
+)
 from volvis.cli.view import (
     add_view_arguments,
     apply_assignments,
@@ -91,8 +96,15 @@ def _emit(text: str, output: str | None) -> None:
         write_atomically(output, text.encode("utf-8"))
 
 
+def _check_output(args: argparse.Namespace) -> None:
+    """Refuse a bad ``-o`` before any work."""
+    if args.output is not None:
+        check_output(args.output, None)
+
+
 def run_scene(args: argparse.Namespace) -> int:
     """Print (or save) the scene of a PNG or a scene file."""
+    _check_output(args)
     scene = (
         load_scene(args.file)
         if Path(args.file).suffix.lower() == ".json"
@@ -104,8 +116,10 @@ def run_scene(args: argparse.Namespace) -> int:
 
 def run_defaults(args: argparse.Namespace) -> int:
     """Print (or save) the default scene of a volume."""
+    _check_output(args)
     if not has_source(args):
         args.demo = True
+    require_recordable_path(args)
     assignments = view_assignments(args)
     preset = chosen_preset(args)
     source = load_source(args)
@@ -118,5 +132,6 @@ def run_defaults(args: argparse.Namespace) -> int:
 
 def run_schema(args: argparse.Namespace) -> int:
     """Print (or save) the scene JSON Schema."""
+    _check_output(args)
     _emit(json.dumps(scene_json_schema(), indent=2), args.output)
     return 0

@@ -7,10 +7,17 @@ What to open is checked here in the command line's terms (its messages name the 
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 from typing import Any
 
-from volvis.cli.arguments import key_value, parse_value
+from volvis.cli.arguments import (
+    finite_float,
+    key_value,
+    non_negative_int,
+    parse_value,
+    positive_int,
+)
 from volvis.cli.errors import CliError, warn
 from volvis.cli.progress import ensure_gradient, progress_bar
 from volvis.cli.view import apply_assignments, chosen_preset, view_assignments, with_preset
@@ -50,15 +57,45 @@ def add_reader_options(parser: argparse.ArgumentParser) -> None:
         "reader options (headerless raw files need --shape and --dtype)"
     )
     group.add_argument(
-        "--shape", nargs=3, type=int, metavar=("X", "Y", "Z"), help="voxels along x, y, z"
+        "--shape",
+        nargs=3,
+        type=positive_int,
+        metavar=("X", "Y", "Z"),
+        help="voxels along x, y, z",
     )
     group.add_argument(
         "--dtype", metavar="TYPE", help="voxel type, e.g. uint8, int16, <u2, float32"
     )
     group.add_argument(
-        "--spacing", nargs=3, type=float, metavar=("X", "Y", "Z"), help="voxel size along x, y, z"
+        "--spacing",
+        nargs=3,
+        type=finite_float,
+        metavar=("X", "Y", "Z"),
+        help="voxel size along x, y, z",
     )
     group.add_argument("--format", metavar="NAME", help="force a reader (e.g. raw, fld, nrrd)")
+    group.add_argument(
+        "--series", metavar="UID", help="DICOM: the series to read, by SeriesInstanceUID"
+    )
+    group.add_argument(
+        "--array", metavar="NAME", help=".npz: the array to read, when it holds several"
+    )
+    group.add_argument(
+        "--index",
+        type=non_negative_int,
+        metavar="N",
+        help="NIfTI: the volume of a 4-D series to read, from 0",
+    )
+    group.add_argument(
+        "--allow-gaps",
+        action="store_true",
+        help="DICOM: read a series with broken or missing slices, warning about each gap",
+    )
+    group.add_argument(
+        "--allow-outside-folder",
+        action="store_true",
+        help="let a header (.nhdr, .mhd, .fld) name a data file outside its own folder",
+    )
 
 
 def add_scene_source_arguments(parser: argparse.ArgumentParser, scene_help: str) -> None:
@@ -72,17 +109,20 @@ def add_scene_source_arguments(parser: argparse.ArgumentParser, scene_help: str)
     )
 
 
+#: The reader options of the command line, by their keyword in ``read_volume``, as given.
+READER_OPTIONS = ("shape", "dtype", "spacing", "format", "series", "array", "index", "allow_gaps")
+
+
 def reader_options(args: argparse.Namespace) -> dict[str, Any]:
-    """The reader options given on the command line (only those given)."""
+    """The reader options given on the command line (only those given), as a scene keeps them.
+
+    ``--allow-outside-folder`` is not one of them: a scene never lifts that check by itself.
+    """
     options: dict[str, Any] = {}
-    if getattr(args, "shape", None):
-        options["shape"] = list(args.shape)
-    if getattr(args, "dtype", None):
-        options["dtype"] = args.dtype
-    if getattr(args, "spacing", None):
-        options["spacing"] = list(args.spacing)
-    if getattr(args, "format", None):
-        options["format"] = args.format
+    for name in READER_OPTIONS:
+        value = getattr(args, name, None)
+        if value is not None and value is not False and value != []:  # given (0 counts)
+            options[name] = list(value) if isinstance(value, list | tuple) else value
     return options
 
 
@@ -94,22 +134,48 @@ def has_source(args: argparse.Namespace) -> bool:
 def load_source(args: argparse.Namespace) -> Source:
     """The volume named by PATH / --demo / --phantom and the reader options."""
     options = reader_options(args)
+    allow_outside = getattr(args, "allow_outside_folder", False)
     if args.phantom_param and not args.phantom:
         raise CliError("--phantom-param needs --phantom NAME")
-    if (args.demo or args.phantom) and options:
-        raise CliError(
-            f"reader options ({', '.join('--' + k for k in options)}) apply to files only"
-        )
+    if (args.demo or args.phantom) and (options or allow_outside):
+        given = [f"--{name}" for name in options] + ["--allow-outside-folder"] * allow_outside
+        raise CliError(f"reader options ({', '.join(given)}) apply to files only")
     if args.demo:
         return open_source(demo=True)
     if args.phantom:
-        params = {key: parse_value(text) for key, text in args.phantom_param}
+        params = {
+            key: parse_value(text, f"--phantom-param {key}") for key, text in args.phantom_param
+        }
         try:
             return open_source(phantom=args.phantom, options=params)
         except (TypeError, ValueError) as error:
             raise CliError(f"--phantom {args.phantom}: {error}") from None
     with progress_bar(f"reading {Path(args.path).name}") as update:
-        return open_source(args.path, options=options, progress=update)
+        return open_source(
+            args.path, options=options, progress=update, allow_outside_folder=allow_outside
+        )
+
+
+def describe_source(source: Source) -> str:
+    """The source's name as :meth:`VolumeReference.describe` gives it, without making the
+    reference (a file name that is not UTF-8 can be described, not recorded)."""
+    path = source.named.get("path")
+    return str(path) if path is not None else source.reference.describe()
+
+
+def require_recordable_path(args: argparse.Namespace) -> None:
+    """Refuse, before reading it, a PATH that a scene cannot record: one whose name is not
+    valid UTF-8 (scene files are JSON, which is UTF-8)."""
+    path = getattr(args, "path", None)
+    if path is None:
+        return
+    try:
+        os.fspath(path).encode("utf-8")
+    except UnicodeEncodeError:
+        raise CliError(
+            f"{path}: the file name is not valid UTF-8, so the scene of the image cannot "
+            "record it; rename the file (or a link to it) to a UTF-8 name"
+        ) from None
 
 
 def load_reference(reference: VolumeReference, *, scene_path: str, force: bool) -> Volume:

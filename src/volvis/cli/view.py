@@ -14,10 +14,10 @@ from typing import Any
 from pydantic import ValidationError
 
 from volvis.analysis.presets import PresetMismatch, apply_preset
-from volvis.cli.arguments import key_value, parse_value
+from volvis.cli.arguments import finite_float, key_value, parse_value
 from volvis.cli.errors import CliError
 from volvis.io.presets import PresetError, find_preset
-from volvis.io.scenes import describe_validation_error
+from volvis.io.scenes import describe_validation_error, shorten
 from volvis.model import Camera, RenderMode, RenderSettings, Volume
 from volvis.model.overrides import UnknownSettingError, apply_changes, check_keys
 from volvis.model.preset import Preset
@@ -34,10 +34,10 @@ def parse_size(text: str) -> tuple[int, int]:
         width, height = (int(p) for p in parts)
     except ValueError:
         raise argparse.ArgumentTypeError(
-            f"size must be WIDTHxHEIGHT, e.g. 640x480, got {text!r}"
+            f"size must be WIDTHxHEIGHT, e.g. 640x480, got {shorten(text)!r}"
         ) from None
     if width < 1 or height < 1:
-        raise argparse.ArgumentTypeError(f"size must be positive, got {text!r}")
+        raise argparse.ArgumentTypeError(f"size must be positive, got {shorten(text)!r}")
     return width, height
 
 
@@ -62,19 +62,19 @@ def add_view_arguments(
     )
     group.add_argument(
         "--azimuth",
-        type=float,
+        type=finite_float,
         metavar="DEG",
         help="camera turned about the screen's vertical axis, from the volume's first view "
         "(or the scene's)",
     )
     group.add_argument(
-        "--elevation", type=float, metavar="DEG", help="camera tilted up (after azimuth)"
+        "--elevation", type=finite_float, metavar="DEG", help="camera tilted up (after azimuth)"
     )
     group.add_argument(
-        "--roll", type=float, metavar="DEG", help="camera rolled about the view axis"
+        "--roll", type=finite_float, metavar="DEG", help="camera rolled about the view axis"
     )
     group.add_argument(
-        "--zoom", type=float, metavar="Z", help="1 = the volume diagonal fills the image"
+        "--zoom", type=finite_float, metavar="Z", help="1 = the volume diagonal fills the image"
     )
     group.add_argument(
         "--set",
@@ -110,7 +110,8 @@ def view_assignments(args: argparse.Namespace) -> list[Assignment]:
     if getattr(args, "zoom", None) is not None:
         found.append(("--zoom", "camera.zoom", args.zoom))
     for key, text in getattr(args, "assignments", []):
-        found.append((f"--set {key}={text}", key, parse_value(text)))
+        option = f"--set {key}={shorten(text, 40)}"
+        found.append((option, key, parse_value(text, f"--set {key}")))
     try:
         check_keys(key for _, key, _ in found)
     except UnknownSettingError as error:

@@ -9,7 +9,7 @@ from functools import partial
 
 import numpy as np
 
-from volvis.data.parameters import check_int, phantom_volume
+from volvis.data.parameters import check_grid, check_int, phantom_volume
 from volvis.data.sdf import (
     EDGE_VOXELS,
     axis_rotation,
@@ -31,6 +31,8 @@ _DEMO_DESIGN_SIZE = 160
 _DEMO_SIZE_RANGE = (64, 256)
 #: Seed of the demo's noise.
 _DEMO_SEED = 1994
+#: Peak memory of building the demo per voxel, float32 temporaries included (measured 20).
+_DEMO_WORK_BYTES_PER_VOXEL = 24
 
 # Demo voxel values (uint8 grey levels), see demo_volume's docstring.
 _SHELL_VALUE = 120.0
@@ -290,6 +292,7 @@ def demo_volume(size: int = 160) -> Volume:
         Edge length in voxels (64..256); features scale with it (designed at 160).
     """
     size = check_int("size", size, *_DEMO_SIZE_RANGE)
+    check_grid((size, size, size), _DEMO_WORK_BYTES_PER_VOXEL)
     frame = _Frame(size)
     sdf, glaze = _ceramic_sdf(frame)
     sdf *= frame.scale

@@ -7,13 +7,19 @@ the message the CLI's ``--phantom-param`` and a scene's phantom options show.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 from numpy.typing import DTypeLike
 
 from volvis.model import Volume
+from volvis.model.memory import usable_memory_bytes
 from volvis.model.volume import SUPPORTED_DTYPES
+
+#: Most voxels a phantom may have (512³), whatever the memory: absurd sizes are refused alike
+#: on every machine.
+MAX_PHANTOM_VOXELS = 512**3
 
 
 def check_int(name: str, value: Any, low: int, high: int) -> int:
@@ -62,6 +68,31 @@ def check_fits(name: str, value: float, dtype: np.dtype) -> None:
         info = np.iinfo(dtype)
         if not info.min <= value <= info.max:
             raise ValueError(f"{name} {value} does not fit {dtype} [{info.min}, {info.max}]")
+
+
+def check_grid(shape_xyz: Sequence[int], work_bytes_per_voxel: int) -> None:
+    """Raise ValueError, before anything is allocated, for a grid of more than
+    :data:`MAX_PHANTOM_VOXELS` or whose building needs more memory than is free now.
+
+    Parameters
+    ----------
+    shape_xyz
+        Voxels along (x, y, z).
+    work_bytes_per_voxel
+        Peak memory of the builder per voxel (its temporaries included), bytes.
+    """
+    voxels = math.prod(int(s) for s in shape_xyz)
+    dims = "×".join(str(int(s)) for s in shape_xyz)
+    if voxels > MAX_PHANTOM_VOXELS:
+        raise ValueError(
+            f"a phantom of {dims} voxels is too large: at most {MAX_PHANTOM_VOXELS:,} voxels"
+        )
+    needed, usable = voxels * work_bytes_per_voxel, usable_memory_bytes()
+    if usable is not None and needed > usable:
+        raise ValueError(
+            f"a phantom of {dims} voxels needs about {needed:,} bytes to build, more than the "
+            f"{usable:,} bytes of memory free now"
+        )
 
 
 def phantom_volume(

@@ -23,12 +23,16 @@ from volvis.data.parameters import (
     check_dtype,
     check_fits,
     check_float,
+    check_grid,
     check_int,
     check_sequence,
     phantom_volume,
 )
 from volvis.data.sdf import EDGE_VOXELS, smooth_occupancy
 from volvis.model import Volume
+
+#: Peak memory of each builder per voxel, float64 temporaries included (measured, plus margin).
+_WORK_BYTES_PER_VOXEL = {"sphere": 48, "nested_shells": 64, "ramp": 16, "marschner_lobb": 16}
 
 
 def _to_dtype(values: np.ndarray, dtype: np.dtype) -> np.ndarray:
@@ -89,6 +93,7 @@ def sphere(
     resolved = check_dtype(dtype)
     value = check_float("value", value, -math.inf, math.inf)
     check_fits("value", value, resolved)
+    check_grid((n, n, n), _WORK_BYTES_PER_VOXEL["sphere"])
     occupancy = _shell_profile(_radial_distance(n), 0.0, radius_fraction * n, bool(soft))
     params = {"n": n, "radius_fraction": radius_fraction, "value": value, "soft": bool(soft)}
     return phantom_volume(
@@ -151,6 +156,7 @@ def nested_shells(
                 f"shells at radii {inner_radius:g} and {outer_radius:g} voxels overlap with "
                 f"thickness_voxels={thickness:g}; radius_fractions must increase by more than that"
             )
+    check_grid((n, n, n), _WORK_BYTES_PER_VOXEL["nested_shells"])
     distance = _radial_distance(n)
     total = np.zeros_like(distance)
     for radius, value in zip(radii, shell_values, strict=True):
@@ -177,7 +183,7 @@ def ramp(
     Parameters
     ----------
     shape_xyz
-        Number of voxels along (x, y, z), each 1..4096.
+        Number of voxels along (x, y, z), each 1..4096, at most 512³ in all.
     axis
         ``"x"``, ``"y"`` or ``"z"``.
     dtype
@@ -198,6 +204,7 @@ def ramp(
     axis_index = "xyz".index(axis)
     length = shape[axis_index]
     check_fits("largest index", length - 1, resolved)
+    check_grid(shape, _WORK_BYTES_PER_VOXEL["ramp"])
     nx, ny, nz = shape
     index_shape = [1, 1, 1]
     index_shape[2 - axis_index] = length
@@ -226,6 +233,7 @@ def marschner_lobb(n: int = 41, *, alpha: float = 0.25, f_m: float = 6.0) -> Vol
     n = check_int("n", n, 2, 512)
     alpha = check_float("alpha", alpha, 0.0, 1e6)
     f_m = check_float("f_m", f_m, 0.0, 1e6, open_low=True)
+    check_grid((n, n, n), _WORK_BYTES_PER_VOXEL["marschner_lobb"])
     coord = np.linspace(-1.0, 1.0, n)
     x, y, z = coord[None, None, :], coord[None, :, None], coord[:, None, None]
     rho_r = np.cos(2.0 * np.pi * f_m * np.cos(np.pi * np.sqrt(x * x + y * y) / 2.0))

@@ -72,11 +72,18 @@ def _with_defaults(source: Source, task: Task) -> Loaded:
     return Loaded(volume, source.reference, first_settings(volume), stats)
 
 
-def load_volume(path: str | os.PathLike[str], task: Task) -> Loaded:
-    """Read the volume file or DICOM folder ``path`` and its defaults."""
+def load_volume(
+    path: str | os.PathLike[str], task: Task, *, allow_outside_folder: bool = False
+) -> Loaded:
+    """Read the volume file or DICOM folder ``path`` and its defaults (``allow_outside_folder``:
+    its header may name a data file outside its folder)."""
     text = f"Reading {Path(path).name}"
     task.progress(None, text)
-    source = open_source(path, progress=lambda fraction: task.progress(fraction, text))
+    source = open_source(
+        path,
+        progress=lambda fraction: task.progress(fraction, text),
+        allow_outside_folder=allow_outside_folder,
+    )
     task.check()
     return _with_defaults(source, task)
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import os
 from collections.abc import Callable
 from pathlib import Path
@@ -18,8 +19,6 @@ from PySide6.QtWidgets import (
     QMainWindow,
     QMenu,
     QMessageBox,
-    QProgressBar,
-    QPushButton,
     QSizePolicy,
     QTabWidget,
     QWidget,
@@ -27,7 +26,7 @@ from PySide6.QtWidgets import (
 
 from volvis.document import Document
 from volvis.gui import loading
-from volvis.gui.export import ExportDialog, export_png, scene_at_size
+from volvis.gui.export import ExportDialog, export_png, scene_at_size, settings_at_size
 from volvis.gui.frames import IDLE_DELAY_MS, FrameScheduler
 from volvis.gui.help import KeyboardDialog, about_text, shortcut_rows
 from volvis.gui.loading import Loaded
@@ -37,16 +36,20 @@ from volvis.gui.panels import RendererPanel, VolumeInfoPanel
 from volvis.gui.probe import ProbeReader
 from volvis.gui.render_view import GESTURES, RenderView
 from volvis.gui.render_worker import FrameRequest, RenderWorker
+from volvis.gui.task_progress import TaskProgress
 from volvis.gui.tasks import Task, TaskRunner
 from volvis.gui.tf1d_editor import TF1DEditor
 from volvis.gui.tf2d_editor import TF2DEditor
 from volvis.gui.widgets import SECTION_NAMES, guard_wheels
 from volvis.interaction import STANDARD_VIEWS, distinct_cameras, reset, standard_view
 from volvis.interaction.views import first_view
-from volvis.io import supported_formats
-from volvis.io.scenes import save_scene
+from volvis.io import VolumeReadError, supported_formats
+from volvis.io.errors import DataOutsideFolder
+from volvis.io.png import PngError
+from volvis.io.scenes import SceneFileError, save_scene
 from volvis.model.camera import Projection
 from volvis.model.settings import ImageSettings, RenderSettings
+from volvis.model.volume import Volume
 from volvis.render.budget import TARGET_FRAME_MS
 from volvis.render.preview import preview_axis, preview_image
 from volvis.render.registry import MODES
@@ -58,6 +61,12 @@ RECENT_LIMIT = 10
 FIT_LIMIT_PX = 2048
 #: Scene files offered by the scene dialogs.
 SCENE_FILTER = "volvis scenes (*.json *.png);;Scene JSON (*.json);;PNG written by volvis (*.png)"
+#: Errors of a file the user can act on: their messages say what is wrong with it.
+FILE_ERRORS = (VolumeReadError, SceneFileError, PngError, OSError)
+#: How long a refusal stays in the status bar, milliseconds.
+REFUSAL_MS = 6000
+
+logger = logging.getLogger(__name__)
 
 
 def open_filter() -> str:
@@ -88,6 +97,22 @@ def problem_text(path: str, error: BaseException) -> str:
     return text if path in text or Path(path).name in text else f"{path}: {text}"
 
 
+def load_problem_text(path: str, error: BaseException) -> str:
+    """What went wrong opening ``path``: the file's problem, or that volvis failed on it."""
+    if isinstance(error, MemoryError):
+        return f"{path}: there is not enough memory to open it."
+    if isinstance(error, FILE_ERRORS):
+        return problem_text(path, error)
+    detail = f"{type(error).__name__}: {error}" if str(error) else type(error).__name__
+    return f"{path}: volvis failed unexpectedly while opening it ({detail})."
+
+
+def edited_since(before: RenderSettings, after: RenderSettings) -> bool:
+    """Whether ``after`` differs from ``before`` by more than the image size (which follows the
+    window, :meth:`Document.resize_image`)."""
+    return settings_at_size(before, after.image.width, after.image.height) != after
+
+
 class MainWindow(QMainWindow):
     """The volvis application window.
 
@@ -111,7 +136,8 @@ class MainWindow(QMainWindow):
         )
         self._frame_volume: Any = None
         self.scheduler = FrameScheduler(self.document, self.worker, parent=self)
-        self.tasks = TaskRunner(self)
+        self.loads = TaskRunner(self)
+        self.exports = TaskRunner(self)
         self.view = RenderView(self.document, self)
         self.probe = ProbeReader(self.document, self.view, self)
         self.setCentralWidget(self.view)
@@ -174,14 +200,9 @@ class MainWindow(QMainWindow):
         self.frame_label = QLabel("—")
         self.resolution_label = QLabel("—")
         self.dims_label = QLabel("no volume")
-        self.progress_bar = QProgressBar()
-        self.progress_bar.setFixedWidth(220)
-        self.task_label = QLabel()
-        self.progress_bar.setTextVisible(True)
-        self.cancel_button = QPushButton("Cancel")
-        self.cancel_button.clicked.connect(self.tasks.cancel)
-        for widget in (self.task_label, self.progress_bar, self.cancel_button):
-            widget.hide()
+        self.load_progress = TaskProgress(self.loads, "Stop opening; the current scene stays")
+        self.export_progress = TaskProgress(self.exports, "Stop the export; no file is left")
+        for widget in (self.load_progress, self.export_progress):
             bar.addPermanentWidget(widget)
         for label in (self.mode_label, self.frame_label, self.resolution_label, self.dims_label):
             label.setStyleSheet("padding: 0 6px; border-left: 1px solid palette(mid);")
@@ -293,9 +314,6 @@ class MainWindow(QMainWindow):
         self.worker.preparing.connect(self._on_preparing)
         self.worker.preview_ready.connect(self._on_preview)
         self.worker.progressed.connect(self._on_render_progress)
-        self.tasks.started.connect(self._on_task_started)
-        self.tasks.progressed.connect(self._on_task_progress)
-        self.tasks.ended.connect(self._on_task_ended)
         self.renderer_panel.fit_requested.connect(self.fit_image_to_view)
         self.renderer_panel.idle_delay_changed.connect(self._set_idle_delay)
         self.renderer_panel.frame_budget_changed.connect(self._set_frame_budget)
@@ -330,10 +348,17 @@ class MainWindow(QMainWindow):
         else:
             self.open_volume(path)
 
-    def open_volume(self, path: str | os.PathLike[str]) -> None:
-        """Read a volume in the background and show it with its default settings."""
+    def open_volume(
+        self, path: str | os.PathLike[str], *, allow_outside_folder: bool = False
+    ) -> None:
+        """Read a volume in the background and show it with its default settings
+        (``allow_outside_folder``: its header may name a data file outside its folder)."""
         path = os.fspath(path)
-        self._load(f"Opening {Path(path).name}", path, lambda task: loading.load_volume(path, task))
+        self._load(
+            f"Opening {Path(path).name}",
+            path,
+            lambda task: loading.load_volume(path, task, allow_outside_folder=allow_outside_folder),
+        )
 
     def open_scene(self, path: str | os.PathLike[str]) -> None:
         """Read a scene and its volume in the background and show them."""
@@ -369,14 +394,32 @@ class MainWindow(QMainWindow):
             self.open_scene(path)
 
     def _load(self, label: str, path: str | None, job: Callable[[Task], Loaded]) -> None:
-        self.tasks.run(
+        """Run the opening ``job`` once unsaved changes are saved or given up (a running load
+        gives way to it); every way of opening comes through here."""
+        if not self.confirm_discard():
+            return
+        released, before = self.document.settings, self.document.volume
+        self.loads.run(
             label,
             job,
-            lambda loaded: self._on_loaded(loaded, path),
-            lambda error: self._on_load_failed(path, error),
+            lambda loaded: self._on_loaded(loaded, path, released, before),
+            lambda error: self._on_load_failed(path, error, before),
         )
 
-    def _on_loaded(self, loaded: Loaded, path: str | None) -> None:
+    def _on_loaded(
+        self, loaded: Loaded, path: str | None, released: RenderSettings, before: Volume | None
+    ) -> None:
+        """Show ``loaded``, unless the user keeps edits made while it loaded (asked again)."""
+        if edited_since(released, self.document.settings) and not self.confirm_discard():
+            self.statusBar().showMessage("Kept the changes; the file was not opened.", REFUSAL_MS)
+            return
+        try:
+            self._show_loaded(loaded, path)
+        except Exception as error:
+            self._on_load_failed(path, error, before)
+
+    def _show_loaded(self, loaded: Loaded, path: str | None) -> None:
+        """Make ``loaded`` the document, its histograms the editors' and ``path`` recent."""
         settings = loaded.settings
         settings = settings.model_copy(update={"image": self._fitted_image(settings.image)})
         self.document.open(loaded.volume, loaded.reference, settings, loaded.scene_path)
@@ -387,11 +430,34 @@ class MainWindow(QMainWindow):
         if loaded.warning:
             QMessageBox.warning(self, "Volume differs from the scene", loaded.warning)
 
-    def _on_load_failed(self, path: str | None, error: BaseException) -> None:
-        what = path if path is not None else "the demo volume"
-        text = problem_text(what, error)
-        kept = "" if self.document.volume is None else "\n\nThe current volume and scene are kept."
-        QMessageBox.critical(self, "Cannot open", text + kept)
+    def _on_load_failed(
+        self, path: str | None, error: BaseException, before: Volume | None
+    ) -> None:
+        """Say why ``path`` did not open, and whether the volume shown before is still there;
+        offer to read a header's data file outside its folder."""
+        if isinstance(error, DataOutsideFolder) and path and not loading.is_scene_path(path):
+            self._offer_outside_folder(path, error)
+            return
+        if not isinstance(error, FILE_ERRORS):
+            logger.error("opening %s failed", path or "the demo", exc_info=error)
+        text = load_problem_text(path if path is not None else "the demo volume", error)
+        volume = self.document.volume
+        if volume is not None and volume is before:
+            text += "\n\nThe current volume and scene are kept."
+        QMessageBox.critical(self, "Cannot open", text)
+
+    def _offer_outside_folder(self, path: str, error: DataOutsideFolder) -> None:
+        """Ask whether the header ``path`` may have its data read from outside its folder."""
+        answer = QMessageBox.question(
+            self,
+            "Data outside the header's folder",
+            f"{error.problem.split(';')[0]}.\n\nA header you did not write could make volvis "
+            "read any file on this computer this way. Read it anyway?",
+            QMessageBox.StandardButton.Yes | QMessageBox.StandardButton.No,
+            QMessageBox.StandardButton.No,
+        )
+        if answer == QMessageBox.StandardButton.Yes:
+            self.open_volume(path, allow_outside_folder=True)
 
     def _fitted_image(self, image: ImageSettings) -> ImageSettings:
         width, height = (max(side, 64) for side in self.view.size_px())
@@ -472,7 +538,7 @@ class MainWindow(QMainWindow):
     def export_dialog(self) -> None:
         """File ▸ Export image…: ask for a size and a file, then render and write the PNG."""
         scene = self.document.scene
-        if scene is None:
+        if scene is None or self._refuse_second_export():
             return
         dialog = ExportDialog(scene.settings.image.width, scene.settings.image.height, self)
         if dialog.exec() != QDialog.DialogCode.Accepted:
@@ -488,19 +554,14 @@ class MainWindow(QMainWindow):
     def export_image(self, path: str, width: int, height: int) -> None:
         """Render the scene at ``width × height`` in the background and write it to ``path``."""
         volume, scene = self.document.volume, self.document.scene
-        if volume is None or scene is None:
+        if volume is None or scene is None or self._refuse_second_export():
             return
         sized = scene_at_size(scene, width, height)
-        self.tasks.run(
-            f"Exporting {Path(path).name}",
-            lambda task: export_png(volume, sized, path, task),
-            lambda written: self.statusBar().showMessage(f"Exported {written}", 5000),
-            lambda error: QMessageBox.critical(self, "Cannot export", problem_text(path, error)),
-        )
+        self._export(path, lambda task: export_png(volume, sized, path, task))
 
     def movie_dialog(self) -> None:
         """File ▸ Export movie…: ask for the camera path, size and file, then write the movie."""
-        if self.document.volume is None:
+        if self.document.volume is None or self._refuse_second_export():
             return
         cameras = distinct_cameras(self.document.history)
         chosen = ask_movie(self, self.document.settings, cameras, self._last_folder())
@@ -510,14 +571,29 @@ class MainWindow(QMainWindow):
     def export_movie(self, path: str, frames: list[RenderSettings], fps: int) -> None:
         """Render ``frames`` in the background and write them to ``path`` as a movie."""
         volume = self.document.volume
-        if volume is None:
+        if volume is None or self._refuse_second_export():
             return
-        self.tasks.run(
+        self._export(path, lambda task: export_movie(volume, frames, fps, path, task))
+
+    def _export(self, path: str, job: Callable[[Task], str]) -> None:
+        """Run the export ``job`` writing ``path`` beside any load (on its own runner)."""
+        self.exports.run(
             f"Exporting {Path(path).name}",
-            lambda task: export_movie(volume, frames, fps, path, task),
+            job,
             lambda written: self.statusBar().showMessage(f"Exported {written}", 5000),
             lambda error: QMessageBox.critical(self, "Cannot export", problem_text(path, error)),
         )
+
+    def _refuse_second_export(self) -> bool:
+        """Whether an export runs already; then say so in the status bar (one export at a time:
+        each renders on every core, and a queued one could not show its progress or be
+        cancelled on its own)."""
+        if not self.exports.busy:
+            return False
+        self.statusBar().showMessage(
+            "An export is running; wait for it to finish or cancel it first.", REFUSAL_MS
+        )
+        return True
 
     # -- view menu --------------------------------------------------------------------------
 
@@ -611,26 +687,6 @@ class MainWindow(QMainWindow):
         if fraction < 1.0:
             self.resolution_label.setText(f"{frame_text(request)} · {fraction:.0%}")
 
-    def _on_task_started(self, label: str) -> None:
-        self.progress_bar.setRange(0, 0)
-        self.progress_bar.setFormat("")
-        self.task_label.setText(label)
-        for widget in (self.task_label, self.progress_bar, self.cancel_button):
-            widget.show()
-
-    def _on_task_progress(self, fraction: float | None, text: str) -> None:
-        if fraction is None:
-            self.progress_bar.setRange(0, 0)
-        else:
-            self.progress_bar.setRange(0, 1000)
-            self.progress_bar.setValue(int(fraction * 1000))
-        self.progress_bar.setFormat("%p%" if fraction is not None else "")
-        self.task_label.setText(text)
-
-    def _on_task_ended(self) -> None:
-        for widget in (self.task_label, self.progress_bar, self.cancel_button):
-            widget.hide()
-
     def _on_volume(self, volume: Any) -> None:
         nx, ny, nz = volume.shape_xyz
         self.dims_label.setText(f"{nx}×{ny}×{nz} {volume.data.dtype}")
@@ -709,7 +765,8 @@ class MainWindow(QMainWindow):
         self.preferences.setValue("geometry", self.saveGeometry())
         self.preferences.setValue("window_state", self.saveState())
         self.preferences.sync()
-        self.tasks.cancel()
+        self.loads.cancel()
+        self.exports.cancel()
         self.worker.shutdown()
         event.accept()
 

@@ -3,7 +3,8 @@
 A job is a function of a :class:`Task` handle, run on a Python thread. It reports progress
 through the handle and calls :meth:`Task.check` (or passes the handle's ``cancelled`` to a
 library) so that Cancel stops it. Its result or error comes back on the UI thread. A new job
-cancels the one running: only the latest one's outcome is delivered.
+cancels the one running on the same runner: only the latest one's outcome is delivered. The
+window keeps one runner for opening and one for exporting, so neither cancels the other.
 """
 
 from __future__ import annotations

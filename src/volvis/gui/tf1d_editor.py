@@ -43,7 +43,7 @@ from volvis.gui.tf_canvas import HIT_RADIUS_PX, PROBE_COLOUR, TFCanvas, TFEditor
 from volvis.gui.widgets import ColourButton, ask_colour, float_spin, to_qcolor
 from volvis.io.presets import PresetError, check_name, save_preset, saved_presets
 from volvis.model.preset import Preset, PresetUnits
-from volvis.model.transfer import ControlPoint, TransferFunction1D
+from volvis.model.transfer import MAX_CONTROL_POINTS, ControlPoint, TransferFunction1D
 from volvis.model.volume import Volume
 
 #: Coalesce keys: one undo step per drag and per run of edits of one field.
@@ -220,6 +220,13 @@ class TF1DCanvas(TFCanvas):
             return
         if index < 0:
             if not plot_area(self.width(), self.height()).adjusted(-3, -3, 3, 3).contains(position):
+                return
+            if len(self._function.points) >= MAX_CONTROL_POINTS:
+                QToolTip.showText(
+                    self.mapToGlobal(position.toPoint()),
+                    f"At most {MAX_CONTROL_POINTS} points: remove one first",
+                    self,
+                )
                 return
             x_axis, y_axis = self.axes()
             function, index = inserted(

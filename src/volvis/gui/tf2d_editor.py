@@ -44,7 +44,7 @@ from volvis.gui.preset_box import PresetBox
 from volvis.gui.stats import VolumeStats
 from volvis.gui.tf_canvas import HIT_RADIUS_PX, PROBE_COLOUR, TFCanvas, TFEditor
 from volvis.gui.widgets import ColourButton, float_spin, to_qcolor
-from volvis.model.transfer import TransferFunction2D, TriangleWidget
+from volvis.model.transfer import MAX_WIDGETS, TransferFunction2D, TriangleWidget
 from volvis.model.volume import Volume
 
 #: Horizontal distance of the gradient rail from the triangle's top corner, pixels.
@@ -583,9 +583,9 @@ class TF2DEditor(TFEditor):
         return TriangleWidget.template(volume.value_range[1], volume.max_gradient)
 
     def add_widget(self) -> None:
-        """Add a template widget and select it."""
+        """Add a template widget and select it (up to :data:`MAX_WIDGETS`)."""
         template = self._template()
-        if template is not None:
+        if template is not None and len(self._current().widgets) < MAX_WIDGETS:
             widgets = (*self._current().widgets, template)
             self._update(TransferFunction2D(widgets=widgets))
             self.canvas.select(len(widgets) - 1)
@@ -616,6 +616,9 @@ class TF2DEditor(TFEditor):
         has_widget = 0 <= index < len(widgets)
         for widget in (*self.fields.values(), self.colour_button, self.remove_button):
             widget.setEnabled(has_widget)
+        full = len(widgets) >= MAX_WIDGETS
+        self.add_button.setEnabled(not full)
+        self.add_button.setToolTip(f"At most {MAX_WIDGETS} widgets" if full else "Add a widget")
         with QSignalBlocker(self.widget_box):
             self.widget_box.setCurrentIndex(index if has_widget else -1)
         if not has_widget:

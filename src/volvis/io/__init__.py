@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from volvis.io import dicom, fld, metaimage, nifti, npy, nrrd, raw, registry, tiff, tuwien
-from volvis.io.common import Progress, finish, report
+from volvis.io.common import OUTSIDE_FOLDER_ALLOWED, Progress, finish, report
 from volvis.io.errors import VolumeReadError, VolumeReadWarning
 from volvis.io.registry import FormatInfo
 from volvis.model import Volume
@@ -26,6 +26,7 @@ def read_volume(
     *,
     format: str | None = None,
     progress: Progress = None,
+    allow_outside_folder: bool = False,
     **options: Any,
 ) -> Volume:
     """Read a volume file (or DICOM folder) into a :class:`~volvis.model.Volume`.
@@ -39,6 +40,9 @@ def read_volume(
     progress
         Called with the fraction done (0..1) during large reads. Exceptions it raises (e.g. to
         cancel) propagate unchanged.
+    allow_outside_folder
+        Let a header (NHDR ``data file``, MetaImage ``ElementDataFile``, AVS ``file=``) name a
+        data file outside its own folder; by default that is refused.
     **options
         Reader options, e.g. ``shape``, ``dtype``, ``spacing`` for raw files, ``index`` for a
         4-D NIfTI image; see :func:`supported_formats`.
@@ -55,6 +59,7 @@ def read_volume(
     """
     where = Path(os.fspath(path)).expanduser()
     guard = _GuardedProgress(progress)
+    allowed = OUTSIDE_FOLDER_ALLOWED.set(bool(allow_outside_folder))
     try:
         fmt = _choose(where, format)
         registry.check_options(where, fmt, options)
@@ -65,6 +70,8 @@ def read_volume(
         if guard.raised is exc:
             raise
         raise VolumeReadError(where, _describe(exc)) from exc
+    finally:
+        OUTSIDE_FOLDER_ALLOWED.reset(allowed)
     report(guard, 1.0)
     return volume
 

@@ -3,17 +3,18 @@
 from __future__ import annotations
 
 import math
-import os
 import warnings
 from collections.abc import Callable, Sequence
+from contextvars import ContextVar
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, BinaryIO
 
 import numpy as np
 
-from volvis.io.errors import VolumeReadError, VolumeReadWarning
+from volvis.io.errors import DataOutsideFolder, VolumeReadError, VolumeReadWarning
 from volvis.model import Volume
+from volvis.model.memory import usable_memory_bytes
 from volvis.model.volume import SUPPORTED_DTYPES
 
 Progress = Callable[[float], None] | None
@@ -22,6 +23,10 @@ Progress = Callable[[float], None] | None
 CHUNK_BYTES = 16 * 2**20
 #: A text header (AVS field, MetaImage, NRRD) must end within this many bytes of the start.
 HEADER_LIMIT_BYTES = 2**20
+
+#: Whether a header may name a data file outside its own folder (see :func:`data_file`);
+#: set for one read by ``read_volume(..., allow_outside_folder=True)``.
+OUTSIDE_FOLDER_ALLOWED: ContextVar[bool] = ContextVar("outside_folder_allowed", default=False)
 
 _INT16 = np.iinfo(np.int16)
 
@@ -57,20 +62,8 @@ def format_dims(sizes: Sequence[int]) -> str:
     return "×".join(str(int(s)) for s in sizes)
 
 
-def physical_memory_bytes() -> int | None:
-    """Installed physical memory, or None where the platform does not tell."""
-    try:
-        pages = os.sysconf("SC_PHYS_PAGES")
-        page_bytes = os.sysconf("SC_PAGE_SIZE")
-    except (AttributeError, ValueError, OSError):
-        return None
-    if pages <= 0 or page_bytes <= 0:
-        return None
-    return int(pages) * int(page_bytes)
-
-
 def check_memory(path: Path, shape: Sequence[int], dtype: np.dtype | str) -> int:
-    """Refuse, before allocating, an array that would not fit in this machine's memory.
+    """Refuse, before allocating, an array that would not fit in the memory available now.
 
     Returns
     -------
@@ -79,12 +72,12 @@ def check_memory(path: Path, shape: Sequence[int], dtype: np.dtype | str) -> int
     """
     itemsize = np.dtype(dtype).itemsize
     needed = math.prod(int(s) for s in shape) * itemsize
-    available = physical_memory_bytes()
-    if available is not None and needed > available:
+    usable = usable_memory_bytes()
+    if usable is not None and needed > usable:
         raise VolumeReadError(
             path,
             f"dims {format_dims(shape)} of {np.dtype(dtype).name} need {format_bytes(needed)}, "
-            f"more than this machine's {format_bytes(available)} of memory",
+            f"more than the {format_bytes(usable)} of memory free for it now",
         )
     return needed
 
@@ -136,15 +129,37 @@ def pick_per_axis(values: Sequence[float], axes: Sequence[int], default: float) 
 
 
 def data_file(header_path: Path, name: str, what: str = "data file") -> Path:
-    """Resolve a data file named in a header (relative to the header's folder); it must exist."""
+    """Resolve a data file named in a header (relative to the header's folder); it must exist.
+
+    The file must lie in the header's folder or below it, symbolic links resolved, unless
+    :data:`OUTSIDE_FOLDER_ALLOWED` is set: a downloaded header must not make volvis read any
+    file on the machine. The refusal says nothing about the file named (not even whether it
+    exists).
+    """
+    folder = header_path.parent
     candidate = Path(name)
     if not candidate.is_absolute():
-        candidate = header_path.parent / candidate
+        candidate = folder / candidate
+    if not OUTSIDE_FOLDER_ALLOWED.get() and not _inside(candidate, folder):
+        raise DataOutsideFolder(
+            header_path,
+            f"the {what} '{name}' lies outside the header's folder; it is read only when "
+            "allowed explicitly (--allow-outside-folder, read_volume(..., "
+            "allow_outside_folder=True))",
+        )
     if not candidate.is_file():
         raise VolumeReadError(
             header_path, f"the {what} '{name}' does not exist (looked for {candidate})"
         )
     return candidate
+
+
+def _inside(candidate: Path, folder: Path) -> bool:
+    """Whether ``candidate`` (symbolic links resolved) lies in ``folder`` or below it."""
+    try:
+        return candidate.resolve().is_relative_to(folder.resolve())
+    except (OSError, RuntimeError, ValueError):  # a link loop, a name the system refuses
+        return False
 
 
 def read_start(path: Path, limit: int, *, empty_ok: bool = False) -> bytes:

@@ -27,5 +27,10 @@ class VolumeReadError(ValueError):
         return (type(self), (self.path, self.problem))
 
 
+class DataOutsideFolder(VolumeReadError):
+    """A header names a data file outside its own folder, which is read only when allowed
+    (``read_volume(..., allow_outside_folder=True)``)."""
+
+
 class VolumeReadWarning(UserWarning):
     """A volume was read, but something in the file was wrong and has been worked around."""

@@ -3,7 +3,9 @@
 The header is ASCII ``key=value`` lines (``#`` starts a comment, spaces may surround ``=``,
 CRLF allowed) and must start with ``# AVS``. Inline data follows the two form feeds; exactly
 ``prod(dims)`` values are read and any trailer (AVS writes the extents there) is ignored. The
-external form names the data file with ``variable 1 file=NAME filetype=binary skip=N ...``.
+external form names the data file with ``variable 1 file=NAME filetype=binary skip=N ...``;
+it must lie in the header's folder, and its size is checked against the dims before anything
+is allocated (``filetype=ascii`` text is parsed in bounded chunks, see :mod:`volvis.io.text`).
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ from volvis.io.common import (
 )
 from volvis.io.errors import VolumeReadError, VolumeReadWarning
 from volvis.io.registry import Format
+from volvis.io.text import read_text_values, skip_lines
 
 MAGIC = b"# AVS"
 SEPARATOR = b"\x0c\x0c"
@@ -266,7 +269,7 @@ def _read_external(
         )
     filetype = options.get("filetype", "binary").lower()
     if filetype == "ascii":
-        return _read_ascii(path, source, dtype, shape, skip, offset, stride)
+        return _read_ascii(source, dtype, shape, skip, offset, stride, progress)
     if filetype != "binary":
         raise VolumeReadError(
             path, f"variable 1: filetype={filetype[:20]!r} is unknown (binary or ascii)"
@@ -280,28 +283,31 @@ def _read_external(
 
 
 def _read_ascii(
-    path: Path,
     source: Path,
     dtype: np.dtype,
     shape: tuple[int, int, int],
-    skip_lines: int,
+    skipped_lines: int,
     offset: int,
     stride: int,
+    progress: Progress,
 ) -> np.ndarray:
-    """Whitespace-separated numbers after ``skip_lines`` lines; every ``stride``-th one."""
-    check_memory(path, (file_size(source),), np.float64)
-    with open(source, encoding="latin-1") as stream:
-        lines = stream.read().split("\n")[skip_lines:]
-    words = " ".join(lines).split()[offset::stride]
-    count = math.prod(shape)
-    if len(words) < count:
-        raise VolumeReadError(
-            source, f"truncated: {count:,} values needed, the ASCII file holds {len(words):,}"
+    """Whitespace-separated numbers after ``skipped_lines`` lines; every ``stride``-th one
+    from the ``offset``-th on."""
+    what = f"{format_dims(shape[::-1])} {dtype.name} (offset {offset}, stride {stride})"
+    with open(source, "rb") as stream:
+        skip_lines(source, stream, skipped_lines, f"variable 1: skip={skipped_lines}")
+        values = read_text_values(
+            source,
+            stream,
+            np.dtype(np.float64),
+            math.prod(shape),
+            available_bytes=file_size(source) - stream.tell(),
+            what=what,
+            offset=offset,
+            stride=stride,
+            exact=False,
+            progress=progress,
         )
-    try:
-        values = np.array(words[:count], dtype=np.float64)
-    except ValueError:
-        raise VolumeReadError(source, "the ASCII data holds text that is not a number") from None
     return values.astype(dtype.newbyteorder("=")).reshape(shape)
 
 

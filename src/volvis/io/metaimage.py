@@ -2,8 +2,9 @@
 
 The ``Key = Value`` header is parsed here; ``ElementDataFile`` is its last line. Supported:
 HeaderSize (-1 = data at the end of the file), ElementByteOrderMSB, ElementType MET_*,
-ElementSpacing, Offset, CompressedData (zlib). A header that claims several channels for a file
-that only holds one (Teddybear.mhd) is read as one channel, with a warning.
+ElementSpacing, Offset, CompressedData (zlib, inflated with a hard cap at one channel's size,
+see :mod:`volvis.io.inflate`) with CompressedDataSize. A header that claims several channels for
+a file that only holds one (Teddybear.mhd) is read as one channel, with a warning.
 """
 
 from __future__ import annotations
@@ -11,7 +12,6 @@ from __future__ import annotations
 import math
 import re
 import warnings
-import zlib
 from pathlib import Path
 from typing import Any
 
@@ -21,7 +21,6 @@ from volvis.io.common import (
     HEADER_LIMIT_BYTES,
     Decoded,
     Progress,
-    check_data_size,
     check_memory,
     data_file,
     file_size,
@@ -30,10 +29,10 @@ from volvis.io.common import (
     pick_per_axis,
     read_block,
     read_start,
-    report,
     shape_zyx,
 )
 from volvis.io.errors import VolumeReadError, VolumeReadWarning
+from volvis.io.inflate import InflateOverflowError, inflate
 from volvis.io.registry import Format
 
 _TYPES = {
@@ -66,11 +65,9 @@ def read_metaimage(path: Path, progress: Progress = None) -> Decoded:
     shape = shape_zyx(dims, axes)
     check_memory(path, shape, dtype)
     source, base = _source(path, fields, local_offset)
-    voxel_bytes = math.prod(dims) * dtype.itemsize
     if _bool(path, fields, "CompressedData", default=False):
-        raw = _inflate(path, fields, source, base, voxel_bytes)
-        data = np.frombuffer(raw, dtype=dtype, count=math.prod(dims))
-        report(progress, 1.0)
+        voxel_bytes = math.prod(dims) * dtype.itemsize
+        data = _inflate(path, fields, source, base, voxel_bytes, progress).view(dtype)
     else:
         data = _read_binary(path, fields, source, base, dtype, shape, progress)
     spacing = _floats(path, fields, ("ElementSpacing", "ElementSize"), ndims, 1.0)
@@ -208,6 +205,14 @@ def _channels(
     )
 
 
+def _header_size(path: Path, fields: dict[str, tuple[str, str]]) -> int:
+    """HeaderSize: bytes before the data in its file; -1: the data is at the end of the file."""
+    header_size = _int_or(path, fields, "HeaderSize", 0)
+    if header_size < -1:
+        raise VolumeReadError(path, f"HeaderSize = {header_size} is out of range")
+    return header_size
+
+
 def _read_binary(
     path: Path,
     fields: dict[str, tuple[str, str]],
@@ -217,9 +222,7 @@ def _read_binary(
     shape: tuple[int, int, int],
     progress: Progress,
 ) -> np.ndarray:
-    header_size = _int_or(path, fields, "HeaderSize", 0)
-    if header_size < -1:
-        raise VolumeReadError(path, f"HeaderSize = {header_size} is out of range")
+    header_size = _header_size(path, fields)
     region = file_size(source) - base
     needed = math.prod(shape) * dtype.itemsize
     _channels(path, fields, region - max(header_size, 0), needed)
@@ -228,22 +231,46 @@ def _read_binary(
     return read_block(source, base + skip, dtype, shape, progress, exact=header_size != -1)
 
 
+def _compressed_region(
+    path: Path, fields: dict[str, tuple[str, str]], source: Path, base: int
+) -> tuple[int, int]:
+    """Where the compressed data starts in ``source`` and its size in bytes: CompressedDataSize
+    when the header gives it (it must fit the file), else the rest of the file."""
+    header_size = _header_size(path, fields)
+    region = file_size(source) - base - max(header_size, 0)
+    declared = _int_or(path, fields, "CompressedDataSize", 0)
+    if declared < 0 or declared > region:
+        raise VolumeReadError(
+            path,
+            f"CompressedDataSize = {declared:,}, but the data file holds {max(region, 0):,} "
+            "bytes of compressed data",
+        )
+    packed = declared or region  # 0: not given
+    if header_size == -1:  # the data is the last `packed` bytes of the file
+        return base + region - packed, packed
+    return base + header_size, packed
+
+
 def _inflate(
-    path: Path, fields: dict[str, tuple[str, str]], source: Path, base: int, voxel_bytes: int
-) -> bytes:
-    """Decompress zlib (or gzip) data, never producing more than one extra byte."""
+    path: Path,
+    fields: dict[str, tuple[str, str]],
+    source: Path,
+    base: int,
+    voxel_bytes: int,
+    progress: Progress,
+) -> np.ndarray:
+    """Inflate zlib (or gzip) data into exactly one channel of ``voxel_bytes`` bytes."""
+    start, packed = _compressed_region(path, fields, source, base)
     with open(source, "rb") as stream:
-        stream.seek(base)
-        packed = stream.read()
-    claimed = max(1, _int_or(path, fields, "ElementNumberOfChannels", 1))
-    inflater = zlib.decompressobj(zlib.MAX_WBITS | 32)
-    try:
-        raw = inflater.decompress(packed, voxel_bytes * claimed + 1)
-    except zlib.error as exc:
-        raise VolumeReadError(source, f"the compressed data is corrupt: {exc}") from exc
-    _channels(path, fields, len(raw), voxel_bytes)
-    what = f"{voxel_bytes:,}-byte grid"
-    check_data_size(source, len(raw), voxel_bytes, f"the {what} (after decompression)")
+        stream.seek(start)
+        try:
+            raw = inflate(
+                source, stream, "zlib", voxel_bytes, packed_bytes=packed, progress=progress
+            )
+        except InflateOverflowError:
+            _channels(path, fields, voxel_bytes + 1, voxel_bytes)  # refuses several channels
+            raise
+    _channels(path, fields, voxel_bytes, voxel_bytes)
     return raw
 
 

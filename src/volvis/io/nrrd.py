@@ -1,8 +1,12 @@
-"""NRRD (``.nrrd``) and detached NRRD headers (``.nhdr``), via pynrrd.
+"""NRRD (``.nrrd``) and detached NRRD headers (``.nhdr``).
 
-pynrrd parses the header and decodes each data file. What it lacks is done here: a detached
-header whose data is split over several files, named by a printf pattern
-(``data file: slice.%03d 1 93 1 [subdim]``) or listed after ``data file: LIST [subdim]``.
+pynrrd parses the header; the data is decoded here, each file checked against what the header
+needs before anything is allocated: raw, gzip and bzip2 (inflated with a hard cap, see
+:mod:`volvis.io.inflate`) and ascii (parsed in bounded chunks, see :mod:`volvis.io.text`), with
+``line skip`` and ``byte skip``. A detached header may split its data over several files,
+named by a printf pattern (``data file: slice.%03d 1 93 1 [subdim]``) or listed after
+``data file: LIST [subdim]``; every data file must lie in the header's folder (see
+:func:`volvis.io.common.data_file`).
 A patient ``space`` (LPS, RAS, LAS) with ``space directions`` is recorded as
 ``metadata["patient_axes"]`` (``Volume.patient_axes``).
 """
@@ -10,6 +14,8 @@ A patient ``space`` (LPS, RAS, LAS) with ``space directions`` is recorded as
 from __future__ import annotations
 
 import math
+import re
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -25,11 +31,14 @@ from volvis.io.common import (
     file_size,
     format_dims,
     grid_shape,
+    read_into,
     report,
     shape_zyx,
 )
 from volvis.io.errors import VolumeReadError
+from volvis.io.inflate import inflate
 from volvis.io.registry import Format
+from volvis.io.text import read_text_values, skip_lines
 from volvis.model.volume import PATIENT_AXES
 
 MAGIC = b"NRRD000"
@@ -56,8 +65,23 @@ _TYPE_NAMES = {
 }
 _TYPES = {name: code for code, names in _TYPE_NAMES.items() for name in names}
 _DATA_FILE_FIELDS = ("data file", "datafile")
-#: A gzip stream ends with CRC-32 and the inflated size, four bytes each.
-_GZIP_TRAILER_BYTES = 8
+#: The most data files a printf pattern may name: as many as a LIST within the header limit can.
+MAX_DATA_FILES = HEADER_LIMIT_BYTES // 2
+#: One integer conversion of a printf pattern, at most 99 characters wide.
+_CONVERSION = re.compile(r"%[-+ #0]*\d{0,2}(\.\d{1,2})?[diouxX]")
+#: encoding (as NRRD writes it) -> how it is read: raw, ascii, or an inflate codec.
+_ENCODINGS = {
+    "raw": "raw",
+    "ascii": "ascii",
+    "text": "ascii",
+    "txt": "ascii",
+    "gzip": "gzip",
+    "gz": "gzip",
+    "bzip2": "bzip2",
+    "bz2": "bzip2",
+}
+#: Encodings NRRD defines that are not read (pynrrd reads none of them either).
+_UNSUPPORTED = ("hex", "zrl")
 
 
 def read_nrrd(path: Path, progress: Progress = None) -> Decoded:
@@ -69,15 +93,16 @@ def read_nrrd(path: Path, progress: Progress = None) -> Decoded:
         raise VolumeReadError(
             path, f"dimension: {header['dimension']} but sizes has {len(sizes)} entries"
         )
-    dtype = _dtype(path, header)
+    layout = _layout(path, header)
+    dtype = _dtype(path, header, layout)
     axes = grid_shape(path, sizes)
     shape = shape_zyx(sizes, axes)
     check_memory(path, shape, dtype)
     files, subdim = _data_files(path, header, sizes, file_list)
     if files:
-        data = _read_files(path, header, sizes, subdim, files, dtype, progress)
+        data = _read_files(files, sizes[:subdim], layout, dtype, progress)
     else:
-        data = _read_attached(path, header, data_start, sizes, dtype)
+        data = _read_data(path, data_start, sizes, layout, dtype, progress)
     spacing, origin = _geometry(header, axes)
     metadata: dict[str, Any] = {"nrrd_type": header["type"], "encoding": header["encoding"]}
     if files:
@@ -147,11 +172,53 @@ def _parse(path: Path, lines: list[str]) -> dict[str, Any]:
     return header
 
 
-def _dtype(path: Path, header: dict[str, Any]) -> np.dtype:
+@dataclass(frozen=True)
+class _Layout:
+    """How each data file stores its values.
+
+    Attributes
+    ----------
+    encoding
+        ``"raw"``, ``"ascii"`` or a codec of :mod:`volvis.io.inflate` (``"gzip"``, ``"bzip2"``).
+    line_skip
+        Lines of the file skipped before the data (before any decompression).
+    byte_skip
+        Bytes skipped then: of the file (raw, ascii) or of the inflated data (gzip, bzip2);
+        -1 (raw only): the data is the last bytes of the file.
+    """
+
+    encoding: str
+    line_skip: int
+    byte_skip: int
+
+
+def _layout(path: Path, header: dict[str, Any]) -> _Layout:
+    """The encoding and skips of the header, checked."""
+    written = str(header["encoding"])
+    encoding = _ENCODINGS.get(written.lower())
+    if encoding is None:
+        known = "is not supported" if written.lower() in _UNSUPPORTED else "is unknown"
+        raise VolumeReadError(
+            path,
+            f"cannot decode the NRRD data: encoding {written[:20]!r} {known} "
+            "(raw, gzip, bzip2 or ascii)",
+        )
+    line_skip = int(header.get("line skip", header.get("lineskip", 0)))
+    byte_skip = int(header.get("byte skip", header.get("byteskip", 0)))
+    if line_skip < 0:
+        raise VolumeReadError(path, f"line skip: {line_skip} must be 0 or more")
+    if byte_skip < -1 or (byte_skip == -1 and encoding != "raw"):
+        raise VolumeReadError(
+            path, f"byte skip: {byte_skip} must be 0 or more (or -1 with raw encoding)"
+        )
+    return _Layout(encoding, line_skip, byte_skip)
+
+
+def _dtype(path: Path, header: dict[str, Any], layout: _Layout) -> np.dtype:
     code = _TYPES.get(str(header["type"]).lower())
     if code is None:
         raise VolumeReadError(path, f"NRRD type {header['type']!r} is not supported")
-    if code[1] == "1" or str(header["encoding"]).lower() in ("ascii", "text", "txt"):
+    if code[1] == "1" or layout.encoding == "ascii":
         return np.dtype(code)
     endian = str(header.get("endian", "")).lower()
     if endian not in ("little", "big"):
@@ -205,12 +272,17 @@ def _pattern_names(path: Path, words: list[str], expected: int) -> list[str]:
         raise VolumeReadError(
             path, f"the data file pattern gives {count} files but the sizes need {expected}"
         )
-    try:
-        return [pattern % index for index in range(first, last + (1 if step > 0 else -1), step)]
-    except (TypeError, ValueError):
+    if count > MAX_DATA_FILES:
+        raise VolumeReadError(
+            path,
+            f"the data file pattern gives {count:,} files; at most {MAX_DATA_FILES:,} are read",
+        )
+    literal = pattern.replace("%%", "")
+    if literal.count("%") != 1 or not _CONVERSION.match(literal, literal.find("%")):
         raise VolumeReadError(
             path, f"data file pattern {pattern!r} needs exactly one integer format such as %d"
-        ) from None
+        )
+    return [pattern % index for index in range(first, last + (1 if step > 0 else -1), step)]
 
 
 def _is_int(word: str) -> bool:
@@ -218,82 +290,74 @@ def _is_int(word: str) -> bool:
 
 
 def _read_files(
-    path: Path,
-    header: dict[str, Any],
-    sizes: list[int],
-    subdim: int,
     files: list[Path],
+    slab_sizes: list[int],
+    layout: _Layout,
     dtype: np.dtype,
     progress: Progress,
 ) -> np.ndarray:
-    """Decode each data file with pynrrd into its slab of one output array."""
-    slab_sizes = sizes[:subdim]
-    slab_header = {k: v for k, v in header.items() if k not in _DATA_FILE_FIELDS}
-    slab_header.update(sizes=np.array(slab_sizes), dimension=subdim)
+    """Decode each data file into its slab of one output array."""
     if len(files) == 1:  # one detached file: no copy into a second array
-        return _read_slab(files[0], slab_header, dtype)
+        return _read_data(files[0], 0, slab_sizes, layout, dtype, progress)
     out = np.empty((len(files), math.prod(slab_sizes)), dtype=dtype)
     for index, source in enumerate(files):
-        out[index] = _read_slab(source, slab_header, dtype).reshape(-1)
+        out[index] = _read_data(source, 0, slab_sizes, layout, dtype, None)
         report(progress, (index + 1) / len(files))
     return out
 
 
-def _read_slab(source: Path, slab_header: dict[str, Any], dtype: np.dtype) -> np.ndarray:
-    """One data file holding ``slab_header["sizes"]`` values."""
-    slab_header["data file"] = str(source)
-    sizes = [int(s) for s in slab_header["sizes"]]
-    needed = math.prod(sizes) * dtype.itemsize
-    _check_sizes(source, slab_header, file_size(source), needed, dtype, sizes)
-    return _decode(source, slab_header, None)
-
-
-def _read_attached(
-    path: Path, header: dict[str, Any], start: int, sizes: list[int], dtype: np.dtype
+def _read_data(
+    source: Path,
+    start: int,
+    sizes: list[int],
+    layout: _Layout,
+    dtype: np.dtype,
+    progress: Progress,
 ) -> np.ndarray:
-    needed = math.prod(sizes) * dtype.itemsize
-    _check_sizes(path, header, file_size(path) - start, needed, dtype, sizes)
-    with open(path, "rb") as stream:
-        stream.seek(start)
-        return _decode(path, header, stream)
-
-
-def _check_sizes(
-    path: Path, header: dict[str, Any], available: int, needed: int, dtype: np.dtype, sizes: list
-) -> None:
-    """Compare sizes before decoding where the file tells: raw data, or gzip's size trailer."""
-    byte_skip = int(header.get("byte skip", header.get("byteskip", 0)))
-    line_skip = int(header.get("line skip", header.get("lineskip", 0)))
-    if line_skip != 0 or byte_skip < 0:
-        return
+    """The ``sizes`` values (fastest first) that ``source`` holds from byte ``start`` on, as a
+    flat array."""
+    count = math.prod(sizes)
+    needed = count * dtype.itemsize
     what = f"{format_dims(sizes)} {dtype.name}"
-    encoding = str(header["encoding"]).lower()
-    if encoding == "raw":
-        check_data_size(path, available - byte_skip, needed, what)
-    elif encoding in ("gzip", "gz") and available >= _GZIP_TRAILER_BYTES:
-        inflated = _gzip_inflated_size(path)
-        if inflated != (needed + byte_skip) % 2**32:
-            raise VolumeReadError(
-                path,
-                f"{what} needs {needed + byte_skip:,} bytes of data, but the gzip size trailer "
-                f"says {inflated:,} (modulo 4 GiB): the data is truncated or does not match",
+    with open(source, "rb") as stream:
+        stream.seek(start)
+        skip_lines(source, stream, layout.line_skip, f"line skip: {layout.line_skip}")
+        begin = stream.tell()
+        available = file_size(source) - begin
+        if layout.encoding == "raw":
+            stream.seek(begin + _raw_skip(source, available, needed, layout.byte_skip, what))
+            return read_into(source, stream, dtype, (count,), progress)
+        if layout.encoding == "ascii":
+            stream.seek(begin + layout.byte_skip)
+            return read_text_values(
+                source,
+                stream,
+                dtype,
+                count,
+                available_bytes=available - layout.byte_skip,
+                what=what,
+                progress=progress,
             )
+        inflated = inflate(
+            source,
+            stream,
+            layout.encoding,
+            needed,
+            packed_bytes=available,
+            skip_bytes=layout.byte_skip,
+            progress=progress,
+        )
+        return inflated.view(dtype)
 
 
-def _gzip_inflated_size(path: Path) -> int:
-    """The size a gzip stream records in its last four bytes (modulo 2**32)."""
-    with open(path, "rb") as stream:
-        stream.seek(-4, 2)
-        return int.from_bytes(stream.read(4), "little")
-
-
-def _decode(path: Path, header: dict[str, Any], stream: Any) -> np.ndarray:
-    import nrrd
-
-    try:
-        return nrrd.read_data(header, stream, str(path), index_order="C")
-    except (nrrd.NRRDError, ValueError, OSError, EOFError) as exc:
-        raise VolumeReadError(path, f"cannot decode the NRRD data: {exc}") from exc
+def _raw_skip(source: Path, available: int, needed: int, byte_skip: int, what: str) -> int:
+    """Bytes before raw data of ``needed`` bytes, checked against the ``available`` ones;
+    ``byte skip: -1``: the data is the last bytes of the file."""
+    if byte_skip == -1:
+        check_data_size(source, available, needed, what, exact=False)
+        return available - needed
+    check_data_size(source, available - byte_skip, needed, what)
+    return byte_skip
 
 
 def _length_unit(header: dict[str, Any], axes: tuple[int, ...]) -> str | None:

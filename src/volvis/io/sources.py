@@ -12,10 +12,13 @@ from dataclasses import dataclass
 from typing import Any
 
 from volvis.data import demo_volume, make_phantom
-from volvis.io import read_volume
+from volvis.io import VolumeReadError, read_volume
 from volvis.io.common import Progress
 from volvis.model.scene import VolumeReference
 from volvis.model.volume import Volume
+
+#: The keyword of :func:`~volvis.io.read_volume` that is not a reader option.
+_OUTSIDE_KEY = "allow_outside_folder"
 
 
 @dataclass(frozen=True, eq=False)
@@ -47,6 +50,7 @@ def open_source(
     phantom: str | None = None,
     options: Mapping[str, Any] | None = None,
     progress: Progress = None,
+    allow_outside_folder: bool = False,
 ) -> Source:
     """Read the file or DICOM folder ``path``, or build the demo or the phantom ``phantom``.
 
@@ -59,11 +63,15 @@ def open_source(
         the demo or a phantom.
     progress
         Called with the fraction read (0..1) while a file is read.
+    allow_outside_folder
+        Let the file's header name a data file outside its folder (see
+        :func:`~volvis.io.read_volume`). It is never one of ``options``, which a scene records:
+        a scene cannot lift that check by itself.
 
     Raises
     ------
     VolumeReadError
-        The file or folder cannot be read.
+        The file or folder cannot be read, or ``options`` holds ``allow_outside_folder``.
     TypeError, ValueError
         The phantom's name or a parameter is wrong (the message names it).
     """
@@ -73,5 +81,13 @@ def open_source(
     if phantom is not None:
         return Source(make_phantom(phantom, **options), {"phantom": phantom, "options": options})
     path = os.fspath(path)
-    volume = read_volume(path, progress=progress, **options)
+    if _OUTSIDE_KEY in options:
+        raise VolumeReadError(
+            path,
+            f"'{_OUTSIDE_KEY}' is not a reader option a scene may hold; it is given only "
+            "by the person opening the file",
+        )
+    volume = read_volume(
+        path, progress=progress, allow_outside_folder=allow_outside_folder, **options
+    )
     return Source(volume, {"path": path, "options": options})

@@ -2,12 +2,21 @@
 
 Pages (or the files of a folder, in natural number order) are the z slices. Spacing comes from
 the ``spacing`` option, else from ImageJ metadata (resolution tags and ``spacing``), else 1.
+
+Before a page is decoded, the size its tags declare is checked against the memory available now
+and against what the file can hold: all of it uncompressed, or its bytes times the largest
+expansion of a codec that has one (deflate, LZW, PackBits). The slices of a folder must all
+declare the first one's size and type. Damage that tifffile only logs is an error; what it
+warns is a VolumeReadWarning; neither is printed.
 """
 
 from __future__ import annotations
 
-import logging
+import math
 import re
+import struct
+import warnings
+import zlib
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -19,17 +28,43 @@ from volvis.io.common import (
     Decoded,
     Progress,
     check_memory,
+    file_size,
+    format_bytes,
     format_dims,
     grid_shape,
     report,
     shape_zyx,
     spacing_option,
 )
-from volvis.io.errors import VolumeReadError
+from volvis.io.errors import VolumeReadError, VolumeReadWarning
+from volvis.io.inflate import MAX_DEFLATE_RATIO
+from volvis.io.library_notes import caught_notes
 from volvis.io.registry import Format
 
 SUFFIXES = (".tif", ".tiff")
 _MAGICS = (b"II*\x00", b"MM\x00*", b"II+\x00", b"MM\x00+")
+_UNCOMPRESSED = 1
+#: Largest expansion (decoded bytes per stored byte) of the TIFF compressions that have one, by
+#: Compression tag value: deflate (8, 32946); LZW (5), whose codes of 9 bits or more stand for
+#: strings of at most 4096 bytes; PackBits (32773), whose 2-byte runs give 128 bytes.
+_MAX_RATIOS = {8: MAX_DEFLATE_RATIO, 32946: MAX_DEFLATE_RATIO, 5: 4096 * 8 // 9, 32773: 64}
+#: The deflate compressions (Compression tag values).
+_DEFLATE = frozenset({8, 32946})
+#: What tifffile raises on a damaged file (TiffFileError is a ValueError). Not every Exception:
+#: the progress callback's cancel must pass through.
+_TIFFFILE_ERRORS = (
+    ValueError,
+    OSError,
+    EOFError,
+    IndexError,
+    KeyError,
+    TypeError,
+    ZeroDivisionError,
+    OverflowError,
+    AssertionError,
+    RuntimeError,
+    struct.error,
+)
 
 
 def read_tiff(path: Path, progress: Progress = None, *, spacing: Any = None) -> Decoded:
@@ -46,46 +81,91 @@ def read_tiff(path: Path, progress: Progress = None, *, spacing: Any = None) -> 
     )
 
 
-class _LoggedErrors(logging.Handler):
-    """Collects what tifffile logs at warning level or above (it logs some damage and goes on)."""
-
-    def __init__(self) -> None:
-        super().__init__(logging.WARNING)
-        self.messages: list[str] = []
-
-    def emit(self, record: logging.LogRecord) -> None:
-        self.messages.append(record.getMessage())
-
-
 @contextmanager
-def _refuse_logged_damage(path: Path) -> Iterator[None]:
-    """Turn damage that tifffile only logs (e.g. a broken page chain) into a VolumeReadError."""
-    logger = logging.getLogger("tifffile")
-    handler = _LoggedErrors()
-    logger.addHandler(handler)
-    try:
-        yield
-    finally:
-        logger.removeHandler(handler)
-    if handler.messages:
-        raise VolumeReadError(path, f"the TIFF file is damaged: {handler.messages[0]}")
-
-
-def _read_file(path: Path) -> tuple[np.ndarray, tuple[float, float, float]]:
+def _reading(path: Path) -> Iterator[Any]:
+    """The open file; tifffile's errors, and damage it only logs, as one VolumeReadError."""
     import tifffile
 
     try:
-        with _refuse_logged_damage(path), tifffile.TiffFile(path) as tif:
-            series = tif.series[0]
-            shape = _volume_shape(path, series.shape, series.axes)
-            check_memory(path, shape, series.dtype)
-            data = series.asarray().reshape(shape)
-            found_spacing = _imagej_spacing(tif)
+        with caught_notes("tifffile") as notes, tifffile.TiffFile(path) as tif:
+            yield tif
     except VolumeReadError:
         raise
-    except (tifffile.TiffFileError, ValueError, OSError, EOFError, IndexError) as exc:
-        raise VolumeReadError(path, f"cannot read the TIFF file: {exc}") from exc
+    except _TIFFFILE_ERRORS as exc:
+        detail = str(exc) or type(exc).__name__
+        raise VolumeReadError(path, f"cannot read the TIFF file: {detail}") from exc
+    if notes.logged:
+        raise VolumeReadError(path, f"the TIFF file is damaged: {notes.logged[0]}")
+    for message in notes.warned:
+        warnings.warn(f"{path}: tifffile: {message}", VolumeReadWarning, stacklevel=5)
+
+
+def _read_file(path: Path) -> tuple[np.ndarray, tuple[float, float, float]]:
+    with _reading(path) as tif:
+        series = tif.series[0]
+        shape = _volume_shape(path, series.shape, series.axes)
+        check_memory(path, shape, series.dtype)
+        _check_declared_size(path, series)
+        _check_deflate_segments(path, tif, series)
+        data = series.asarray().reshape(shape)
+        found_spacing = _imagej_spacing(tif)
     return data, found_spacing
+
+
+def _check_declared_size(path: Path, series: Any) -> None:
+    """Refuse pages declaring more bytes than the file's bytes can decode to."""
+    page = series.keyframe
+    compression = int(page.compression)
+    ratio = 1 if compression == _UNCOMPRESSED else _MAX_RATIOS.get(compression)
+    if ratio is None:
+        return  # a codec without a bound: the memory check is all there is
+    declared = math.ceil(math.prod(series.shape) * page.bitspersample / 8)
+    stored = file_size(path)
+    if declared <= stored * ratio:
+        return
+    what = f"the TIFF pages declare {format_dims(series.shape[::-1])} {series.dtype}"
+    if ratio == 1:
+        raise VolumeReadError(
+            path, f"truncated: {what} ({declared:,} bytes), but the file holds only {stored:,}"
+        )
+    raise VolumeReadError(
+        path,
+        f"{what} ({format_bytes(declared)}), but the file's {stored:,} bytes of "
+        f"{page.compression.name.lower()} data decode to at most {format_bytes(stored * ratio)}",
+    )
+
+
+def _check_deflate_segments(path: Path, tif: Any, series: Any) -> None:
+    """Refuse a deflate strip or tile that inflates to more than one strip or tile holds.
+
+    tifffile, without imagecodecs, inflates a segment whole before cutting it to size, so a few
+    megabytes could expand to gigabytes; each segment is therefore inflated here first, capped
+    at its size (twice the inflating work, never more memory than one segment).
+    """
+    page = series.keyframe
+    if int(page.compression) not in _DEFLATE or page.fillorder != 1:
+        return
+    cap = min(math.prod(page.chunks), math.prod(page.shape)) * math.ceil(page.bitspersample / 8)
+    for number, frame in enumerate(series.pages):
+        if frame is None:
+            continue
+        segments = tif.filehandle.read_segments(frame.dataoffsets, frame.databytecounts)
+        for data, _ in segments:
+            if data and _inflates_beyond(data, cap):
+                raise VolumeReadError(
+                    path,
+                    f"a deflate strip or tile of page {number} inflates to more than the "
+                    f"{cap:,} bytes its tags allow",
+                )
+
+
+def _inflates_beyond(data: bytes, cap: int) -> bool:
+    """Whether zlib ``data`` inflates to more than ``cap`` bytes (corrupt data: False, tifffile
+    says what is wrong with it)."""
+    try:
+        return len(zlib.decompressobj().decompress(data, cap + 1)) > cap
+    except zlib.error:
+        return False
 
 
 def _volume_shape(path: Path, shape: tuple[int, ...], axes: str) -> tuple[int, int, int]:
@@ -133,29 +213,29 @@ def slice_files(folder: Path) -> list[Path]:
 
 
 def _read_folder(folder: Path, progress: Progress) -> np.ndarray:
-    import tifffile
-
+    """Stack the folder's slices; each declares the first one's size before it is decoded."""
     files = slice_files(folder)
     if not files:
         raise VolumeReadError(folder, "the folder holds no TIFF files")
     out: np.ndarray | None = None
     for index, file in enumerate(files):
-        try:
-            image = np.squeeze(tifffile.imread(file))
-        except (tifffile.TiffFileError, ValueError, OSError, EOFError, IndexError) as exc:
-            raise VolumeReadError(file, f"cannot read the TIFF slice: {exc}") from exc
-        if out is None:
-            if image.ndim != 2:
-                raise VolumeReadError(file, f"a slice must be a 2-D grey image, not {image.shape}")
-            check_memory(folder, (len(files), *image.shape), image.dtype)
-            out = np.empty((len(files), *image.shape), dtype=image.dtype)
-        if image.shape != out.shape[1:] or image.dtype != out.dtype:
-            raise VolumeReadError(
-                file,
-                f"slice of {format_dims(image.shape[::-1])} {image.dtype}, but the first one is "
-                f"{format_dims(out.shape[:0:-1])} {out.dtype}",
-            )
-        out[index] = image
+        with _reading(file) as tif:
+            series = tif.series[0]
+            shape = tuple(int(s) for s in series.shape if s != 1)
+            if out is None:
+                if len(shape) != 2:
+                    raise VolumeReadError(file, f"a slice must be a 2-D grey image, not {shape}")
+                check_memory(folder, (len(files), *shape), series.dtype)
+                out = np.empty((len(files), *shape), dtype=series.dtype)
+            if shape != out.shape[1:] or series.dtype != out.dtype:
+                raise VolumeReadError(
+                    file,
+                    f"slice of {format_dims(shape[::-1])} {series.dtype}, but the first one is "
+                    f"{format_dims(out.shape[:0:-1])} {out.dtype}",
+                )
+            _check_declared_size(file, series)
+            _check_deflate_segments(file, tif, series)
+            series.asarray(out=out[index])
         report(progress, (index + 1) / len(files))
     assert out is not None
     return out

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import sys
 from enum import StrEnum
 from typing import Annotated
 
@@ -63,6 +64,16 @@ def quaternion_to_matrix(q: Quaternion) -> np.ndarray:
 SCAN_VIEW: Quaternion = (0.0, 1.0, 0.0, 0.0)
 
 
+#: A quaternion this close to unit length counts as normalised (dividing by its norm again
+#: could change its last bits).
+_UNIT_NORM_TOLERANCE = 8 * sys.float_info.epsilon
+
+
+#: Zoom bounds: beyond them the rays' arithmetic leaves float64's range (and no view needs them).
+MIN_ZOOM = 1e-3
+MAX_ZOOM = 1000.0
+
+
 class Camera(Frozen):
     """Where the volume is seen from.
 
@@ -76,7 +87,7 @@ class Camera(Frozen):
         default=SCAN_VIEW,
         description="camera-to-world rotation, unit quaternion (w, x, y, z)",
     )
-    zoom: Annotated[float, Field(gt=0.0, le=1000.0)] = Field(
+    zoom: Annotated[float, Field(ge=MIN_ZOOM, le=MAX_ZOOM)] = Field(
         default=1.0, description="1 = the image's shorter side spans the volume diagonal"
     )
     pan: tuple[float, float] = Field(
@@ -94,6 +105,8 @@ class Camera(Frozen):
         norm = math.sqrt(sum(c * c for c in q))
         if not math.isfinite(norm) or norm < 1e-9:
             raise ValueError("rotation must be a non-zero quaternion (w, x, y, z)")
+        if abs(norm - 1.0) <= _UNIT_NORM_TOLERANCE:
+            return q  # kept bit for bit, so that a camera read back equals the one written
         return (q[0] / norm, q[1] / norm, q[2] / norm, q[3] / norm)
 
     def basis(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

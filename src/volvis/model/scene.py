@@ -18,18 +18,46 @@ from __future__ import annotations
 import copy
 import json
 from collections.abc import Callable
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, StringConstraints, model_validator
 
 from volvis.model.base import Frozen
 from volvis.model.camera import Camera
 from volvis.model.settings import RenderSettings
+from volvis.model.transfer import MAX_CONTROL_POINTS
 
 #: The scene schema version this code writes.
 SCHEMA_VERSION = 2
 
-ReaderOption = bool | int | float | str | list[int] | list[float]
+#: Most bytes of a scene's JSON text (UTF-8). The largest scene the settings' limits allow (every
+#: transfer function and string at its longest) stays well below it; readers refuse longer text
+#: before parsing it (the PNG reader bounds its scene chunk by it).
+MAX_SCENE_JSON_BYTES = 1024 * 1024
+#: Deepest nesting of arrays and objects in a scene document (the current schema needs 6).
+MAX_SCENE_DEPTH = 32
+#: Most items of any list or object in a scene: its longest list is a 1-D TF's points.
+MAX_SCENE_ITEMS = MAX_CONTROL_POINTS
+#: Longest path of a volume reference, characters.
+MAX_PATH_CHARS = 4096
+#: Longest name (phantom, reader option, its text value, a build field), characters.
+MAX_NAME_CHARS = 256
+#: Most reader options of a volume reference, and most numbers in one of them.
+MAX_READER_OPTIONS = 32
+MAX_OPTION_ITEMS = 16
+
+#: A short text: a name, a version, a reader option's key or text value.
+Name = Annotated[str, StringConstraints(max_length=MAX_NAME_CHARS)]
+#: An integer reader option (a byte offset, a shape), within int64.
+OptionInt = Annotated[int, Field(ge=-(2**63), lt=2**63)]
+ReaderOption = (
+    bool
+    | OptionInt
+    | float
+    | Name
+    | Annotated[list[OptionInt], Field(max_length=MAX_OPTION_ITEMS)]
+    | Annotated[list[float], Field(max_length=MAX_OPTION_ITEMS)]
+)
 
 
 class SceneFormatError(ValueError):
@@ -43,17 +71,20 @@ class VolumeReference(Frozen):
     built-in ``demo`` volume, or an analytic ``phantom`` by name.
     """
 
-    path: str | None = Field(default=None, description="file or DICOM folder, as given")
+    path: Annotated[str, StringConstraints(max_length=MAX_PATH_CHARS)] | None = Field(
+        default=None, description="file or DICOM folder, as given"
+    )
     sha256: str = Field(
         pattern=r"^[0-9a-f]{64}$",
         description="Volume.sha256 of the voxels (dtype, shape and bytes)",
     )
     demo: bool = Field(default=False, description="the built-in demo volume (volvis.data)")
-    phantom: str | None = Field(
+    phantom: Name | None = Field(
         default=None, description="name of an analytic phantom (volvis.data.make_phantom)"
     )
-    options: dict[str, ReaderOption] = Field(
+    options: dict[Name, ReaderOption] = Field(
         default_factory=dict,
+        max_length=MAX_READER_OPTIONS,
         description="reader options, e.g. shape/dtype/spacing for headerless raw files",
     )
 
@@ -80,11 +111,11 @@ class RenderBuild(Frozen):
     last bits of its float arithmetic (docs/rendering.md, "Reproducibility").
     """
 
-    volvis: str = Field(description="volvis version")
-    sources: str = Field(description="hash of the renderer's sources (volvis.render)")
-    numba: str = Field(description="Numba version")
-    llvmlite: str = Field(description="llvmlite version (the LLVM that compiled the kernels)")
-    cpu: str = Field(description="the CPU the kernels were compiled for, as LLVM names it")
+    volvis: Name = Field(description="volvis version")
+    sources: Name = Field(description="hash of the renderer's sources (volvis.render)")
+    numba: Name = Field(description="Numba version")
+    llvmlite: Name = Field(description="llvmlite version (the LLVM that compiled the kernels)")
+    cpu: Name = Field(description="the CPU the kernels were compiled for, as LLVM names it")
 
 
 class Scene(Frozen):
@@ -111,13 +142,20 @@ class Scene(Frozen):
         Raises
         ------
         SceneFormatError
-            The text is not a JSON object or its schema version is unknown.
+            The text is longer than :data:`MAX_SCENE_JSON_BYTES`, is not a JSON object, nests
+            deeper than :data:`MAX_SCENE_DEPTH` or its schema version is unknown.
         pydantic.ValidationError
             A field is missing, unknown or out of range (the error names it).
         """
+        if _too_long(text):
+            raise SceneFormatError(
+                f"longer than the {MAX_SCENE_JSON_BYTES} bytes of JSON a scene may have"
+            )
         try:
             document = json.loads(text)
-        except (json.JSONDecodeError, UnicodeDecodeError) as error:
+        except RecursionError:
+            raise SceneFormatError(f"nested deeper than {MAX_SCENE_DEPTH} levels") from None
+        except ValueError as error:  # JSONDecodeError, UnicodeDecodeError, too long an integer
             raise SceneFormatError(f"not valid JSON: {error}") from None
         return cls.from_dict(document)
 
@@ -190,6 +228,7 @@ def migrate(document: Any) -> dict[str, Any]:
     """
     if not isinstance(document, dict):
         raise SceneFormatError(f"a scene is a JSON object, got {type(document).__name__}")
+    _check_shape(document)
     version = document.get("schema_version")
     if version is None:
         raise SceneFormatError("the scene has no 'schema_version'")
@@ -206,3 +245,32 @@ def migrate(document: Any) -> dict[str, Any]:
         version += 1
         document["schema_version"] = version
     return document
+
+
+def _check_shape(document: Any) -> None:
+    """Refuse, without recursion and before validation, lists and dicts nested deeper than
+    :data:`MAX_SCENE_DEPTH` or longer than :data:`MAX_SCENE_ITEMS` (validating half a million
+    wrong list items would take seconds and hundreds of megabytes)."""
+    pending = [(document, 1)]
+    while pending:
+        node, depth = pending.pop()
+        if isinstance(node, dict):
+            node = list(node.values())
+        if not isinstance(node, list):
+            continue
+        if depth > MAX_SCENE_DEPTH:
+            raise SceneFormatError(f"nested deeper than {MAX_SCENE_DEPTH} levels")
+        if len(node) > MAX_SCENE_ITEMS:
+            raise SceneFormatError(
+                f"a list or object of {len(node):,} items; a scene's longest (the transfer "
+                f"function's points) holds at most {MAX_SCENE_ITEMS}"
+            )
+        pending.extend((child, depth + 1) for child in node)
+
+
+def _too_long(text: str | bytes) -> bool:
+    """Whether ``text`` is more than :data:`MAX_SCENE_JSON_BYTES` bytes of UTF-8 (a longer
+    ``str`` is not encoded to find out)."""
+    if len(text) > MAX_SCENE_JSON_BYTES or isinstance(text, bytes):
+        return len(text) > MAX_SCENE_JSON_BYTES
+    return len(text.encode("utf-8", "surrogatepass")) > MAX_SCENE_JSON_BYTES

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from enum import StrEnum
 from typing import TYPE_CHECKING, Annotated
 
@@ -14,6 +15,19 @@ from volvis.model.transfer import TransferFunction1D, TransferFunction2D, Triang
 
 if TYPE_CHECKING:
     from volvis.model.volume import Volume
+
+#: Largest image side, pixels.
+MAX_IMAGE_PX = 16384
+#: Smallest sampling step, voxels: finer steps cost more than they show (the renderer also
+#: refuses frames of absurd total cost, ``volvis.render.bands.MAX_FRAME_SAMPLES``).
+MIN_STEP_VOXELS = 1.0 / 64.0
+#: Largest sampling step, voxels.
+MAX_STEP_VOXELS = 64.0
+
+
+class FrameTooCostly(ValueError):
+    """Settings whose frame the renderer estimates at more samples than it casts in one frame
+    (``volvis.render.bands.MAX_FRAME_SAMPLES``); the message names the settings to change."""
 
 
 class RenderMode(StrEnum):
@@ -38,16 +52,18 @@ class RenderMode(StrEnum):
 class ImageSettings(Frozen):
     """The picture: size in pixels and the colour behind the volume."""
 
-    width: Annotated[int, Field(ge=1, le=16384)] = 512
-    height: Annotated[int, Field(ge=1, le=16384)] = 512
+    width: Annotated[int, Field(ge=1, le=MAX_IMAGE_PX)] = 512
+    height: Annotated[int, Field(ge=1, le=MAX_IMAGE_PX)] = 512
     background: Colour = (0.0, 0.0, 0.0)
 
 
 class Sampling(Frozen):
     """How densely rays are sampled and when they stop."""
 
-    step_voxels: Annotated[float, Field(gt=0.0, le=64.0)] = Field(
-        default=1.0, description="distance between samples, in units of the smallest voxel spacing"
+    step_voxels: Annotated[float, Field(ge=MIN_STEP_VOXELS, le=MAX_STEP_VOXELS)] = Field(
+        default=1.0,
+        description="distance between samples, in units of the smallest voxel spacing "
+        f"({MIN_STEP_VOXELS} to {MAX_STEP_VOXELS:g})",
     )
     early_termination: Annotated[float, Field(gt=0.0, le=1.0)] = Field(
         default=0.99, description="stop a ray once its opacity reaches this (1.0 disables)"
@@ -69,15 +85,31 @@ class GreyWindow(Frozen):
 
     @model_validator(mode="after")
     def _ordered(self) -> GreyWindow:
-        if self.low is not None and self.high is not None and not self.low < self.high:
+        if self.low is None or self.high is None:
+            return self
+        if not self.low < self.high:
             raise ValueError(f"window low ({self.low}) must be below high ({self.high})")
+        if not _usable_width(self.low, self.high):
+            raise ValueError(
+                f"window high - low ({self.high} - {self.low}) must be finite and at least "
+                "1e-308 (values are scaled by its reciprocal)"
+            )
         return self
 
     def resolve(self, value_range: tuple[float, float]) -> tuple[float, float]:
         """The (low, high) window for a volume with this value range (high > low)."""
         low = min(0.0, value_range[0]) if self.low is None else self.low
         high = value_range[1] if self.high is None else self.high
-        return (low, high if high > low else low + 1.0)
+        if not _usable_width(low, high):
+            high = low + 1.0 if _usable_width(low, low + 1.0) else low + abs(low)
+        return (low, high)
+
+
+def _usable_width(low: float, high: float) -> bool:
+    """Whether ``high - low`` is positive and it and its reciprocal are finite (the kernels
+    scale values by it)."""
+    width = high - low
+    return width > 0.0 and math.isfinite(width) and math.isfinite(1.0 / width)
 
 
 class SlicerSettings(Frozen):

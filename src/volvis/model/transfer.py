@@ -12,13 +12,17 @@ from pydantic import Field, field_validator, model_validator
 
 from volvis.model.base import Colour, Frozen, UnitFloat
 
-FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
+#: Most control points of a 1-D transfer function (the largest scene must fit a PNG text chunk,
+#: see ``volvis.model.scene.MAX_SCENE_JSON_BYTES``).
+MAX_CONTROL_POINTS = 1024
+#: Most triangle widgets of a 2-D transfer function (every sample evaluates each one).
+MAX_WIDGETS = 64
 
 
 class ControlPoint(Frozen):
     """One point of the 1-D transfer function: a value and its colour and opacity."""
 
-    value: FiniteFloat
+    value: float
     r: UnitFloat = 1.0
     g: UnitFloat = 1.0
     b: UnitFloat = 1.0
@@ -30,7 +34,8 @@ class TransferFunction1D(Frozen):
 
     points: tuple[ControlPoint, ...] = Field(
         default=(ControlPoint(value=0.0, a=0.0), ControlPoint(value=255.0, a=1.0)),
-        description="control points sorted by value (at least one)",
+        max_length=MAX_CONTROL_POINTS,
+        description=f"control points sorted by value (1 to {MAX_CONTROL_POINTS})",
     )
 
     @field_validator("points")
@@ -70,15 +75,15 @@ class TriangleWidget(Frozen):
     below ``g_min``.
     """
 
-    intensity: FiniteFloat = Field(description="f_v: the value at the centre of the boundary")
-    radius: Annotated[float, Field(gt=0.0, allow_inf_nan=False)] = Field(
+    intensity: float = Field(description="f_v: the value at the centre of the boundary")
+    radius: Annotated[float, Field(gt=0.0)] = Field(
         description="half-width of the triangle's top edge, in value units"
     )
     opacity: UnitFloat = 0.3
     color: Colour = (0.0, 0.8, 0.6)
-    g_base: Annotated[float, Field(ge=0.0, allow_inf_nan=False)] = 0.0
-    g_min: Annotated[float, Field(ge=0.0, allow_inf_nan=False)] = 0.0
-    g_max: Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
+    g_base: Annotated[float, Field(ge=0.0)] = 0.0
+    g_min: Annotated[float, Field(ge=0.0)] = 0.0
+    g_max: Annotated[float, Field(gt=0.0)]
 
     @model_validator(mode="after")
     def _ordered(self) -> TriangleWidget:
@@ -124,7 +129,11 @@ class TriangleWidget(Frozen):
 class TransferFunction2D(Frozen):
     """A set of triangle widgets; opacities combine as 1 − Π(1 − α_i), colours α-weighted."""
 
-    widgets: tuple[TriangleWidget, ...] = Field(default=(), description="the triangle widgets")
+    widgets: tuple[TriangleWidget, ...] = Field(
+        default=(),
+        max_length=MAX_WIDGETS,
+        description=f"the triangle widgets (at most {MAX_WIDGETS})",
+    )
 
     def evaluate(self, value: np.ndarray, gradient_magnitude: np.ndarray) -> np.ndarray:
         """RGBA ``(..., 4)`` (colour not premultiplied) at (value, |∇f|) pairs, float64."""

@@ -6,6 +6,7 @@ kernel_cache.install()
 
 from volvis.render.budget import FrameBudget, render_progressive  # noqa: E402
 from volvis.render.engine import (  # noqa: E402
+    FrameTooCostly,
     RenderCancelled,
     RenderResult,
     kernel_ready,
@@ -16,6 +17,7 @@ from volvis.render.registry import MODES  # noqa: E402
 __all__ = [
     "MODES",
     "FrameBudget",
+    "FrameTooCostly",
     "RenderCancelled",
     "RenderResult",
     "kernel_ready",

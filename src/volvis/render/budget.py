@@ -33,7 +33,7 @@ from collections import deque
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
-from volvis.model.settings import RenderSettings, Sampling
+from volvis.model.settings import MAX_STEP_VOXELS, RenderSettings
 from volvis.model.volume import Volume
 from volvis.render.engine import RenderResult, render
 from volvis.render.registry import MODES
@@ -44,10 +44,6 @@ TARGET_FRAME_MS = 33
 MAX_FACTOR = 8
 #: Multiples of the user's step tried once k is at :data:`MAX_FACTOR`, finest first.
 STEP_FACTORS = (1.0, 1.5, 2.0, 3.0, 4.0)
-#: Largest step the settings allow, voxels (the bound of ``Sampling.step_voxels``).
-MAX_STEP_VOXELS = next(
-    bound.le for bound in Sampling.model_fields["step_voxels"].metadata if hasattr(bound, "le")
-)
 #: Frames the cost estimate is fitted to.
 HISTORY_FRAMES = 9
 #: Two frames tell the overhead apart from the cost per unit when one has this many times the

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import itertools
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -13,6 +12,7 @@ import numpy as np
 from volvis.model.settings import RenderSettings
 from volvis.model.volume import Volume
 from volvis.render.arguments import START_SHIFT, background_rgb
+from volvis.render.bands import FrameTooCostly, frame_bands
 from volvis.render.derived import kernel_data
 from volvis.render.kernels.cast import Frame
 from volvis.render.kernels.rgba8 import fill_rgba8
@@ -21,11 +21,7 @@ from volvis.render.rays import ray_parameters
 from volvis.render.registry import MODES
 from volvis.render.sampling import grid_of
 
-#: A frame is cast in about this many bands of rows; cancel() and progress() run in between.
-_BANDS = 12
-#: Bands of an interactive frame: one, since it is fast (a few ms at 512²; the GUI replaces it
-#: by the next request anyway), and on the benchmark machine four bands made it 20 % slower.
-_INTERACTIVE_BANDS = 1
+__all__ = ["FrameTooCostly", "RenderCancelled", "RenderResult", "kernel_ready", "render"]
 
 
 class RenderCancelled(Exception):
@@ -79,13 +75,6 @@ def kernel_cached(volume: Volume, settings: RenderSettings) -> bool:
     return kernel_ready(volume, settings) or bool(kernel._cache._cache_file._load_index())
 
 
-def _bands(rows: int, count: int) -> list[tuple[int, int]]:
-    """``min(count, rows)`` runs of rows, as even as integers allow."""
-    count = min(count, rows)
-    bounds = [rows * band // count for band in range(count + 1)]
-    return list(itertools.pairwise(bounds))
-
-
 def render(
     volume: Volume,
     settings: RenderSettings,
@@ -106,6 +95,8 @@ def render(
         Called with the fraction of rows done after each band of rows.
     cancel
         Polled before each band; when it returns True, :class:`RenderCancelled` is raised.
+        Bands are sized to the frame's estimated cost, so that a costly frame (a fine step, a
+        large image) polls it every 100 ms or so (``volvis.render.bands``).
     interactive
         Cast only every k-th pixel (k = ``settings.sampling.interactive_factor``) and fill its
         k×k block, for fast frames while the user drags.
@@ -114,6 +105,14 @@ def render(
     -------
     RenderResult
         The image and how it was made.
+
+    Raises
+    ------
+    FrameTooCostly
+        The frame is estimated at more samples than ``bands.MAX_FRAME_SAMPLES`` (nothing is
+        cast; the message names the settings to change).
+    RenderCancelled
+        ``cancel`` returned True.
     """
     start = time.perf_counter()
     entry = MODES[settings.mode]
@@ -122,6 +121,7 @@ def render(
     data = kernel_data(volume)
     grid = grid_of(data)
     rays = ray_parameters(volume, data.shape, settings.camera, width, height)
+    bands = frame_bands(volume, settings, rays, k)
     params = entry.arguments(volume, settings, entry.gradient_of(volume, settings))
     starts = NO_STARTS
     if entry.start_blocks is not None:
@@ -132,7 +132,7 @@ def render(
     counts = np.zeros(block_rows, dtype=np.int64)
     threads = numba.get_num_threads()
     background = background_rgb(settings)
-    for row_start, row_stop in _bands(block_rows, _BANDS if k == 1 else _INTERACTIVE_BANDS):
+    for row_start, row_stop in bands:
         if cancel is not None and cancel():
             raise RenderCancelled("render cancelled")
         frame = Frame(row_start, row_stop, threads, k, rays, starts, background)

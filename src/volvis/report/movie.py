@@ -6,8 +6,10 @@ The renderer, imageio and Pillow are imported inside it, so ``volvis --help`` st
 
 from __future__ import annotations
 
+import contextlib
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from pathlib import Path
 
 import numpy as np
 
@@ -35,37 +37,65 @@ def write_movie(
 ) -> None:
     """Render each of ``frames`` and write them to ``path`` (``.mp4`` or ``.gif``) atomically.
 
-    ``progress`` receives the fraction of the movie rendered; ``cancel`` is polled between bands
-    of rows. When it returns True, or anything else interrupts the movie (Ctrl+C), no file is
-    left behind and :class:`~volvis.render.RenderCancelled` (or the interruption) propagates.
+    Each frame goes to the encoder as soon as it is rendered, so memory holds one frame, not
+    the movie. ``progress`` receives the fraction of the movie rendered; ``cancel`` is polled
+    between bands of rows. When it returns True, or anything else interrupts the movie (Ctrl+C),
+    no file is left behind and :class:`~volvis.render.RenderCancelled` (or the interruption)
+    propagates.
     """
-    import imageio.v2 as imageio_v2
-    import imageio.v3 as imageio_v3
-
     from volvis.render import RenderCancelled, render
 
     report = progress if progress is not None else (lambda _fraction: None)
-    gif = os.fspath(path).lower().endswith(".gif")
-    with atomic_output(path) as temp:
-        if gif:
-            writer = imageio_v3.imopen(temp, "w", plugin="pillow", extension=".gif")
-        else:
-            writer = imageio_v2.get_writer(
-                temp, format="FFMPEG", fps=fps, codec="libx264", quality=8, macro_block_size=1
-            )
-        try:
-            for index, settings in enumerate(frames):
-                rgb = render(
-                    volume,
-                    settings,
-                    progress=lambda fraction, i=index: report((i + fraction) / len(frames)),
-                    cancel=cancel,
-                ).rgba8()[..., :3]
-                if gif:
-                    writer.write(rgb, duration=1000.0 / fps, loop=0)
-                else:
-                    writer.append_data(_even(rgb))
-        finally:
-            writer.close()
+    frame_writer = _gif_frames if os.fspath(path).lower().endswith(".gif") else _mp4_frames
+    with atomic_output(path) as temp, frame_writer(temp, fps) as append:
+        for index, settings in enumerate(frames):
+            rgb = render(
+                volume,
+                settings,
+                progress=lambda fraction, i=index: report((i + fraction) / len(frames)),
+                cancel=cancel,
+            ).rgba8()[..., :3]
+            append(rgb)
         if cancel is not None and cancel():
             raise RenderCancelled("the movie was cancelled")
+
+
+@contextlib.contextmanager
+def _mp4_frames(path: Path, fps: int) -> Iterator[Callable[[np.ndarray], None]]:
+    """Append ``(H, W, 3)`` frames to an H.264 MP4: imageio-ffmpeg pipes each to ffmpeg."""
+    import imageio.v2 as imageio_v2
+
+    with imageio_v2.get_writer(
+        path, format="FFMPEG", fps=fps, codec="libx264", quality=8, macro_block_size=1
+    ) as writer:
+        yield lambda rgb: writer.append_data(_even(rgb))
+
+
+@contextlib.contextmanager
+def _gif_frames(path: Path, fps: int) -> Iterator[Callable[[np.ndarray], None]]:
+    """Append ``(H, W, 3)`` frames to an animated GIF, each written as it comes with Pillow's
+    GIF blocks (``getheader`` / ``getdata``): each frame gets its own adaptive 256-colour
+    palette, as when Pillow saves a whole movie, but no frame is kept once written."""
+    from PIL import GifImagePlugin, Image
+
+    duration_ms = 1000.0 / fps
+    with open(path, "wb") as stream:
+        written = 0
+
+        def append(rgb: np.ndarray) -> None:
+            nonlocal written
+            frame = Image.fromarray(np.ascontiguousarray(rgb)).convert(
+                "P", palette=Image.Palette.ADAPTIVE
+            )
+            if written == 0:
+                header, _ = GifImagePlugin.getheader(frame, info={"loop": 0})
+                stream.write(b"".join(header))
+            blocks = GifImagePlugin.getdata(
+                frame, duration=duration_ms, include_color_table=written > 0
+            )
+            stream.write(b"".join(blocks))
+            stream.flush()
+            written += 1
+
+        yield append
+        stream.write(b";")  # the GIF trailer
