@@ -451,8 +451,8 @@ class MainWindow(QMainWindow):
         answer = QMessageBox.question(
             self,
             "Data outside the header's folder",
-            f"{error.problem.split(';')[0]}.\n\nA header you did not write could make volvis "
-            "read any file on this computer this way. Read it anyway?",
+            f"{Path(path).name}: {error.problem.split(';')[0]}.\n\nA header you did not write "
+            "could make volvis read any file on this computer this way. Read it anyway?",
             QMessageBox.StandardButton.Yes | QMessageBox.StandardButton.No,
             QMessageBox.StandardButton.No,
         )

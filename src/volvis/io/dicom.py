@@ -21,7 +21,9 @@ from __future__ import annotations
 
 import math
 import os
+import struct
 import warnings
+import zlib
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
@@ -57,7 +59,16 @@ _PYDICOM_LOGGER = "pydicom"
 #: DICOM's undefined length: encapsulated (compressed) pixel data, checked by its decoder.
 _UNDEFINED_LENGTH = 0xFFFFFFFF
 #: What a DICOM value of the wrong length, multiplicity or kind raises when it is used.
-_VALUE_ERRORS = (TypeError, ValueError, AttributeError, IndexError, NotImplementedError)
+_VALUE_ERRORS = (
+    TypeError,
+    ValueError,
+    AttributeError,
+    IndexError,
+    NotImplementedError,
+    OverflowError,
+    struct.error,  # a file cut inside an element's header
+    zlib.error,  # a deflated transfer syntax over data that is not
+)
 
 
 @dataclass
@@ -181,7 +192,7 @@ def _dataset(path: Path, *, required: bool = False) -> Any:
         if required:
             raise VolumeReadError(path, f"not a DICOM file: {exc}") from exc
         return None
-    except (OSError, EOFError, ValueError, KeyError, TypeError) as exc:
+    except (OSError, EOFError, KeyError, *_VALUE_ERRORS) as exc:
         raise VolumeReadError(path, f"cannot read the DICOM file: {exc}") from exc
 
 
@@ -466,8 +477,11 @@ def _rescale(dataset: Any) -> tuple[float, float]:
 
 
 def _stored_range(dataset: Any) -> tuple[int, int]:
-    """Smallest and largest value the stored bits can hold."""
+    """Smallest and largest value the stored bits can hold (BitsStored, kept within the bits
+    the values are decoded to: files get it wrong)."""
+    decoded_bits = 8 * _stored_dtype(dataset).itemsize
     bits = int(dataset.get("BitsStored", dataset.get("BitsAllocated", 16)))
+    bits = min(max(bits, 1), decoded_bits)
     if int(dataset.get("PixelRepresentation", 0)) == 1:
         return -(2 ** (bits - 1)), 2 ** (bits - 1) - 1
     return 0, 2**bits - 1

@@ -52,6 +52,17 @@ _NIBABEL_LOGGER = "nibabel.global"
 
 def read_nifti(path: Path, progress: Progress = None, *, index: int | None = None) -> Decoded:
     """Read a NIfTI image; ``index`` picks one volume of a 4-D series."""
+    try:
+        return _read(path, progress, index)
+    except VolumeReadError:
+        raise
+    except (KeyError, IndexError, TypeError, ValueError, OverflowError) as exc:
+        # nibabel decodes header fields when they are asked for: a field out of its range
+        # (an unknown unit code, an infinite vox_offset) surfaces from whichever was read
+        raise VolumeReadError(path, f"a NIfTI header field is malformed: {exc!r}") from exc
+
+
+def _read(path: Path, progress: Progress, index: int | None) -> Decoded:
     compressed = _is_gzip(path)
     with caught_notes(_NIBABEL_LOGGER) as notes:
         header = _header(path, compressed)

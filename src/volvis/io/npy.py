@@ -15,6 +15,7 @@ import io
 import math
 import tokenize
 import zipfile
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -57,6 +58,7 @@ _ARCHIVE_ERRORS = (
     ValueError,
     OSError,
     EOFError,
+    zlib.error,  # damaged deflate data in a member
 )
 
 
@@ -112,7 +114,7 @@ def _header(path: Path, head: bytes) -> _NpyHeader:
         version = fmt.read_magic(stream)
         read = fmt.read_array_header_1_0 if version == (1, 0) else fmt.read_array_header_2_0
         shape, fortran_order, dtype = read(stream)
-    except (ValueError, SyntaxError, EOFError, TypeError, tokenize.TokenError) as exc:
+    except (ValueError, SyntaxError, EOFError, TypeError, IndexError, tokenize.TokenError) as exc:
         raise VolumeReadError(path, f"bad .npy header: {exc}") from exc
     if dtype.hasobject:
         raise VolumeReadError(path, "the array holds Python objects; it is not unpickled")

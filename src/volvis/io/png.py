@@ -110,25 +110,38 @@ def read_png_scene(path: str | os.PathLike[str]) -> Scene:
 
 
 def _scene_chunk_text(stream: BinaryIO, path: str | os.PathLike[str]) -> str | None:
-    """Walk the chunks after the signature by their headers; the scene's text, if any."""
+    """Walk every chunk after the signature by its header; the scene's text, if any.
+
+    A chunk longer than the rest of the file is refused (Pillow would allocate its declared
+    length before reading it), so a file that passes can be decoded at the cost of its pixels.
+    """
+    file_bytes = os.fstat(stream.fileno()).st_size
+    text = None
     while True:
         header = stream.read(8)
+        if not header and text is not None:
+            return text  # no IEND chunk, but nothing cut off either
         if len(header) < 8:
             raise PngError(f"{path}: not a readable PNG image (it ends before its last chunk)")
         length, kind = struct.unpack(">I4s", header)
+        start = stream.tell()
         if kind == b"IEND":
-            return None
+            return text
         if kind in _TEXT_CHUNKS and length > MAX_TEXT_CHUNK_BYTES:
             raise PngError(
                 f"{path}: a text chunk of {length:,} bytes, more than the "
                 f"{MAX_TEXT_CHUNK_BYTES:,} that volvis reads"
             )
-        if kind == b"iTXt":
+        if length + 4 > file_bytes - start:
+            raise PngError(
+                f"{path}: not a readable PNG image (a chunk claims {length:,} bytes, more than "
+                "the file holds)"
+            )
+        if kind == b"iTXt" and text is None:
             data = _chunk_data(stream, kind, length, path)
             if data.partition(b"\0")[0] == SCENE_KEY.encode("latin-1"):
-                return _itxt_text(data, path)
-        else:
-            stream.seek(length + 4, os.SEEK_CUR)  # the data and the CRC
+                text = _itxt_text(data, path)
+        stream.seek(start + length + 4)  # past the data and the CRC
 
 
 def _chunk_data(stream: BinaryIO, kind: bytes, length: int, path: str | os.PathLike[str]) -> bytes:
