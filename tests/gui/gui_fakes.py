@@ -61,8 +61,8 @@ class ControlledRender:
 
 
 class HeldJob:
-    """Wraps a task job ``job(*args, task)``: waits until ``release`` is set (checking for
-    cancel), then runs ``job``. ``tasks`` holds the task of each call."""
+    """Wraps a task job ``job(*args, task, **options)``: waits until ``release`` is set
+    (checking for cancel), then runs ``job``. ``tasks`` holds the task of each call."""
 
     def __init__(self, job: Callable[..., object]) -> None:
         self.job = job
@@ -70,13 +70,13 @@ class HeldJob:
         self.release = threading.Event()
         self.tasks: list[object] = []
 
-    def __call__(self, *args):
+    def __call__(self, *args, **options):
         task = args[-1]
         self.tasks.append(task)
         self.started.set()
         while not self.release.wait(0.001):
             task.check()
-        return self.job(*args)
+        return self.job(*args, **options)
 
 
 class Answers:

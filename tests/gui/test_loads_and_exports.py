@@ -160,7 +160,7 @@ def test_a_hostile_file_is_one_message_and_the_scene_stays(qtbot, window, answer
 def test_an_unexpected_error_in_the_load_worker_is_a_dialog(
     qtbot, window, answers, monkeypatch, caplog, volume_file, error, words
 ):
-    def fail(_path, _task):
+    def fail(_path, _task, **_options):
         raise error
 
     monkeypatch.setattr(loading, "load_volume", fail)
