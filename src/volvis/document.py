@@ -89,6 +89,7 @@ class Document:
     shading_changed = Signal(object)
     slicer_changed = Signal(object)
     isosurface_changed = Signal(object)
+    clip_changed = Signal(object)
 
     def __init__(
         self, coalesce_window_s: float = 1.5, clock: Callable[[], float] = time.monotonic

@@ -39,7 +39,7 @@ from volvis.model.scene import (
     SceneFormatError,
     VolumeReference,
 )
-from volvis.model.settings import MIN_STEP_VOXELS
+from volvis.model.settings import MIN_STEP_VOXELS, Clip
 from volvis.model.transfer import MAX_CONTROL_POINTS, MAX_WIDGETS
 
 DIGEST = "ab" * 32
@@ -64,6 +64,7 @@ def _rich_settings() -> RenderSettings:
         shading=Shading(enabled=True),
         slicer=SlicerSettings(offset=3.5),
         isosurface=IsoSurface(value=90.0),
+        clip=Clip(box=(1.0, 2.0, 3.0, 40.0, 50.0, 60.0)),
     )
 
 

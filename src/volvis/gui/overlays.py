@@ -1,4 +1,8 @@
-"""What the render view draws over the frame: the orientation marker and the legend.
+"""What the render view draws over the frame: the crop box, the orientation marker, the legend.
+
+The crop box (while cropping, ``settings.clip.box``) is drawn as its 12 edges in thin light
+lines, projected with the renderer's camera, with a small handle at each face's centre that can
+be dragged (:mod:`volvis.gui.crop_box`).
 
 The marker (bottom left) shows the patient's R–L, A–P and I–S axes when the volume records
 them (``Volume.patient_axes``), else its x, y and z axes, turning with the camera. The legend
@@ -17,6 +21,7 @@ import numpy as np
 from PySide6.QtCore import QPointF, QRectF, Qt
 from PySide6.QtGui import QColor, QFont, QImage, QPainter, QPainterPath, QPen
 
+from volvis.gui.crop_box import ViewProjection, box_edges_px, drawn_box, face_handles
 from volvis.gui.plot import format_value, nice_ticks, value_range_with, value_unit
 from volvis.interaction.orientation import marker_ends
 from volvis.model.camera import Camera
@@ -29,10 +34,15 @@ class Overlay(StrEnum):
 
     ORIENTATION = "orientation"
     LEGEND = "legend"
+    CROP_BOX = "crop_box"
 
 
 #: The View menu's entry of each overlay.
-OVERLAY_TEXTS = {Overlay.ORIENTATION: "&Orientation marker", Overlay.LEGEND: "Colour &legend"}
+OVERLAY_TEXTS = {
+    Overlay.ORIENTATION: "&Orientation marker",
+    Overlay.LEGEND: "Colour &legend",
+    Overlay.CROP_BOX: "&Crop box outline",
+}
 #: Distance of the overlays from the frame's corners, pixels.
 MARGIN_PX = 8.0
 #: Length of the marker's axes, pixels.
@@ -47,6 +57,10 @@ CURVE_HEIGHT_PX = 26.0
 LEGEND_SAMPLES = 256
 #: Least distance between two value ticks of the legend, pixels.
 TICK_SPACING_PX = 56.0
+#: The crop box's lines and face handles: width and half the handles' side, pixels.
+BOX_LINE_PX = 1.0
+HANDLE_HALF_PX = 2.5
+BOX_COLOUR = QColor(235, 235, 235, 190)
 _PANEL = QColor(0, 0, 0, 150)
 _TEXT = QColor(225, 225, 225)
 
@@ -142,10 +156,51 @@ def paint_overlays(
     font = QFont(painter.font())
     font.setPointSizeF(8.0)
     painter.setFont(font)
+    if Overlay.CROP_BOX in shown and settings.clip.box is not None:
+        paint_crop_box(painter, frame, volume, settings)
     if Overlay.LEGEND in shown:
         paint_legend(painter, frame, legend_for(volume, settings))
     if Overlay.ORIENTATION in shown:
         paint_orientation(painter, frame, settings.camera, volume.patient_axes)
+    painter.restore()
+
+
+def widget_point(frame: QRectF, width: int, height: int, pixel: np.ndarray) -> QPointF:
+    """Where image pixel position ``(row, column)`` of a ``width × height`` image drawn in
+    ``frame`` lies in widget pixels (integer positions are pixel centres)."""
+    row, column = pixel
+    return QPointF(
+        frame.left() + (column + 0.5) * frame.width() / width,
+        frame.top() + (row + 0.5) * frame.height() / height,
+    )
+
+
+def paint_crop_box(
+    painter: QPainter, frame: QRectF, volume: Volume, settings: RenderSettings
+) -> None:
+    """The crop box, cut to the volume, as the camera sees it: its edges and its face handles
+    (nothing without a box)."""
+    box = drawn_box(settings.clip.box, volume)
+    if box is None:
+        return
+    width, height = settings.image.width, settings.image.height
+    projection = ViewProjection.of(volume, settings.camera, width, height)
+    painter.save()
+    painter.setClipRect(frame)
+    painter.setPen(QPen(BOX_COLOUR, BOX_LINE_PX))
+    painter.setBrush(Qt.BrushStyle.NoBrush)
+    for start, end in box_edges_px(box, projection):
+        painter.drawLine(
+            widget_point(frame, width, height, start), widget_point(frame, width, height, end)
+        )
+    painter.setBrush(BOX_COLOUR)
+    for handle in face_handles(box, projection):
+        centre = widget_point(frame, width, height, handle.pixel)
+        painter.drawRect(
+            QRectF(
+                centre.x() - HANDLE_HALF_PX, centre.y() - HANDLE_HALF_PX, *[2 * HANDLE_HALF_PX] * 2
+            )
+        )
     painter.restore()
 
 

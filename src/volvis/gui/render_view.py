@@ -8,13 +8,28 @@ from PySide6.QtGui import QImage, QMouseEvent, QPainter, QPaintEvent, QResizeEve
 from PySide6.QtWidgets import QSizePolicy, QWidget
 
 from volvis.document import Document
+from volvis.gui.crop_box import (
+    FaceHandle,
+    ViewProjection,
+    drawn_box,
+    face_handles,
+    moved_face,
+    nearest_handle,
+    top_index,
+)
 from volvis.gui.overlays import Overlay, paint_overlays
 from volvis.gui.widgets import to_qcolor
 from volvis.interaction import DragMode, Trackball, Viewport, reset, zoomed
+from volvis.model.settings import Clip
 
 #: Coalesce keys of the view's gestures (one undo step each).
 DRAG_KEY = "camera.drag"
 WHEEL_KEY = "camera.wheel"
+FACE_KEY = "clip.face"
+#: A press this near a crop box face's handle (widget pixels) grabs the face.
+HANDLE_GRAB_PX = 8.0
+#: The button and modifier that drag a crop box face instead of the camera.
+FACE_BUTTON, FACE_MODIFIER = Qt.MouseButton.LeftButton, Qt.KeyboardModifier.ShiftModifier
 #: Quiet time after the last resize (or change of pixel ratio) before :attr:`RenderView.resized`.
 RESIZE_SETTLE_MS = 150
 #: What a drag with each mouse button does to the camera.
@@ -29,6 +44,7 @@ GESTURES: tuple[tuple[str, str], ...] = (
         (f"{button.name.removesuffix('Button')} drag", f"{mode.name.capitalize()} the camera")
         for button, mode in DRAG_BUTTONS.items()
     ),
+    ("Shift+left drag on a face handle", "Move that face of the crop box"),
     ("Wheel", "Zoom in or out"),
     ("Double click", "Reset the camera"),
     ("Hover", "Read the position and value under the pointer (status bar)"),
@@ -56,7 +72,8 @@ def fit_rect(image_width: int, image_height: int, area: QRectF) -> QRectF:
 
 class RenderView(QWidget):
     """Shows frames scaled to fit (aspect kept); left drag rotates, right/middle drag pans,
-    the wheel zooms and a double click resets the camera."""
+    the wheel zooms, a double click resets the camera and a Shift+left drag on a crop box
+    face's handle moves that face."""
 
     resized = Signal(int, int)
     """The view settled at a new size: ``(width, height)`` in device pixels."""
@@ -75,6 +92,7 @@ class RenderView(QWidget):
         self._image: QImage | None = None
         self._interactive_frame = False
         self._overlays = set(Overlay)
+        self._face_drag: tuple[FaceHandle, QPointF] | None = None
         self.setMouseTracking(True)
         self.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Expanding)
         self.setMinimumSize(200, 200)
@@ -82,6 +100,7 @@ class RenderView(QWidget):
         self.setCursor(Qt.CursorShape.OpenHandCursor)
         document.volume_changed.connect(self._on_volume)
         document.image_changed.connect(lambda _image: self.update())
+        document.clip_changed.connect(lambda _clip: self.update())
         if document.volume is not None:
             self._on_volume(document.volume)
 
@@ -127,6 +146,30 @@ class RenderView(QWidget):
         row = int((position.y() - rect.top()) / rect.height() * image.height)
         column = int((position.x() - rect.left()) / rect.width() * image.width)
         return min(row, image.height - 1), min(column, image.width - 1)
+
+    def image_position(self, position: QPointF) -> np.ndarray:
+        """The image pixel position ``(row, column)`` of a widget position, fractional
+        (integers at pixel centres), in the settings' image."""
+        rect, image = self.image_rect(), self._document.settings.image
+        return np.array(
+            [
+                (position.y() - rect.top()) / rect.height() * image.height - 0.5,
+                (position.x() - rect.left()) / rect.width() * image.width - 0.5,
+            ]
+        )
+
+    def face_handle_at(self, position: QPointF) -> FaceHandle | None:
+        """The crop box face handle drawn under a widget position (within
+        :data:`HANDLE_GRAB_PX`), or None: no box, outline hidden or no handle near."""
+        volume, settings = self._document.volume, self._document.settings
+        box = None if volume is None else drawn_box(settings.clip.box, volume)
+        if box is None or Overlay.CROP_BOX not in self._overlays:
+            return None
+        image = settings.image
+        projection = ViewProjection.of(volume, settings.camera, image.width, image.height)
+        radius_px = HANDLE_GRAB_PX * image.width / self.image_rect().width()
+        handles = face_handles(box, projection)
+        return nearest_handle(handles, self.image_position(position), radius_px)
 
     def overlay_shown(self, overlay: Overlay) -> bool:
         """Whether ``overlay`` is drawn over the frame."""
@@ -188,6 +231,14 @@ class RenderView(QWidget):
     def mousePressEvent(self, event: QMouseEvent) -> None:
         if self._document.volume is None:
             return
+        if event.button() == FACE_BUTTON and event.modifiers() & FACE_MODIFIER:
+            handle = self.face_handle_at(event.position())
+            if handle is not None:
+                self.hovered.emit(None)
+                self._face_drag = (handle, event.position())
+                self.setCursor(Qt.CursorShape.SizeAllCursor)
+                event.accept()
+                return
         mode = DRAG_BUTTONS.get(event.button())
         if mode is None:
             return
@@ -200,6 +251,10 @@ class RenderView(QWidget):
         event.accept()
 
     def mouseMoveEvent(self, event: QMouseEvent) -> None:
+        if self._face_drag is not None:
+            self._drag_face(event.position())
+            event.accept()
+            return
         if not self._trackball.active:
             self.hovered.emit(self.pixel_at(event.position()))
             return
@@ -212,7 +267,24 @@ class RenderView(QWidget):
         self.hovered.emit(None)
         super().leaveEvent(event)
 
+    def _drag_face(self, position: QPointF) -> None:
+        """Move the grabbed face by the pointer's move along the face's axis on screen."""
+        handle, pressed = self._face_drag
+        box, volume = self._document.settings.clip.box, self._document.volume
+        if box is None or volume is None:
+            return
+        moved_px = self.image_position(position) - self.image_position(pressed)
+        index = handle.index_after(moved_px)
+        box = moved_face(box, handle.axis, handle.upper, index, top_index(volume))
+        self._document.update(clip=Clip(box=box), coalesce=FACE_KEY)
+
     def mouseReleaseEvent(self, event: QMouseEvent) -> None:
+        if self._face_drag is not None:
+            self._face_drag = None
+            self._document.end_gesture()
+            self.setCursor(Qt.CursorShape.OpenHandCursor)
+            event.accept()
+            return
         if self._trackball.active:
             self._trackball.release()
             self._document.end_gesture()

@@ -40,6 +40,7 @@ SECTION_NAMES = {
     "shading": "Shading",
     "slicer": "Slicer",
     "isosurface": "Isosurface",
+    "clip": "Crop box",
 }
 
 

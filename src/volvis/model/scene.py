@@ -28,7 +28,7 @@ from volvis.model.settings import RenderSettings
 from volvis.model.transfer import MAX_CONTROL_POINTS
 
 #: The scene schema version this code writes.
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 
 #: Most bytes of a scene's JSON text (UTF-8). The largest scene the settings' limits allow (every
 #: transfer function and string at its longest) stays well below it; readers refuse longer text
@@ -122,7 +122,7 @@ class Scene(Frozen):
     """A reproducible image: schema version, volume reference, render settings and, for a
     rendered image, the build that rendered it."""
 
-    schema_version: Literal[2] = SCHEMA_VERSION
+    schema_version: Literal[3] = SCHEMA_VERSION  # the literal is SCHEMA_VERSION
     volume: VolumeReference
     settings: RenderSettings = RenderSettings()
     build: RenderBuild | None = Field(
@@ -214,10 +214,16 @@ def _migrate_1_to_2(document: dict[str, Any]) -> dict[str, Any]:
     return document
 
 
+def _migrate_2_to_3(document: dict[str, Any]) -> dict[str, Any]:
+    """Version 2 → 3: nothing to change (version 3 adds ``settings.clip``, default no cut)."""
+    return document
+
+
 #: ``MIGRATIONS[v]`` turns a version-``v`` document into a version ``v + 1`` document.
 MIGRATIONS: dict[int, Callable[[dict[str, Any]], dict[str, Any]]] = {
     0: _migrate_0_to_1,
     1: _migrate_1_to_2,
+    2: _migrate_2_to_3,
 }
 
 

@@ -25,6 +25,10 @@ MIN_STEP_VOXELS = 1.0 / 64.0
 MAX_STEP_VOXELS = 64.0
 
 
+#: A voxel index along one axis (fractional where a box edge falls between voxel centres).
+NonNegativeIndex = Annotated[float, Field(ge=0.0)]
+
+
 class FrameTooCostly(ValueError):
     """Settings whose frame the renderer estimates at more samples than it casts in one frame
     (``volvis.render.bands.MAX_FRAME_SAMPLES``); the message names the settings to change."""
@@ -131,6 +135,35 @@ class IsoSurface(Frozen):
     color: Colour = (0.9, 0.85, 0.75)
 
 
+#: A crop box: the voxel index (x, y, z) of its lower corner, then of its upper corner.
+CropBox = tuple[
+    NonNegativeIndex,
+    NonNegativeIndex,
+    NonNegativeIndex,
+    NonNegativeIndex,
+    NonNegativeIndex,
+    NonNegativeIndex,
+]
+
+
+class Clip(Frozen):
+    """What is cut away: nothing is drawn outside ``box`` (in every technique)."""
+
+    box: CropBox | None = Field(
+        default=None,
+        description="crop box in voxel indices (x0, y0, z0, x1, y1, z1), corners included; "
+        "null: the whole volume (a box beyond the volume is cut to it)",
+    )
+
+    @model_validator(mode="after")
+    def _corners_in_order(self) -> Clip:
+        if self.box is not None and not all(
+            low < high for low, high in zip(self.box[:3], self.box[3:], strict=True)
+        ):
+            raise ValueError(f"box {self.box}: each lower corner index must be below the upper")
+        return self
+
+
 class RenderSettings(Frozen):
     """All settings of one rendered image; frozen, validated, JSON round trip."""
 
@@ -144,6 +177,7 @@ class RenderSettings(Frozen):
     shading: Shading = Shading()
     slicer: SlicerSettings = SlicerSettings()
     isosurface: IsoSurface = IsoSurface()
+    clip: Clip = Clip()
 
     @classmethod
     def for_volume(cls, volume: Volume, **fields) -> RenderSettings:

@@ -32,7 +32,7 @@ from volvis.render.kernels.isosurface import IsosurfaceParams
 from volvis.render.kernels.projection import MeanParams, ProjectionParams
 from volvis.render.kernels.slicer import PLANE, SliceParams
 from volvis.render.lut import W_G_MAX, W_G_MIN, W_OPACITY, bake_1d, widget_rows
-from volvis.render.rays import record
+from volvis.render.rays import crop_corners, record
 
 
 def step_world(volume: Volume, settings: RenderSettings) -> float:
@@ -111,9 +111,18 @@ def slice_arguments(volume: Volume, settings: RenderSettings, _gradient) -> Slic
     """Slicer."""
     table = bake_1d(settings.tf1d, volume, 1.0)
     _right, _up, view = settings.camera.basis()
-    centre = (np.asarray(kernel_data(volume).shape[::-1], dtype=np.float64) - 1) / 2.0
+    shape_zyx = kernel_data(volume).shape
+    centre = (np.asarray(shape_zyx[::-1], dtype=np.float64) - 1) / 2.0
     t_min = -np.inf if settings.camera.projection == "orthographic" else 0.0
-    plane = record(PLANE, normal=view, centre_index=centre, spacing=volume.spacing)
+    lower, upper = crop_corners(settings.clip.box, shape_zyx)
+    plane = record(
+        PLANE,
+        normal=view,
+        centre_index=centre,
+        spacing=volume.spacing,
+        box_lower=lower,
+        box_upper=upper,
+    )
     return SliceParams(
         settings.slicer.offset, settings.slicer.use_tf, table.rgba, table.low, table.scale,
         *_window(volume, settings), background_rgb(settings), plane, t_min,

@@ -31,7 +31,7 @@ from volvis.model.volume import Volume
 from volvis.render.arguments import step_world
 from volvis.render.derived import kernel_data, kernel_gradient
 from volvis.render.lut import bake_1d
-from volvis.render.rays import ray_parameters
+from volvis.render.rays import crop_corners, ray_parameters
 
 #: Accumulated opacity at which a compositing ray's sample counts as what the pixel shows.
 VISIBLE_OPACITY = 0.5
@@ -82,7 +82,12 @@ def _ray(volume: Volume, settings: RenderSettings, row: int, column: int) -> _Ra
     """The ray of pixel (row, column), as ``setup_ray`` in ``sampling`` builds it."""
     image = settings.image
     rays = ray_parameters(
-        volume, kernel_data(volume).shape, settings.camera, image.width, image.height
+        volume,
+        kernel_data(volume).shape,
+        settings.camera,
+        image.width,
+        image.height,
+        settings.clip.box,
     )[0]
 
     def vector(name: str) -> np.ndarray:
@@ -101,16 +106,16 @@ def _ray(volume: Volume, settings: RenderSettings, row: int, column: int) -> _Ra
     return _Ray(origin * scale + centre, direction * scale, origin, direction, float(rays["t_min"]))
 
 
-def _clip(ray: _Ray, grid_xyz: tuple[int, int, int]) -> tuple[float, float]:
-    """``(t_in, t_out)`` of the ray inside the box of voxel centres (``t_in > t_out``: missed)."""
+def _clip(ray: _Ray, lower: np.ndarray, upper: np.ndarray) -> tuple[float, float]:
+    """``(t_in, t_out)`` of the ray inside the index-space box ``lower .. upper`` (the crop box
+    or the box of voxel centres; ``t_in > t_out``: missed)."""
     t_in, t_out = ray.t_min, np.inf
-    for origin, direction, n in zip(ray.origin, ray.direction, grid_xyz, strict=True):
-        upper = n - 1.0
+    for origin, direction, low, high in zip(ray.origin, ray.direction, lower, upper, strict=True):
         if abs(direction) < _PARALLEL:
-            if origin < -_PARALLEL or origin > upper + _PARALLEL:
+            if origin < low - _PARALLEL or origin > high + _PARALLEL:
                 return np.inf, -np.inf
             continue
-        t0, t1 = sorted((-origin / direction, (upper - origin) / direction))
+        t0, t1 = sorted(((low - origin) / direction, (high - origin) / direction))
         t_in, t_out = max(t_in, t0), min(t_out, t1)
     return t_in, t_out
 
@@ -140,7 +145,7 @@ def probe(volume: Volume, settings: RenderSettings, row: int, column: int) -> Pr
     grid = kernel_data(volume)
     if settings.mode is RenderMode.SLICER:
         return _slice(volume, settings, ray, grid)
-    t_in, t_out = _clip(ray, grid.shape[::-1])
+    t_in, t_out = _clip(ray, *crop_corners(settings.clip.box, grid.shape))
     if not t_out >= t_in:
         return None
     step = step_world(volume, settings)
@@ -232,7 +237,7 @@ def _slice(volume: Volume, settings: RenderSettings, ray: _Ray, grid: np.ndarray
     along = float(ray.world_origin @ view)
     t = (settings.slicer.offset - along) / float(ray.world_direction @ view)
     position = ray.origin + t * ray.direction
-    upper = np.asarray(grid.shape[::-1], dtype=np.float64) - 1.0
-    if t < ray.t_min or np.any(position < -_INSIDE) or np.any(position > upper + _INSIDE):
+    lower, upper = crop_corners(settings.clip.box, grid.shape)
+    if t < ray.t_min or np.any(position < lower - _INSIDE) or np.any(position > upper + _INSIDE):
         return None
     return _at(volume, "slice", position, trilinear(grid, position[None])[0])

@@ -19,8 +19,10 @@ VEC3 = np.dtype([("x", "f8"), ("y", "f8"), ("z", "f8")])
 #: steps are zero) and start on the image plane; perspective rays start at the eye.
 #: ``inverse_spacing`` is 1 / voxel spacing (world → index-space scale), ``centre_index`` the
 #: index-space position of the world origin, ``(n − 1) / 2``; ``t_min`` the smallest ray
-#: parameter sampled (−inf orthographic, 0 perspective: at the eye). A NumPy record, not a
-#: named tuple: Numba's parallel loops take arrays and flat tuples only.
+#: parameter sampled (−inf orthographic, 0 perspective: at the eye); ``box_lower`` and
+#: ``box_upper`` the index-space corners of the box rays are clipped to (the crop box, else
+#: the box of voxel centres, 0 .. n − 1). A NumPy record, not a named tuple: Numba's parallel
+#: loops take arrays and flat tuples only.
 RAYS = np.dtype(
     [
         ("origin", VEC3),
@@ -33,8 +35,23 @@ RAYS = np.dtype(
         ("centre_index", VEC3),
         ("t_min", "f8"),
         ("view_direction", VEC3),
+        ("box_lower", VEC3),
+        ("box_upper", VEC3),
     ]
 )
+
+
+def crop_corners(
+    box: tuple[float, ...] | None, grid_shape_zyx: tuple[int, ...]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Index-space lower and upper corners (x, y, z) of ``box`` (``Clip.box``) cut to the grid
+    of ``grid_shape_zyx``; the whole grid when ``box`` is None."""
+    upper_grid = np.asarray(grid_shape_zyx[::-1], dtype=np.float64) - 1.0
+    if box is None:
+        return np.zeros(3), upper_grid
+    lower = np.minimum(np.asarray(box[:3], dtype=np.float64), upper_grid)
+    upper = np.minimum(np.asarray(box[3:], dtype=np.float64), upper_grid)
+    return lower, upper
 
 
 def record(dtype: np.dtype, **fields) -> np.ndarray:
@@ -48,12 +65,19 @@ def record(dtype: np.dtype, **fields) -> np.ndarray:
 
 
 def ray_parameters(
-    volume: Volume, grid_shape_zyx: tuple[int, ...], camera: Camera, width: int, height: int
+    volume: Volume,
+    grid_shape_zyx: tuple[int, ...],
+    camera: Camera,
+    width: int,
+    height: int,
+    box: tuple[float, ...] | None = None,
 ) -> np.ndarray:
     """The rays (a one-element ``RAYS`` array) of a ``width × height`` image seen by ``camera``.
 
-    ``grid_shape_zyx`` is the shape of the array the kernels sample (see ``kernel_data``).
+    ``grid_shape_zyx`` is the shape of the array the kernels sample (see ``kernel_data``);
+    ``box`` the crop box (``Clip.box``, voxel indices), None for the whole volume.
     """
+    lower, upper = crop_corners(box, grid_shape_zyx)
     right, up, view = camera.basis()
     diagonal = volume.diagonal
     shorter = min(width, height)
@@ -64,6 +88,8 @@ def ray_parameters(
         "inverse_spacing": 1.0 / np.asarray(volume.spacing),
         "centre_index": (np.asarray(grid_shape_zyx[::-1], dtype=np.float64) - 1) / 2.0,
         "view_direction": view,
+        "box_lower": lower,
+        "box_upper": upper,
     }
     if camera.projection is Projection.ORTHOGRAPHIC:
         pixel = diagonal / (camera.zoom * shorter)

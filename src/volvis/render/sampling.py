@@ -76,8 +76,9 @@ def ray_direction(row, col, rays):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, fastmath=FASTMATH)
-def setup_ray(row, col, rays, nx, ny, nz, parallel, direction):  # pragma: no cover - compiled
-    """Index-space origin and direction of the pixel's ray and its [t_in, t_out] inside the box.
+def setup_ray(row, col, rays, parallel, direction):  # pragma: no cover - compiled
+    """Index-space origin and direction of the pixel's ray and its [t_in, t_out] inside the box
+    (``rays.box_lower`` .. ``rays.box_upper``: the crop box, else the box of voxel centres).
 
     When the rays are ``parallel`` (see ``parallel_rays``), ``direction`` is every ray's
     ``ray_direction``, worked out once by the caller.
@@ -88,14 +89,15 @@ def setup_ray(row, col, rays, nx, ny, nz, parallel, direction):  # pragma: no co
         dx, dy, dz, ix, iy, iz, jx, jy, jz = ray_direction(row, col, rays)
     base, per_column, per_row = rays.origin, rays.origin_per_column, rays.origin_per_row
     scale, centre = rays.inverse_spacing, rays.centre_index
+    lower, upper = rays.box_lower, rays.box_upper
     ox = (base.x + col * per_column.x + row * per_row.x) * scale.x + centre.x
     oy = (base.y + col * per_column.y + row * per_row.y) * scale.y + centre.y
     oz = (base.z + col * per_column.z + row * per_row.z) * scale.z + centre.z
     t_in = rays.t_min
     t_out = math.inf
-    t_in, t_out = _slab(ox, ix, jx, nx - 1.0, t_in, t_out)
-    t_in, t_out = _slab(oy, iy, jy, ny - 1.0, t_in, t_out)
-    t_in, t_out = _slab(oz, iz, jz, nz - 1.0, t_in, t_out)
+    t_in, t_out = _slab(ox, ix, jx, lower.x, upper.x, t_in, t_out)
+    t_in, t_out = _slab(oy, iy, jy, lower.y, upper.y, t_in, t_out)
+    t_in, t_out = _slab(oz, iz, jz, lower.z, upper.z, t_in, t_out)
     return ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz
 
 
@@ -105,12 +107,12 @@ def _slab_inverse(direction):  # pragma: no cover - compiled
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
-def _slab(origin, direction, inverse, upper, t_in, t_out):  # pragma: no cover - compiled
+def _slab(origin, direction, inverse, lower, upper, t_in, t_out):  # pragma: no cover - compiled
     if abs(direction) < EPSILON:
-        if origin < -EPSILON or origin > upper + EPSILON:
+        if origin < lower - EPSILON or origin > upper + EPSILON:
             return math.inf, -math.inf
         return t_in, t_out
-    t0 = -origin * inverse
+    t0 = (lower - origin) * inverse
     t1 = (upper - origin) * inverse
     if t0 > t1:
         t0, t1 = t1, t0

@@ -1,4 +1,4 @@
-"""The volume information panel: dimensions, spacing, type, values, size, source and header."""
+"""The volume panel: dimensions, spacing, type, values, size, source, the crop box and header."""
 
 from __future__ import annotations
 
@@ -16,6 +16,7 @@ from PySide6.QtWidgets import (
 )
 
 from volvis.document import Document
+from volvis.gui.panels.crop_box import CropBoxGroup
 from volvis.model.volume import Volume
 
 
@@ -72,7 +73,7 @@ def _items(rows: list[tuple[Any, Any]]) -> list[QTreeWidgetItem]:
 
 
 class VolumeInfoPanel(QWidget):
-    """Facts about the loaded volume and its reader metadata."""
+    """Facts about the loaded volume, the crop box, and the reader metadata."""
 
     def __init__(self, document: Document, parent: QWidget | None = None) -> None:
         super().__init__(parent)
@@ -100,6 +101,8 @@ class VolumeInfoPanel(QWidget):
         self.metadata.setAlternatingRowColors(True)
         layout = QVBoxLayout(self)
         layout.addLayout(self._form)
+        self.crop = CropBoxGroup(document)
+        layout.addWidget(self.crop)
         layout.addWidget(QLabel("Metadata"))
         layout.addWidget(self.metadata, 1)
         document.volume_changed.connect(self._on_volume)

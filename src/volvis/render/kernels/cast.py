@@ -102,7 +102,6 @@ def cast_row(image, block_row, view, grid, march, params):  # pragma: no cover
     """Cast one row of k×k blocks of ``image`` with ``march``; returns the samples taken."""
     k, starts, background = view.k, view.starts, view.background
     rays = view.rays[0]
-    nx, ny, nz = grid.nx, grid.ny, grid.nz
     height, width, _ = image.shape
     row = min(block_row * k + k // 2, height - 1)
     parallel = parallel_rays(rays)
@@ -118,7 +117,7 @@ def cast_row(image, block_row, view, grid, march, params):  # pragma: no cover
             r, g, b = background[0], background[1], background[2]
         else:
             ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz = setup_ray(
-                row, col, rays, nx, ny, nz, parallel, direction
+                row, col, rays, parallel, direction
             )
             r, g, b, samples, hint = march(
                 grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint

@@ -23,7 +23,17 @@ _INSIDE = 1e-6
 
 #: The slicer's plane: its normal (the unit view direction, world), the index-space position of
 #: the world origin (the volume centre) and the voxel spacing (a NumPy record, ``rays.record``).
-PLANE = np.dtype([("normal", VEC3), ("centre_index", VEC3), ("spacing", VEC3)])
+#: The slicer's plane (through ``centre_index``, facing ``normal``) and the index-space box it
+#: is shown in (the crop box, else the box of voxel centres).
+PLANE = np.dtype(
+    [
+        ("normal", VEC3),
+        ("centre_index", VEC3),
+        ("spacing", VEC3),
+        ("box_lower", VEC3),
+        ("box_upper", VEC3),
+    ]
+)
 
 
 class SliceParams(NamedTuple):
@@ -56,7 +66,7 @@ def march_slice(
     plane = params.plane[0]
     normal, centre, spacing = plane.normal, plane.centre_index, plane.spacing
     background = params.background
-    nx, ny, nz = grid.nx, grid.ny, grid.nz
+    lower, upper = plane.box_lower, plane.box_upper
     # World position of the ray origin along the view direction, then the plane crossing.
     along = (
         (ox - centre.x) * spacing.x * normal.x
@@ -69,9 +79,9 @@ def march_slice(
     z = oz + t * iz
     inside = (
         t >= params.t_min
-        and -_INSIDE <= x <= nx - 1 + _INSIDE
-        and -_INSIDE <= y <= ny - 1 + _INSIDE
-        and -_INSIDE <= z <= nz - 1 + _INSIDE
+        and lower.x - _INSIDE <= x <= upper.x + _INSIDE
+        and lower.y - _INSIDE <= y <= upper.y + _INSIDE
+        and lower.z - _INSIDE <= z <= upper.z + _INSIDE
     )
     if not inside:
         return background[0], background[1], background[2], 0, hint
