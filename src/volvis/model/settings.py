@@ -146,13 +146,42 @@ CropBox = tuple[
 ]
 
 
+#: Most clipping planes the settings hold.
+MAX_CLIP_PLANES = 6
+
+
+class ClipPlane(Frozen):
+    """A plane through the volume: what lies on the side its normal points to is kept."""
+
+    point: tuple[float, float, float] = Field(
+        description="a point of the plane, physical coordinates (index × spacing + origin)"
+    )
+    normal: tuple[float, float, float] = Field(
+        description="the plane's normal in physical coordinates (any non-zero length); the "
+        "half the normal points into is kept"
+    )
+
+    @model_validator(mode="after")
+    def _normal_has_a_direction(self) -> ClipPlane:
+        length = math.hypot(*self.normal)
+        if not (math.isfinite(length) and length > 1e-12):
+            raise ValueError(f"normal {self.normal} has no direction")
+        return self
+
+
 class Clip(Frozen):
-    """What is cut away: nothing is drawn outside ``box`` (in every technique)."""
+    """What is cut away: nothing is drawn outside ``box`` or on the far side of a plane (in
+    every technique)."""
 
     box: CropBox | None = Field(
         default=None,
         description="crop box in voxel indices (x0, y0, z0, x1, y1, z1), corners included; "
         "null: the whole volume (a box beyond the volume is cut to it)",
+    )
+    planes: tuple[ClipPlane, ...] = Field(
+        default=(),
+        max_length=MAX_CLIP_PLANES,
+        description="clipping planes, combined with the box: only what every one keeps is drawn",
     )
 
     @model_validator(mode="after")

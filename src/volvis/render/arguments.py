@@ -32,7 +32,7 @@ from volvis.render.kernels.isosurface import IsosurfaceParams
 from volvis.render.kernels.projection import MeanParams, ProjectionParams
 from volvis.render.kernels.slicer import PLANE, SliceParams
 from volvis.render.lut import W_G_MAX, W_G_MIN, W_OPACITY, bake_1d, widget_rows
-from volvis.render.rays import crop_corners, record
+from volvis.render.rays import clip_rows, crop_corners, record
 
 
 def step_world(volume: Volume, settings: RenderSettings) -> float:
@@ -122,6 +122,8 @@ def slice_arguments(volume: Volume, settings: RenderSettings, _gradient) -> Slic
         spacing=volume.spacing,
         box_lower=lower,
         box_upper=upper,
+        planes=clip_rows(settings.clip.planes, volume),
+        plane_count=len(settings.clip.planes),
     )
     return SliceParams(
         settings.slicer.offset, settings.slicer.use_tf, table.rgba, table.low, table.scale,

@@ -120,7 +120,7 @@ def render(
     width, height = settings.image.width, settings.image.height
     data = kernel_data(volume)
     grid = grid_of(data)
-    rays = ray_parameters(volume, data.shape, settings.camera, width, height, settings.clip.box)
+    rays = ray_parameters(volume, data.shape, settings.camera, width, height, settings.clip)
     bands = frame_bands(volume, settings, rays, k)
     params = entry.arguments(volume, settings, entry.gradient_of(volume, settings))
     starts = NO_STARTS

@@ -31,7 +31,7 @@ from volvis.model.volume import Volume
 from volvis.render.arguments import step_world
 from volvis.render.derived import kernel_data, kernel_gradient
 from volvis.render.lut import bake_1d
-from volvis.render.rays import crop_corners, ray_parameters
+from volvis.render.rays import clip_rows, crop_corners, ray_parameters
 
 #: Accumulated opacity at which a compositing ray's sample counts as what the pixel shows.
 VISIBLE_OPACITY = 0.5
@@ -87,7 +87,7 @@ def _ray(volume: Volume, settings: RenderSettings, row: int, column: int) -> _Ra
         settings.camera,
         image.width,
         image.height,
-        settings.clip.box,
+        settings.clip,
     )[0]
 
     def vector(name: str) -> np.ndarray:
@@ -106,9 +106,12 @@ def _ray(volume: Volume, settings: RenderSettings, row: int, column: int) -> _Ra
     return _Ray(origin * scale + centre, direction * scale, origin, direction, float(rays["t_min"]))
 
 
-def _clip(ray: _Ray, lower: np.ndarray, upper: np.ndarray) -> tuple[float, float]:
-    """``(t_in, t_out)`` of the ray inside the index-space box ``lower .. upper`` (the crop box
-    or the box of voxel centres; ``t_in > t_out``: missed)."""
+def _clip(
+    ray: _Ray, settings: RenderSettings, volume: Volume, grid_shape_zyx
+) -> tuple[float, float]:
+    """``(t_in, t_out)`` of the ray inside the index-space box (the crop box or the box of
+    voxel centres) and on the kept side of the clipping planes (``t_in > t_out``: missed)."""
+    lower, upper = crop_corners(settings.clip.box, grid_shape_zyx)
     t_in, t_out = ray.t_min, np.inf
     for origin, direction, low, high in zip(ray.origin, ray.direction, lower, upper, strict=True):
         if abs(direction) < _PARALLEL:
@@ -117,6 +120,15 @@ def _clip(ray: _Ray, lower: np.ndarray, upper: np.ndarray) -> tuple[float, float
             continue
         t0, t1 = sorted(((low - origin) / direction, (high - origin) / direction))
         t_in, t_out = max(t_in, t0), min(t_out, t1)
+    for row in clip_rows(settings.clip.planes, volume)[: len(settings.clip.planes)]:
+        start, slope = row[:3] @ ray.origin + row[3], row[:3] @ ray.direction
+        if abs(slope) < _PARALLEL:
+            if start < 0.0:
+                return np.inf, -np.inf
+        elif slope > 0.0:
+            t_in = max(t_in, -start / slope)
+        else:
+            t_out = min(t_out, -start / slope)
     return t_in, t_out
 
 
@@ -145,7 +157,7 @@ def probe(volume: Volume, settings: RenderSettings, row: int, column: int) -> Pr
     grid = kernel_data(volume)
     if settings.mode is RenderMode.SLICER:
         return _slice(volume, settings, ray, grid)
-    t_in, t_out = _clip(ray, *crop_corners(settings.clip.box, grid.shape))
+    t_in, t_out = _clip(ray, settings, volume, grid.shape)
     if not t_out >= t_in:
         return None
     step = step_world(volume, settings)
@@ -239,5 +251,8 @@ def _slice(volume: Volume, settings: RenderSettings, ray: _Ray, grid: np.ndarray
     position = ray.origin + t * ray.direction
     lower, upper = crop_corners(settings.clip.box, grid.shape)
     if t < ray.t_min or np.any(position < lower - _INSIDE) or np.any(position > upper + _INSIDE):
+        return None
+    rows = clip_rows(settings.clip.planes, volume)[: len(settings.clip.planes)]
+    if np.any(rows[:, :3] @ position + rows[:, 3] < -_INSIDE):
         return None
     return _at(volume, "slice", position, trilinear(grid, position[None])[0])

@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from volvis.model.camera import Camera, Projection
+from volvis.model.settings import MAX_CLIP_PLANES, Clip, ClipPlane
 from volvis.model.volume import Volume
 
 #: Three float64 components along x, y, z (a NumPy record: compiled code reads ``v.x``).
@@ -21,8 +22,9 @@ VEC3 = np.dtype([("x", "f8"), ("y", "f8"), ("z", "f8")])
 #: index-space position of the world origin, ``(n − 1) / 2``; ``t_min`` the smallest ray
 #: parameter sampled (−inf orthographic, 0 perspective: at the eye); ``box_lower`` and
 #: ``box_upper`` the index-space corners of the box rays are clipped to (the crop box, else
-#: the box of voxel centres, 0 .. n − 1). A NumPy record, not a named tuple: Numba's parallel
-#: loops take arrays and flat tuples only.
+#: the box of voxel centres, 0 .. n − 1); ``planes`` the first ``plane_count`` rows
+#: ``(a, b, c, d)`` of the clipping planes in index space (``clip_rows``). A NumPy record,
+#: not a named tuple: Numba's parallel loops take arrays and flat tuples only.
 RAYS = np.dtype(
     [
         ("origin", VEC3),
@@ -37,8 +39,29 @@ RAYS = np.dtype(
         ("view_direction", VEC3),
         ("box_lower", VEC3),
         ("box_upper", VEC3),
+        ("planes", "f8", (MAX_CLIP_PLANES, 4)),
+        ("plane_count", "i8"),
     ]
 )
+
+
+def clip_rows(planes: tuple[ClipPlane, ...], volume: Volume) -> np.ndarray:
+    """The clipping planes as index-space rows ``(a, b, c, d)``, ``(MAX_CLIP_PLANES, 4)``
+    (rows past ``len(planes)`` zero): a point at voxel index ``i`` is kept where
+    ``(a, b, c) · i + d ≥ 0``.
+
+    A plane keeps ``n · (x − p) ≥ 0`` with ``x = i × spacing + origin`` (physical
+    coordinates), so ``(a, b, c) = n × spacing`` and ``d = n · (origin − p)``, scaled to unit
+    ``(a, b, c)``.
+    """
+    rows = np.zeros((MAX_CLIP_PLANES, 4))
+    spacing, origin = np.asarray(volume.spacing), np.asarray(volume.origin)
+    for row, plane in zip(rows, planes, strict=False):
+        normal = np.asarray(plane.normal, dtype=np.float64)
+        row[:3] = normal * spacing
+        row[3] = normal @ (origin - np.asarray(plane.point, dtype=np.float64))
+        row /= np.linalg.norm(row[:3])
+    return rows
 
 
 def crop_corners(
@@ -59,7 +82,7 @@ def record(dtype: np.dtype, **fields) -> np.ndarray:
     three numbers); compiled code reads ``array[0].field``."""
     out = np.zeros(1, dtype=dtype)
     for name, value in fields.items():
-        out[0][name] = tuple(value) if np.ndim(value) else value
+        out[0][name] = tuple(value) if np.ndim(value) == 1 else value
     out.flags.writeable = False
     return out
 
@@ -70,14 +93,15 @@ def ray_parameters(
     camera: Camera,
     width: int,
     height: int,
-    box: tuple[float, ...] | None = None,
+    clip: Clip | None = None,
 ) -> np.ndarray:
     """The rays (a one-element ``RAYS`` array) of a ``width × height`` image seen by ``camera``.
 
     ``grid_shape_zyx`` is the shape of the array the kernels sample (see ``kernel_data``);
-    ``box`` the crop box (``Clip.box``, voxel indices), None for the whole volume.
+    ``clip`` the crop box and clipping planes (None: the whole volume).
     """
-    lower, upper = crop_corners(box, grid_shape_zyx)
+    clip = clip or Clip()
+    lower, upper = crop_corners(clip.box, grid_shape_zyx)
     right, up, view = camera.basis()
     diagonal = volume.diagonal
     shorter = min(width, height)
@@ -90,6 +114,8 @@ def ray_parameters(
         "view_direction": view,
         "box_lower": lower,
         "box_upper": upper,
+        "planes": clip_rows(clip.planes, volume),
+        "plane_count": len(clip.planes),
     }
     if camera.projection is Projection.ORTHOGRAPHIC:
         pixel = diagonal / (camera.zoom * shorter)

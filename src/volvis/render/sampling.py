@@ -78,7 +78,8 @@ def ray_direction(row, col, rays):  # pragma: no cover - compiled
 @numba.njit(cache=True, fastmath=FASTMATH)
 def setup_ray(row, col, rays, parallel, direction):  # pragma: no cover - compiled
     """Index-space origin and direction of the pixel's ray and its [t_in, t_out] inside the box
-    (``rays.box_lower`` .. ``rays.box_upper``: the crop box, else the box of voxel centres).
+    (``rays.box_lower`` .. ``rays.box_upper``: the crop box, else the box of voxel centres) and
+    on the kept side of every clipping plane (``rays.planes``).
 
     When the rays are ``parallel`` (see ``parallel_rays``), ``direction`` is every ray's
     ``ray_direction``, worked out once by the caller.
@@ -98,7 +99,24 @@ def setup_ray(row, col, rays, parallel, direction):  # pragma: no cover - compil
     t_in, t_out = _slab(ox, ix, jx, lower.x, upper.x, t_in, t_out)
     t_in, t_out = _slab(oy, iy, jy, lower.y, upper.y, t_in, t_out)
     t_in, t_out = _slab(oz, iz, jz, lower.z, upper.z, t_in, t_out)
+    for plane in range(rays.plane_count):
+        t_in, t_out = _half_space(ox, oy, oz, ix, iy, iz, rays.planes, plane, t_in, t_out)
     return ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def _half_space(ox, oy, oz, ix, iy, iz, planes, plane, t_in, t_out):  # pragma: no cover
+    """``[t_in, t_out]`` cut to where the ray keeps ``a·x + b·y + c·z + d ≥ 0`` (row ``plane``
+    of ``planes``, index space)."""
+    a, b, c, d = planes[plane, 0], planes[plane, 1], planes[plane, 2], planes[plane, 3]
+    start = a * ox + b * oy + c * oz + d
+    slope = a * ix + b * iy + c * iz
+    if abs(slope) < EPSILON:
+        return (t_in, t_out) if start >= 0.0 else (math.inf, -math.inf)
+    crossing = -start / slope
+    if slope > 0.0:
+        return max(t_in, crossing), t_out
+    return t_in, min(t_out, crossing)
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)

@@ -13,6 +13,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
+from volvis.model.settings import MAX_CLIP_PLANES
 from volvis.render.kernels.cast import cast_row, cast_slot, frame_slots
 from volvis.render.kernels.common import grey
 from volvis.render.kernels.composite import classify_1d
@@ -23,8 +24,9 @@ _INSIDE = 1e-6
 
 #: The slicer's plane: its normal (the unit view direction, world), the index-space position of
 #: the world origin (the volume centre) and the voxel spacing (a NumPy record, ``rays.record``).
-#: The slicer's plane (through ``centre_index``, facing ``normal``) and the index-space box it
-#: is shown in (the crop box, else the box of voxel centres).
+#: The slicer's plane (through ``centre_index``, facing ``normal``) and where it is shown: in
+#: the index-space box (the crop box, else the box of voxel centres), on the kept side of the
+#: clipping planes (the first ``plane_count`` rows of ``planes``, as ``rays.RAYS`` holds them).
 PLANE = np.dtype(
     [
         ("normal", VEC3),
@@ -32,6 +34,8 @@ PLANE = np.dtype(
         ("spacing", VEC3),
         ("box_lower", VEC3),
         ("box_upper", VEC3),
+        ("planes", "f8", (MAX_CLIP_PLANES, 4)),
+        ("plane_count", "i8"),
     ]
 )
 
@@ -83,6 +87,14 @@ def march_slice(
         and lower.y - _INSIDE <= y <= upper.y + _INSIDE
         and lower.z - _INSIDE <= z <= upper.z + _INSIDE
     )
+    for row in range(plane.plane_count):
+        a, b, c, d = (
+            plane.planes[row, 0],
+            plane.planes[row, 1],
+            plane.planes[row, 2],
+            plane.planes[row, 3],
+        )
+        inside = inside and a * x + b * y + c * z + d >= -_INSIDE
     if not inside:
         return background[0], background[1], background[2], 0, hint
     value = trilinear(grid, x, y, z)
