@@ -89,7 +89,7 @@ def test_crop_starts_from_the_whole_volume_and_off_is_no_box(crop, still_doc):
     crop.crop_box.setChecked(True)
     assert still_doc.settings.clip.box == (0.0, 0.0, 0.0, 7.0, 4.0, 5.0)
     assert all(spin.isEnabled() for spin in crop.fields.values()) and crop.reset_button.isEnabled()
-    assert history_text("&Undo", still_doc.undo_sections) == "&Undo Crop box"
+    assert history_text("&Undo", still_doc.undo_sections) == "&Undo Clipping"
     crop.crop_box.setChecked(False)
     assert still_doc.settings.clip.box is None
 
@@ -243,9 +243,9 @@ def shells_doc(small_volume) -> Document:
     return _still_document(small_volume)
 
 
-@pytest.fixture
-def view(qtbot, shells_doc):
-    widget = RenderView(shells_doc)
+def plain_view(qtbot, document: Document) -> RenderView:
+    """A shown 320×240 view of ``document`` with a plain frame and only the outlines drawn."""
+    widget = RenderView(document)
     widget.resize(320, 240)
     qtbot.addWidget(widget)
     widget.show()
@@ -256,6 +256,11 @@ def view(qtbot, shells_doc):
     widget.set_overlay(Overlay.ORIENTATION, False)
     widget.set_overlay(Overlay.LEGEND, False)
     return widget
+
+
+@pytest.fixture
+def view(qtbot, shells_doc):
+    return plain_view(qtbot, shells_doc)
 
 
 def grabbed(widget: RenderView) -> np.ndarray:

@@ -318,6 +318,9 @@ class MainWindow(QMainWindow):
         self.renderer_panel.idle_delay_changed.connect(self._set_idle_delay)
         self.renderer_panel.frame_budget_changed.connect(self._set_frame_budget)
         self.view.resized.connect(lambda _width, _height: self.fit_image_to_view())
+        planes = self.info_panel.planes
+        planes.selection_changed.connect(self.view.select_plane)
+        self.view.select_plane(planes.selected)
 
     def _restore_preferences(self) -> None:
         geometry = self.preferences.value("geometry")

@@ -2,7 +2,9 @@
 
 The crop box (while cropping, ``settings.clip.box``) is drawn as its 12 edges in thin light
 lines, projected with the renderer's camera, with a small handle at each face's centre that can
-be dragged (:mod:`volvis.gui.crop_box`).
+be dragged (:mod:`volvis.gui.crop_box`). Each clipping plane (``settings.clip.planes``) is drawn
+as the outline where it cuts the crop box (or the volume's box); the selected one stands out,
+with a tick along its normal towards the half it keeps (:mod:`volvis.gui.clip_planes`).
 
 The marker (bottom left) shows the patient's R–L, A–P and I–S axes when the volume records
 them (``Volume.patient_axes``), else its x, y and z axes, turning with the camera. The legend
@@ -21,7 +23,8 @@ import numpy as np
 from PySide6.QtCore import QPointF, QRectF, Qt
 from PySide6.QtGui import QColor, QFont, QImage, QPainter, QPainterPath, QPen
 
-from volvis.gui.crop_box import ViewProjection, box_edges_px, drawn_box, face_handles
+from volvis.gui.clip_planes import normal_tick, outline_px, plane_polygon
+from volvis.gui.crop_box import ViewProjection, box_edges_px, drawn_box, face_handles, whole_box
 from volvis.gui.plot import format_value, nice_ticks, value_range_with, value_unit
 from volvis.interaction.orientation import marker_ends
 from volvis.model.camera import Camera
@@ -35,6 +38,7 @@ class Overlay(StrEnum):
     ORIENTATION = "orientation"
     LEGEND = "legend"
     CROP_BOX = "crop_box"
+    CLIP_PLANES = "clip_planes"
 
 
 #: The View menu's entry of each overlay.
@@ -42,6 +46,7 @@ OVERLAY_TEXTS = {
     Overlay.ORIENTATION: "&Orientation marker",
     Overlay.LEGEND: "Colour &legend",
     Overlay.CROP_BOX: "&Crop box outline",
+    Overlay.CLIP_PLANES: "Clipping &plane outlines",
 }
 #: Distance of the overlays from the frame's corners, pixels.
 MARGIN_PX = 8.0
@@ -61,6 +66,12 @@ TICK_SPACING_PX = 56.0
 BOX_LINE_PX = 1.0
 HANDLE_HALF_PX = 2.5
 BOX_COLOUR = QColor(235, 235, 235, 190)
+#: The clipping planes' outlines: the others', and the selected one's (wider, with a normal tick
+#: this fraction of the volume's diagonal long).
+PLANE_LINE_PX, SELECTED_LINE_PX = 1.0, 2.0
+PLANE_COLOUR = QColor(120, 200, 255, 200)
+SELECTED_COLOUR = QColor(255, 190, 40, 235)
+TICK_FRACTION = 0.08
 _PANEL = QColor(0, 0, 0, 150)
 _TEXT = QColor(225, 225, 225)
 
@@ -149,8 +160,10 @@ def paint_overlays(
     volume: Volume,
     settings: RenderSettings,
     shown: set[Overlay],
+    selected_plane: int | None = None,
 ) -> None:
-    """Draw the ``shown`` overlays over the frame drawn in ``frame`` (widget pixels)."""
+    """Draw the ``shown`` overlays over the frame drawn in ``frame`` (widget pixels);
+    ``selected_plane`` is the number in ``settings.clip.planes`` of the plane to highlight."""
     painter.save()
     painter.setRenderHint(QPainter.RenderHint.Antialiasing)
     font = QFont(painter.font())
@@ -158,6 +171,8 @@ def paint_overlays(
     painter.setFont(font)
     if Overlay.CROP_BOX in shown and settings.clip.box is not None:
         paint_crop_box(painter, frame, volume, settings)
+    if Overlay.CLIP_PLANES in shown and settings.clip.planes:
+        paint_clip_planes(painter, frame, volume, settings, selected_plane)
     if Overlay.LEGEND in shown:
         paint_legend(painter, frame, legend_for(volume, settings))
     if Overlay.ORIENTATION in shown:
@@ -189,10 +204,7 @@ def paint_crop_box(
     painter.setClipRect(frame)
     painter.setPen(QPen(BOX_COLOUR, BOX_LINE_PX))
     painter.setBrush(Qt.BrushStyle.NoBrush)
-    for start, end in box_edges_px(box, projection):
-        painter.drawLine(
-            widget_point(frame, width, height, start), widget_point(frame, width, height, end)
-        )
+    draw_segments(painter, frame, width, height, box_edges_px(box, projection))
     painter.setBrush(BOX_COLOUR)
     for handle in face_handles(box, projection):
         centre = widget_point(frame, width, height, handle.pixel)
@@ -202,6 +214,48 @@ def paint_crop_box(
             )
         )
     painter.restore()
+
+
+def paint_clip_planes(
+    painter: QPainter,
+    frame: QRectF,
+    volume: Volume,
+    settings: RenderSettings,
+    selected_plane: int | None,
+) -> None:
+    """Each clipping plane's outline in the crop box (or the volume's box), the selected one
+    last, wider, and with its normal's tick."""
+    box = drawn_box(settings.clip.box, volume) or whole_box(volume)
+    width, height = settings.image.width, settings.image.height
+    projection = ViewProjection.of(volume, settings.camera, width, height)
+    planes = list(enumerate(settings.clip.planes))
+    planes.sort(key=lambda numbered: numbered[0] == selected_plane)
+    painter.save()
+    painter.setClipRect(frame)
+    for number, plane in planes:
+        polygon = plane_polygon(plane, box, volume)
+        if not len(polygon):
+            continue
+        segments = outline_px(polygon, projection)
+        if number == selected_plane:
+            painter.setPen(QPen(SELECTED_COLOUR, SELECTED_LINE_PX))
+            tick = projection.segment(*normal_tick(polygon, plane, volume, TICK_FRACTION))
+            segments += [] if tick is None else [tick]
+        else:
+            painter.setPen(QPen(PLANE_COLOUR, PLANE_LINE_PX))
+        draw_segments(painter, frame, width, height, segments)
+    painter.restore()
+
+
+def draw_segments(
+    painter: QPainter, frame: QRectF, width: int, height: int, segments: list[np.ndarray]
+) -> None:
+    """Draw image-pixel segments ``(2, 2)`` (row, column) of a ``width × height`` image drawn
+    in ``frame`` with the painter's pen."""
+    for start, end in segments:
+        painter.drawLine(
+            widget_point(frame, width, height, start), widget_point(frame, width, height, end)
+        )
 
 
 def paint_orientation(

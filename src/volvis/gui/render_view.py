@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from PySide6.QtCore import QEvent, QPointF, QRectF, QSize, Qt, QTimer, Signal
 from PySide6.QtGui import QImage, QMouseEvent, QPainter, QPaintEvent, QResizeEvent, QWheelEvent
 from PySide6.QtWidgets import QSizePolicy, QWidget
 
 from volvis.document import Document
+from volvis.gui.clip_planes import drag_distance, moved_plane, replaced_plane, turned_normal
 from volvis.gui.crop_box import (
     FaceHandle,
     ViewProjection,
@@ -18,18 +21,25 @@ from volvis.gui.crop_box import (
     top_index,
 )
 from volvis.gui.overlays import Overlay, paint_overlays
-from volvis.gui.widgets import to_qcolor
+from volvis.gui.widgets import section_with, to_qcolor
 from volvis.interaction import DragMode, Trackball, Viewport, reset, zoomed
-from volvis.model.settings import Clip
+from volvis.model.camera import Camera
+from volvis.model.settings import ClipPlane
 
 #: Coalesce keys of the view's gestures (one undo step each).
 DRAG_KEY = "camera.drag"
 WHEEL_KEY = "camera.wheel"
 FACE_KEY = "clip.face"
+PLANE_MOVE_KEY, PLANE_TURN_KEY = "clip.planes.move", "clip.planes.turn"
 #: A press this near a crop box face's handle (widget pixels) grabs the face.
 HANDLE_GRAB_PX = 8.0
 #: The button and modifier that drag a crop box face instead of the camera.
 FACE_BUTTON, FACE_MODIFIER = Qt.MouseButton.LeftButton, Qt.KeyboardModifier.ShiftModifier
+#: The button that drags the selected clipping plane, and the modifiers that move it along its
+#: normal or turn it (with exactly these modifiers held).
+PLANE_BUTTON = Qt.MouseButton.LeftButton
+PLANE_MOVE_MODIFIERS = Qt.KeyboardModifier.ControlModifier
+PLANE_TURN_MODIFIERS = Qt.KeyboardModifier.ControlModifier | Qt.KeyboardModifier.ShiftModifier
 #: Quiet time after the last resize (or change of pixel ratio) before :attr:`RenderView.resized`.
 RESIZE_SETTLE_MS = 150
 #: What a drag with each mouse button does to the camera.
@@ -45,6 +55,8 @@ GESTURES: tuple[tuple[str, str], ...] = (
         for button, mode in DRAG_BUTTONS.items()
     ),
     ("Shift+left drag on a face handle", "Move that face of the crop box"),
+    ("Ctrl+left drag", "Move the selected clipping plane along its normal"),
+    ("Ctrl+Shift+left drag", "Turn the selected clipping plane (a trackball of its own)"),
     ("Wheel", "Zoom in or out"),
     ("Double click", "Reset the camera"),
     ("Hover", "Read the position and value under the pointer (status bar)"),
@@ -70,10 +82,37 @@ def fit_rect(image_width: int, image_height: int, area: QRectF) -> QRectF:
     )
 
 
+@dataclass(frozen=True)
+class PlaneDrag:
+    """A drag of a clipping plane, from its press.
+
+    Attributes
+    ----------
+    number
+        The plane's number in ``clip.planes``.
+    plane
+        The plane as it was at the press.
+    pressed
+        Where the press was, widget pixels.
+    turn
+        Whether the drag turns the plane (else it moves it along its normal).
+    camera, viewport
+        The camera and the trackball's viewport at the press.
+    """
+
+    number: int
+    plane: ClipPlane
+    pressed: QPointF
+    turn: bool
+    camera: Camera
+    viewport: Viewport
+
+
 class RenderView(QWidget):
     """Shows frames scaled to fit (aspect kept); left drag rotates, right/middle drag pans,
-    the wheel zooms, a double click resets the camera and a Shift+left drag on a crop box
-    face's handle moves that face."""
+    the wheel zooms, a double click resets the camera, a Shift+left drag on a crop box
+    face's handle moves that face, and a Ctrl+left (Ctrl+Shift+left) drag moves (turns) the
+    selected clipping plane."""
 
     resized = Signal(int, int)
     """The view settled at a new size: ``(width, height)`` in device pixels."""
@@ -93,6 +132,8 @@ class RenderView(QWidget):
         self._interactive_frame = False
         self._overlays = set(Overlay)
         self._face_drag: tuple[FaceHandle, QPointF] | None = None
+        self._plane_drag: PlaneDrag | None = None
+        self._selected_plane: int | None = None
         self.setMouseTracking(True)
         self.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Expanding)
         self.setMinimumSize(200, 200)
@@ -171,6 +212,18 @@ class RenderView(QWidget):
         handles = face_handles(box, projection)
         return nearest_handle(handles, self.image_position(position), radius_px)
 
+    @property
+    def selected_plane(self) -> int | None:
+        """The number in ``clip.planes`` of the plane highlighted and dragged (None: none)."""
+        planes = self._document.settings.clip.planes
+        selected = self._selected_plane
+        return selected if selected is not None and selected < len(planes) else None
+
+    def select_plane(self, number: int | None) -> None:
+        """Highlight and drag plane ``number`` of ``clip.planes`` from now on (None: none)."""
+        self._selected_plane = number
+        self.update()
+
     def overlay_shown(self, overlay: Overlay) -> bool:
         """Whether ``overlay`` is drawn over the frame."""
         return overlay in self._overlays
@@ -220,6 +273,7 @@ class RenderView(QWidget):
                 self._document.volume,
                 self._document.settings,
                 self._overlays,
+                self.selected_plane,
             )
         painter.end()
 
@@ -230,6 +284,8 @@ class RenderView(QWidget):
 
     def mousePressEvent(self, event: QMouseEvent) -> None:
         if self._document.volume is None:
+            return
+        if self._press_plane(event):
             return
         if event.button() == FACE_BUTTON and event.modifiers() & FACE_MODIFIER:
             handle = self.face_handle_at(event.position())
@@ -250,9 +306,32 @@ class RenderView(QWidget):
         self.setCursor(Qt.CursorShape.ClosedHandCursor)
         event.accept()
 
+    def _press_plane(self, event: QMouseEvent) -> bool:
+        """Start dragging the selected plane where the press is one of its gestures; returns
+        whether it was."""
+        modifiers, number = event.modifiers(), self.selected_plane
+        turn = modifiers == PLANE_TURN_MODIFIERS
+        if event.button() != PLANE_BUTTON or number is None:
+            return False
+        if not (turn or modifiers == PLANE_MOVE_MODIFIERS):
+            return False
+        settings = self._document.settings
+        plane = settings.clip.planes[number]
+        self._plane_drag = PlaneDrag(
+            number, plane, event.position(), turn, settings.camera, self.viewport()
+        )
+        self.hovered.emit(None)
+        self.setCursor(Qt.CursorShape.SizeAllCursor)
+        event.accept()
+        return True
+
     def mouseMoveEvent(self, event: QMouseEvent) -> None:
         if self._face_drag is not None:
             self._drag_face(event.position())
+            event.accept()
+            return
+        if self._plane_drag is not None:
+            self._drag_plane(event.position())
             event.accept()
             return
         if not self._trackball.active:
@@ -276,11 +355,36 @@ class RenderView(QWidget):
         moved_px = self.image_position(position) - self.image_position(pressed)
         index = handle.index_after(moved_px)
         box = moved_face(box, handle.axis, handle.upper, index, top_index(volume))
-        self._document.update(clip=Clip(box=box), coalesce=FACE_KEY)
+        clip = section_with(self._document.settings.clip, box=box)
+        self._document.update(clip=clip, coalesce=FACE_KEY)
+
+    def _drag_plane(self, position: QPointF) -> None:
+        """Move or turn the dragged plane for the pointer now at ``position``."""
+        drag, clip = self._plane_drag, self._document.settings.clip
+        if self._document.volume is None or drag.number >= len(clip.planes):
+            return
+        plane = self._turned_plane(position) if drag.turn else self._moved_plane(position)
+        clip = section_with(clip, planes=replaced_plane(clip.planes, drag.number, plane))
+        self._document.update(clip=clip, coalesce=PLANE_TURN_KEY if drag.turn else PLANE_MOVE_KEY)
+
+    def _moved_plane(self, position: QPointF) -> ClipPlane:
+        """The dragged plane moved along its normal by the pointer's move along the normal on
+        screen since the press."""
+        drag, volume, image = self._plane_drag, self._document.volume, self._document.settings.image
+        projection = ViewProjection.of(volume, drag.camera, image.width, image.height)
+        moved_px = self.image_position(position) - self.image_position(drag.pressed)
+        return moved_plane(drag.plane, drag_distance(drag.plane, volume, projection, moved_px))
+
+    def _turned_plane(self, position: QPointF) -> ClipPlane:
+        """The dragged plane turned about its point by the trackball's turn since the press."""
+        drag = self._plane_drag
+        start, end = (drag.pressed.x(), drag.pressed.y()), (position.x(), position.y())
+        normal = turned_normal(drag.plane, drag.camera, drag.viewport, start, end)
+        return ClipPlane(point=drag.plane.point, normal=normal)
 
     def mouseReleaseEvent(self, event: QMouseEvent) -> None:
-        if self._face_drag is not None:
-            self._face_drag = None
+        if self._face_drag is not None or self._plane_drag is not None:
+            self._face_drag = self._plane_drag = None
             self._document.end_gesture()
             self.setCursor(Qt.CursorShape.OpenHandCursor)
             event.accept()

@@ -40,7 +40,7 @@ SECTION_NAMES = {
     "shading": "Shading",
     "slicer": "Slicer",
     "isosurface": "Isosurface",
-    "clip": "Crop box",
+    "clip": "Clipping",
 }
 
 
@@ -171,6 +171,17 @@ def _set_up(spin: SpinBox, minimum: float, maximum: float, step: float, suffix: 
     return spin
 
 
+def section_with(section_value: Any, **fields: Any) -> Any:
+    """A validated copy of a settings section (or part of one) with ``fields`` replaced.
+
+    Raises
+    ------
+    pydantic.ValidationError
+        A value is not valid for its field.
+    """
+    return type(section_value).model_validate({**dict(section_value), **fields})
+
+
 class FieldBinding:
     """Two-way binding of one widget to one field of a settings section.
 
@@ -231,10 +242,8 @@ class FieldBinding:
         value = self._read()
         current = getattr(self._document.settings, self._section)
         try:
-            if self._field is None:
-                new = value
-            else:
-                new = type(current).model_validate({**dict(current), self._field: value})
+            field = self._field
+            new = value if field is None else section_with(current, **{field: value})
             key = f"{self._section}.{self._field}" if self._continuous else None
             self._document.update(coalesce=key, **{self._section: new})
         except ValidationError:

@@ -93,14 +93,23 @@ def orbit(
     camera: Camera, start: tuple[float, float], end: tuple[float, float], viewport: Viewport
 ) -> Camera:
     """The camera after the volume was dragged from ``start`` to ``end`` (pointer pixels)."""
+    axis_world, angle_deg = drag_rotation(camera, start, end, viewport)
+    if angle_deg == 0.0:
+        return camera
+    return camera.rotated(axis_world, -angle_deg)
+
+
+def drag_rotation(
+    camera: Camera, start: tuple[float, float], end: tuple[float, float], viewport: Viewport
+) -> tuple[tuple[float, float, float], float]:
+    """The world axis and angle (degrees, :data:`ROTATION_GAIN` applied) by which a trackball
+    drag from ``start`` to ``end`` (pointer pixels) turns what is under it."""
     axis_camera, angle_deg = rotation_between(
         sphere_point(*start, viewport), sphere_point(*end, viewport)
     )
-    if angle_deg == 0.0:
-        return camera
     right, up, view = camera.basis()
     axis_world = axis_camera[0] * right + axis_camera[1] * up - axis_camera[2] * view
-    return camera.rotated(tuple(float(c) for c in axis_world), -ROTATION_GAIN * angle_deg)
+    return tuple(float(c) for c in axis_world), ROTATION_GAIN * angle_deg
 
 
 def world_per_pixel(camera: Camera, viewport: Viewport, diagonal: float) -> float:

@@ -17,8 +17,8 @@ from PySide6.QtWidgets import (
 
 from volvis.document import Document
 from volvis.gui.crop_box import moved_face, physical_position, top_index, whole_box
-from volvis.gui.widgets import SECTION_NAMES, float_spin
-from volvis.model.settings import Clip
+from volvis.gui.widgets import float_spin, section_with
+from volvis.model.settings import Clip, CropBox
 from volvis.model.volume import Volume
 
 #: The faces as ``(name, axis, upper)``, in the fields' order: x0, x1, y0, y1, z0, z1.
@@ -37,7 +37,7 @@ class CropBoxGroup(QGroupBox):
     """
 
     def __init__(self, document: Document, parent: QWidget | None = None) -> None:
-        super().__init__(SECTION_NAMES["clip"], parent)
+        super().__init__("Crop box", parent)
         self._document = document
         self.crop_box = QCheckBox("Crop")
         self.crop_box.setToolTip("Draw only what lies inside the box, in every technique")
@@ -117,11 +117,11 @@ class CropBoxGroup(QGroupBox):
     def _cropping_toggled(self, cropping: bool) -> None:
         volume = self._document.volume
         box = whole_box(volume) if cropping and volume is not None else None
-        self._document.update(clip=Clip(box=box))
+        self._set_box(box)
 
     def _reset(self) -> None:
         if self._document.volume is not None:
-            self._document.update(clip=Clip(box=whole_box(self._document.volume)))
+            self._set_box(whole_box(self._document.volume))
 
     def _face_edited(self, face: tuple[str, int, bool], index: float) -> None:
         """Move ``face`` (of ``FACES``) to ``index``, kept in the volume and short of the
@@ -130,5 +130,10 @@ class CropBoxGroup(QGroupBox):
         if volume is not None and box is not None:
             name, axis, upper = face
             moved = moved_face(box, axis, upper, index, top_index(volume))
-            self._document.update(clip=Clip(box=moved), coalesce=f"{FIELD_KEY}.{name}")
+            self._set_box(moved, coalesce=f"{FIELD_KEY}.{name}")
         self._on_clip(self._document.settings.clip)
+
+    def _set_box(self, box: CropBox | None, coalesce: str | None = None) -> None:
+        """Make ``box`` the crop box, keeping the clipping planes."""
+        clip = section_with(self._document.settings.clip, box=box)
+        self._document.update(clip=clip, coalesce=coalesce)

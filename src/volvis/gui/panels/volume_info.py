@@ -1,4 +1,5 @@
-"""The volume panel: dimensions, spacing, type, values, size, source, the crop box and header."""
+"""The volume panel: dimensions, spacing, type, values, size, source, the crop box, the
+clipping planes and header."""
 
 from __future__ import annotations
 
@@ -16,6 +17,7 @@ from PySide6.QtWidgets import (
 )
 
 from volvis.document import Document
+from volvis.gui.panels.clip_planes import ClipPlanesGroup
 from volvis.gui.panels.crop_box import CropBoxGroup
 from volvis.model.volume import Volume
 
@@ -73,7 +75,8 @@ def _items(rows: list[tuple[Any, Any]]) -> list[QTreeWidgetItem]:
 
 
 class VolumeInfoPanel(QWidget):
-    """Facts about the loaded volume, the crop box, and the reader metadata."""
+    """Facts about the loaded volume, the crop box and clipping planes, and the reader
+    metadata."""
 
     def __init__(self, document: Document, parent: QWidget | None = None) -> None:
         super().__init__(parent)
@@ -103,6 +106,8 @@ class VolumeInfoPanel(QWidget):
         layout.addLayout(self._form)
         self.crop = CropBoxGroup(document)
         layout.addWidget(self.crop)
+        self.planes = ClipPlanesGroup(document)
+        layout.addWidget(self.planes)
         layout.addWidget(QLabel("Metadata"))
         layout.addWidget(self.metadata, 1)
         document.volume_changed.connect(self._on_volume)

@@ -1,0 +1,249 @@
+"""The clipping planes' geometry: presets, offsets, the outline where a plane cuts the box, and
+moving or turning a plane by dragging in the view.
+
+A plane (``ClipPlane``) is in physical coordinates, ``index × spacing + origin``
+(:func:`volvis.gui.crop_box.physical_position`); the renderer's world differs from them only by
+a shift, so a physical direction is a world direction. The box a plane is drawn in is in voxel
+indices (:mod:`volvis.gui.crop_box`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from volvis.gui.crop_box import (
+    BOX_EDGES,
+    FACE_MIN_ANGLE_DEG,
+    ViewProjection,
+    box_corners,
+    top_index,
+)
+from volvis.interaction.orientation import PATIENT_LABELS, patient_directions
+from volvis.interaction.trackball import Viewport, drag_rotation
+from volvis.model.camera import Camera, quaternion_from_axis_angle, quaternion_to_matrix
+from volvis.model.settings import ClipPlane, CropBox
+from volvis.model.volume import Volume
+
+#: A normal this near (1 − cosine) a preset's direction is that preset's (else "oblique").
+PRESET_TOLERANCE = 1e-9
+#: A box corner nearer a plane than this fraction of the box's diagonal lies on the plane.
+ON_PLANE_FRACTION = 1e-9
+#: Step along the normal (fraction of the volume's diagonal) over which its on-screen direction
+#: is measured.
+PROBE_FRACTION = 1e-3
+
+
+@dataclass(frozen=True)
+class Preset:
+    """A standard plane: its name and the direction of its normal.
+
+    Attributes
+    ----------
+    name
+        "axial", "coronal", "sagittal" (patient axes) or "x", "y", "z".
+    normal
+        Unit normal, physical coordinates (x, y, z).
+    ends
+        The labels of the normal axis's negative and positive ends (``("I", "S")``, ``("−x",
+        "+x")``).
+    title
+        What the Add menu calls it ("Axial (normal I–S)", "Normal along x").
+    """
+
+    name: str
+    normal: tuple[float, float, float]
+    ends: tuple[str, str]
+    title: str
+
+
+def presets(volume: Volume) -> tuple[Preset, ...]:
+    """The volume's standard planes: axial (normal to S), coronal (to P) and sagittal (to L)
+    where it records the patient's axes (``Volume.patient_axes``), else normals to x, y, z."""
+    if volume.patient_axes is None:
+        return tuple(
+            Preset(name, _axis(axis), (f"−{name}", f"+{name}"), f"Normal along {name}")
+            for axis, name in enumerate("xyz")
+        )
+    directions = patient_directions(volume.patient_axes)
+    return tuple(
+        Preset(
+            name,
+            tuple(float(c) for c in directions[axis]),
+            PATIENT_LABELS[axis],
+            f"{name.capitalize()} (normal {'–'.join(PATIENT_LABELS[axis])})",
+        )
+        for name, axis in (("axial", 2), ("coronal", 1), ("sagittal", 0))
+    )
+
+
+def replaced_plane(
+    planes: tuple[ClipPlane, ...], number: int, plane: ClipPlane
+) -> tuple[ClipPlane, ...]:
+    """``planes`` with plane ``number`` replaced by ``plane``."""
+    return (*planes[:number], plane, *planes[number + 1 :])
+
+
+def _axis(axis: int) -> tuple[float, float, float]:
+    """The unit vector along axis 0, 1 or 2 (x, y, z)."""
+    return tuple(float(axis == other) for other in range(3))  # type: ignore[return-value]
+
+
+def unit_normal(plane: ClipPlane) -> np.ndarray:
+    """The plane's normal scaled to unit length."""
+    normal = np.asarray(plane.normal, dtype=np.float64)
+    return normal / np.linalg.norm(normal)
+
+
+def physical_centre(volume: Volume) -> np.ndarray:
+    """The centre of the volume's box (the grid the renderer samples), physical coordinates."""
+    return physical_points(volume, top_index(volume) / 2.0)
+
+
+def physical_points(volume: Volume, points_index: np.ndarray) -> np.ndarray:
+    """Physical positions of voxel indices ``(…, 3)`` (x, y, z)."""
+    return np.asarray(points_index, dtype=np.float64) * volume.spacing + volume.origin
+
+
+def index_points(volume: Volume, points: np.ndarray) -> np.ndarray:
+    """Voxel indices of physical positions ``(…, 3)`` (x, y, z)."""
+    return (np.asarray(points, dtype=np.float64) - volume.origin) / np.asarray(volume.spacing)
+
+
+def preset_plane(volume: Volume, preset: Preset) -> ClipPlane:
+    """The plane of ``preset`` through the volume's centre."""
+    return ClipPlane(point=tuple(physical_centre(volume)), normal=preset.normal)
+
+
+def plane_offset(plane: ClipPlane, volume: Volume) -> float:
+    """How far the plane lies from the volume's centre along its unit normal, spacing units."""
+    return float(unit_normal(plane) @ (np.asarray(plane.point) - physical_centre(volume)))
+
+
+def offset_reach(plane: ClipPlane, volume: Volume) -> float:
+    """Half the volume's depth along the plane's normal: beyond this offset it misses the box."""
+    return volume.depth_along(unit_normal(plane)) / 2.0
+
+
+def moved_plane(plane: ClipPlane, distance: float) -> ClipPlane:
+    """The plane moved ``distance`` (spacing units) along its unit normal."""
+    point = np.asarray(plane.point) + distance * unit_normal(plane)
+    return ClipPlane(point=tuple(float(c) for c in point), normal=plane.normal)
+
+
+def plane_at_offset(plane: ClipPlane, volume: Volume, offset: float) -> ClipPlane:
+    """The plane moved along its normal to ``offset`` (:func:`plane_offset`)."""
+    return moved_plane(plane, offset - plane_offset(plane, volume))
+
+
+def flipped(plane: ClipPlane) -> ClipPlane:
+    """The same plane keeping the other half: its normal negated."""
+    return ClipPlane(point=plane.point, normal=tuple(-c for c in plane.normal))
+
+
+def plane_kind(plane: ClipPlane, volume: Volume) -> str:
+    """The preset the plane's normal follows and the half it keeps (``"axial (keeps S)"``), or
+    ``"oblique, normal (…)"``."""
+    normal = unit_normal(plane)
+    for preset in presets(volume):
+        alignment = float(normal @ preset.normal)
+        if abs(alignment) >= 1.0 - PRESET_TOLERANCE:
+            return f"{preset.name} (keeps {preset.ends[alignment > 0]})"
+    return "oblique, normal (" + ", ".join(f"{c:.3g}" for c in normal) + ")"
+
+
+def plane_text(number: int, plane: ClipPlane, volume: Volume) -> str:
+    """The plane in words: ``"Plane 1: axial (keeps S), through (12, 0, 3.5) mm"``."""
+    point = ", ".join(f"{c:.4g}" for c in plane.point)
+    return f"Plane {number}: {plane_kind(plane, volume)}, through ({point}) {volume.length_unit}"
+
+
+def plane_polygon(plane: ClipPlane, box: CropBox, volume: Volume) -> np.ndarray:
+    """Where the plane cuts ``box`` (voxel indices): the corners ``(N, 3)`` of that polygon in
+    voxel indices, in order around the normal; ``(0, 3)`` where the plane misses the box or
+    only touches it (N < 3)."""
+    corners = box_corners(box)
+    physical = physical_points(volume, corners)
+    distances = (physical - plane.point) @ unit_normal(plane)
+    tolerance = ON_PLANE_FRACTION * float(np.linalg.norm(physical[7] - physical[0]))
+    side = np.where(np.abs(distances) <= tolerance, 0, np.sign(distances))
+    points = [corners[k] for k in range(8) if side[k] == 0]
+    for a, b in BOX_EDGES:
+        if side[a] * side[b] < 0:
+            fraction = distances[a] / (distances[a] - distances[b])
+            points.append(corners[a] + fraction * (corners[b] - corners[a]))
+    if len(points) < 3:
+        return np.zeros((0, 3))
+    return _around(np.array(points), unit_normal(plane), volume)
+
+
+def _around(points_index: np.ndarray, normal: np.ndarray, volume: Volume) -> np.ndarray:
+    """The points of a convex polygon (voxel indices) ordered counter-clockwise about
+    ``normal`` (physical)."""
+    points = physical_points(volume, points_index)
+    centre = points.mean(axis=0)
+    across = np.eye(3)[int(np.argmin(np.abs(normal)))]
+    u = np.cross(normal, across)
+    u /= np.linalg.norm(u)
+    v = np.cross(normal, u)
+    angles = np.arctan2((points - centre) @ v, (points - centre) @ u)
+    return points_index[np.argsort(angles)]
+
+
+def outline_px(points_index: np.ndarray, projection: ViewProjection) -> list[np.ndarray]:
+    """The visible sides of the closed polygon ``points_index`` (voxel indices), each as pixel
+    ends ``(2, 2)`` (row, column)."""
+    ends = zip(points_index, np.roll(points_index, -1, axis=0), strict=True)
+    segments = (projection.segment(start, end) for start, end in ends)
+    return [segment for segment in segments if segment is not None]
+
+
+def normal_tick(
+    points_index: np.ndarray, plane: ClipPlane, volume: Volume, length_fraction: float
+) -> np.ndarray:
+    """Voxel index ends ``(2, 3)`` of a tick from the polygon's centre along the plane's normal
+    (towards the half kept), ``length_fraction`` of the volume's diagonal long."""
+    centre = points_index.mean(axis=0)
+    step = unit_normal(plane) * length_fraction * volume.diagonal / np.asarray(volume.spacing)
+    return np.array([centre, centre + step])
+
+
+def drag_distance(
+    plane: ClipPlane, volume: Volume, projection: ViewProjection, moved_px: np.ndarray
+) -> float:
+    """How far (spacing units) along its unit normal a drag by ``moved_px`` (image rows,
+    columns) moves the plane: the drag's share along the normal's direction on screen at the
+    plane's point; with the normal within :data:`~volvis.gui.crop_box.FACE_MIN_ANGLE_DEG` of
+    the view direction, the drag upwards, towards the viewer."""
+    normal = unit_normal(plane)
+    anchor = index_points(volume, plane.point)
+    if projection.depths(anchor[None])[0] < projection.near:
+        anchor = projection.centre_index  # the point is behind the eye: measure at the centre
+    along_view = float(normal @ projection.view)
+    if abs(along_view) > math.cos(math.radians(FACE_MIN_ANGLE_DEG)):
+        depth = projection.depths(anchor[None])[0] if projection.perspective else 1.0
+        upwards = -float(moved_px[0]) * projection.pixel_size * depth  # spacing units
+        return upwards / -along_view  # that far towards the viewer
+    probe = PROBE_FRACTION * volume.diagonal
+    ends = np.array([anchor, anchor + probe * normal / np.asarray(volume.spacing)])
+    start, end = projection.pixels(ends)
+    per_unit_px = (end - start) / probe
+    return float(np.dot(moved_px, per_unit_px) / np.dot(per_unit_px, per_unit_px))
+
+
+def turned_normal(
+    plane: ClipPlane,
+    camera: Camera,
+    viewport: Viewport,
+    start: tuple[float, float],
+    end: tuple[float, float],
+) -> tuple[float, float, float]:
+    """The plane's unit normal after a trackball drag from ``start`` to ``end`` (pointer pixels
+    in ``viewport``), turned as the camera's trackball turns the volume
+    (:func:`volvis.interaction.trackball.orbit`)."""
+    axis_world, angle_deg = drag_rotation(camera, start, end, viewport)
+    turn = quaternion_to_matrix(quaternion_from_axis_angle(axis_world, angle_deg))
+    normal = turn @ unit_normal(plane)
+    return tuple(float(c) for c in normal / np.linalg.norm(normal))
