@@ -34,7 +34,7 @@ from volvis.gui.clip_planes import (
     turned_normal,
     unit_normal,
 )
-from volvis.gui.crop_box import ViewProjection, box_corners, drawn_box, whole_box
+from volvis.gui.crop_box import ViewProjection, box_corners, drawn_box, flat_box, whole_box
 from volvis.gui.help import KeyboardDialog
 from volvis.gui.main_window import history_text
 from volvis.gui.overlays import Overlay, widget_point
@@ -93,7 +93,7 @@ def shown_texts(group) -> list[str]:
 
 
 def normals(document: Document) -> list[tuple[float, ...]]:
-    return [plane.normal for plane in document.settings.clip.planes]
+    return [plane.normal_xyz for plane in document.settings.clip.planes]
 
 
 # -- the section ---------------------------------------------------------------------------------
@@ -111,8 +111,8 @@ def test_the_presets_of_a_volume_without_patient_axes_are_normal_to_x_y_and_z(pl
     for name in "xyz":
         planes.add_actions[name].trigger()
     assert normals(still_doc) == [(1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)]
-    assert all(plane.point == CENTRE for plane in still_doc.settings.clip.planes)
-    assert shown_texts(planes)[0] == "Plane 1: x (keeps +x), through (11.75, -1, 2.5) mm"
+    assert all(plane.point_xyz == CENTRE for plane in still_doc.settings.clip.planes)
+    assert shown_texts(planes)[0] == "Plane 1: x (keeps −x), through (11.75, -1, 2.5) mm"
     assert planes.selected == 2 and planes.list.currentRow() == 2  # the plane added last
     assert history_text("&Undo", still_doc.undo_sections) == "&Undo Clipping"
 
@@ -128,9 +128,9 @@ def test_the_presets_of_a_patient_volume_follow_the_patient_axes(planes, still_d
         planes.add_actions[name].trigger()
     assert np.allclose(normals(still_doc), [(0.0, -1.0, 0.0), (0.0, 0.0, 1.0), (1.0, 0.0, 0.0)])
     texts = shown_texts(planes)
-    assert texts[0].startswith("Plane 1: axial (keeps S), through (11.75, -1, 2.5)")
-    assert texts[1].startswith("Plane 2: coronal (keeps P)")
-    assert texts[2].startswith("Plane 3: sagittal (keeps L)")
+    assert texts[0].startswith("Plane 1: axial (keeps I), through (11.75, -1, 2.5)")
+    assert texts[1].startswith("Plane 2: coronal (keeps A)")
+    assert texts[2].startswith("Plane 3: sagittal (keeps R)")
 
 
 def test_remove_takes_the_selected_plane_and_keeps_a_selection(planes, still_doc):
@@ -150,8 +150,8 @@ def test_flip_negates_the_normal_and_keeps_the_point(planes, still_doc):
     planes.add_actions["y"].trigger()
     planes.flip_button.click()
     (plane,) = still_doc.settings.clip.planes
-    assert plane.normal == (-0.0, -1.0, -0.0) and plane.point == CENTRE
-    assert shown_texts(planes)[0].startswith("Plane 1: y (keeps −y)")
+    assert plane.normal_xyz == (-0.0, -1.0, -0.0) and plane.point_xyz == CENTRE
+    assert shown_texts(planes)[0].startswith("Plane 1: y (keeps +y)")
     assert still_doc.undo() and normals(still_doc) == [(0.0, 1.0, 0.0)]
 
 
@@ -168,7 +168,7 @@ def test_add_is_disabled_at_the_most_planes_the_settings_hold(planes, still_doc)
     assert planes.add_button.isEnabled()
 
 
-OBLIQUE = ClipPlane(point=(12.0, 0.0, 3.0), normal=(1.0, 2.0, 0.0))
+OBLIQUE = ClipPlane(point_xyz=(12.0, 0.0, 3.0), normal_xyz=(1.0, 2.0, 0.0))
 
 
 def test_the_offset_field_moves_the_point_along_the_normal_in_one_undo_step(
@@ -182,10 +182,10 @@ def test_the_offset_field_moves_the_point_along_the_normal_in_one_undo_step(
     for offset in (0.5, 1.0, 1.5):
         planes.offset_field.setValue(offset)
     (plane,) = still_doc.settings.clip.planes
-    assert plane.normal == OBLIQUE.normal
+    assert plane.normal_xyz == OBLIQUE.normal_xyz
     assert plane_offset(plane, volume) == pytest.approx(1.5)
-    moved = np.subtract(plane.point, OBLIQUE.point)
-    assert np.allclose(np.cross(moved, OBLIQUE.normal), 0.0)  # along the normal
+    moved = np.subtract(plane.point_xyz, OBLIQUE.point_xyz)
+    assert np.allclose(np.cross(moved, OBLIQUE.normal_xyz), 0.0)  # along the normal
     assert still_doc.undo() and still_doc.settings.clip.planes == (OBLIQUE,)
     assert planes.offset_field.value() == pytest.approx(plane_offset(OBLIQUE, volume), abs=1e-3)
 
@@ -195,12 +195,14 @@ def test_a_drag_of_the_offset_slider_is_one_undo_step_until_released(planes, sti
     step = min(SPACING) / 10.0
     for position in (5, 10, 20):
         planes.offset_slider.setValue(position)
-    assert still_doc.settings.clip.planes[0].point == pytest.approx((11.75 + 20 * step, -1, 2.5))
+    assert still_doc.settings.clip.planes[0].point_xyz == pytest.approx(
+        (11.75 + 20 * step, -1, 2.5)
+    )
     assert planes.offset_field.value() == pytest.approx(20 * step)
     planes.offset_slider.sliderReleased.emit()
     planes.offset_slider.setValue(-4)
     assert still_doc.undo() and planes.offset_slider.value() == 20
-    assert still_doc.undo() and still_doc.settings.clip.planes[0].point == CENTRE
+    assert still_doc.undo() and still_doc.settings.clip.planes[0].point_xyz == CENTRE
 
 
 def test_undo_and_a_scene_show_in_the_list(planes, still_doc, volume):
@@ -209,10 +211,10 @@ def test_undo_and_a_scene_show_in_the_list(planes, still_doc, volume):
     planes.add_actions["z"].trigger()
     assert still_doc.undo() and planes.list.count() == 0 and planes.selected is None
     assert chosen == [0, None]
-    scene_planes = (ClipPlane(point=(11.0, 0.0, 1.0), normal=(0.0, 0.0, -2.0)), OBLIQUE)
+    scene_planes = (ClipPlane(point_xyz=(11.0, 0.0, 1.0), normal_xyz=(0.0, 0.0, -2.0)), OBLIQUE)
     open_volume(still_doc, volume, clip=Clip(planes=scene_planes))
     assert shown_texts(planes) == [
-        "Plane 1: z (keeps −z), through (11, 0, 1) mm",
+        "Plane 1: z (keeps +z), through (11, 0, 1) mm",
         "Plane 2: oblique, normal (0.447, 0.894, 0), through (12, 0, 3) mm",
     ]
     assert planes.selected == 0 and chosen[-1] == 0
@@ -223,7 +225,7 @@ def test_the_crop_box_fields_keep_the_planes(panel, still_doc):
     panel.planes.add_actions["x"].trigger()
     panel.crop.crop_box.setChecked(True)
     panel.crop.fields["x0"].setValue(2.0)
-    assert still_doc.settings.clip.box[0] == 2.0
+    assert flat_box(still_doc.settings.clip.box)[0] == 2.0
     assert normals(still_doc) == [(1.0, 0.0, 0.0)]
 
 
@@ -248,7 +250,7 @@ def turns_one_way(points_index: np.ndarray, normal, volume: Volume) -> bool:
 
 def test_an_axis_aligned_plane_through_the_centre_cuts_the_box_s_cross_section(volume):
     box = whole_box(volume)  # (0, 0, 0, 7, 4, 5)
-    polygon = plane_polygon(ClipPlane(point=CENTRE, normal=(0.0, 1.0, 0.0)), box, volume)
+    polygon = plane_polygon(ClipPlane(point_xyz=CENTRE, normal_xyz=(0.0, 1.0, 0.0)), box, volume)
     assert polygon.shape == (4, 3)
     assert sorted(map(tuple, polygon)) == [(0, 2, 0), (0, 2, 5), (7, 2, 0), (7, 2, 5)]
     assert turns_one_way(polygon, (0.0, 1.0, 0.0), volume)
@@ -268,32 +270,34 @@ def test_an_oblique_plane_cuts_a_polygon_on_the_plane_and_the_box_faces(volume, 
         4.5,
     )  # 2.5 × 7 × 4.5 mm: a normal (1/2.5, 1/7, ±1/4.5) cuts six faces
     plane = ClipPlane(
-        point=tuple(physical_points(volume, np.array([3.5, 2.25, 2.25]))), normal=normal
+        point_xyz=tuple(physical_points(volume, np.array([3.5, 2.25, 2.25]))), normal_xyz=normal
     )
     polygon = plane_polygon(plane, box, volume)
     assert 3 <= len(polygon) <= 6 and len(polygon) == corners
-    distances = (physical_points(volume, polygon) - plane.point) @ unit_normal(plane)
+    distances = (physical_points(volume, polygon) - plane.point_xyz) @ unit_normal(plane)
     assert np.allclose(distances, 0.0, atol=1e-9)
     assert on_box_faces(polygon, box)
     assert turns_one_way(polygon, normal, volume)
 
 
 def test_the_outline_and_its_tick_agree_with_the_renderer_s_planes(volume):
-    plane = ClipPlane(point=(12.2, 0.4, 2.6), normal=(-0.4, 1.0, 0.3))
+    plane = ClipPlane(point_xyz=(12.2, 0.4, 2.6), normal_xyz=(-0.4, 1.0, 0.3))
     polygon = plane_polygon(plane, whole_box(volume), volume)
     row = clip_rows((plane,), volume)[0]  # kept: row[:3] · index + row[3] ≥ 0
     assert np.allclose(polygon @ row[:3] + row[3], 0.0, atol=1e-9)
     centre, tip = normal_tick(polygon, plane, volume, 0.1)
     assert centre @ row[:3] + row[3] == pytest.approx(0.0, abs=1e-9)
     assert tip @ row[:3] + row[3] > 0.0  # the tick points into the half kept
-    tip_mm = (physical_points(volume, tip) - plane.point) @ unit_normal(plane)
-    assert tip_mm == pytest.approx(0.1 * volume.diagonal)
+    tip_mm = (physical_points(volume, tip) - plane.point_xyz) @ unit_normal(plane)
+    assert tip_mm == pytest.approx(-0.1 * volume.diagonal)  # into the kept half
 
 
 def test_a_plane_near_a_corner_cuts_a_triangle(volume):
     box = whole_box(volume)
     near_corner = physical_points(volume, np.array([0.5, 0.5, 0.5]))
-    polygon = plane_polygon(ClipPlane(point=tuple(near_corner), normal=(1, 1, 1)), box, volume)
+    polygon = plane_polygon(
+        ClipPlane(point_xyz=tuple(near_corner), normal_xyz=(1, 1, 1)), box, volume
+    )
     assert len(polygon) == 3 and on_box_faces(polygon, box)
 
 
@@ -301,8 +305,8 @@ def test_a_plane_outside_the_box_or_only_touching_it_cuts_nothing(volume):
     box = whole_box(volume)
     corner = tuple(physical_points(volume, box_corners(box)[0]))
     for plane in (
-        ClipPlane(point=(100.0, 0.0, 0.0), normal=(1.0, 0.2, 0.0)),
-        ClipPlane(point=corner, normal=(1.0, 1.0, 1.0)),  # touches one corner
+        ClipPlane(point_xyz=(100.0, 0.0, 0.0), normal_xyz=(1.0, 0.2, 0.0)),
+        ClipPlane(point_xyz=corner, normal_xyz=(1.0, 1.0, 1.0)),  # touches one corner
     ):
         assert plane_polygon(plane, box, volume).shape == (0, 3)
 
@@ -310,7 +314,7 @@ def test_a_plane_outside_the_box_or_only_touching_it_cuts_nothing(volume):
 def test_a_plane_on_a_face_of_the_box_cuts_that_face(volume):
     box = (1.0, 1.0, 1.0, 5.0, 3.0, 4.0)
     face = tuple(physical_points(volume, np.array([5.0, 2.0, 2.0])))
-    polygon = plane_polygon(ClipPlane(point=face, normal=(-1.0, 0.0, 0.0)), box, volume)
+    polygon = plane_polygon(ClipPlane(point_xyz=face, normal_xyz=(-1.0, 0.0, 0.0)), box, volume)
     assert sorted(map(tuple, polygon)) == [(5, 1, 1), (5, 1, 4), (5, 3, 1), (5, 3, 4)]
 
 
@@ -365,7 +369,7 @@ def test_each_plane_is_outlined_and_the_selected_one_stands_out(view, still_doc)
     assert lit(view, still_doc, 0, light_blue) and not lit(view, still_doc, 0, amber)
     view.select_plane(0)
     assert lit(view, still_doc, 0, amber)
-    z_plane = ClipPlane(point=CENTRE, normal=(0.0, 0.0, 1.0))
+    z_plane = ClipPlane(point_xyz=CENTRE, normal_xyz=(0.0, 0.0, 1.0))
     still_doc.update(clip=Clip(planes=(OBLIQUE, z_plane)))
     assert lit(view, still_doc, 0, amber) and lit(view, still_doc, 1, bright)
     view.set_overlay(Overlay.CLIP_PLANES, False)
@@ -375,7 +379,7 @@ def test_each_plane_is_outlined_and_the_selected_one_stands_out(view, still_doc)
 def test_with_a_crop_box_the_outline_is_where_the_plane_cuts_the_box(view, still_doc):
     still_doc.update(camera=Camera.from_angles(30.0, 25.0), clip=Clip(planes=(OBLIQUE,)))
     whole = side_midpoints(view, still_doc, 0)
-    still_doc.update(clip=Clip(box=(1.0, 1.0, 1.0, 5.0, 3.0, 4.0), planes=(OBLIQUE,)))
+    still_doc.update(clip=Clip(box=((1.0, 1.0, 1.0), (5.0, 3.0, 4.0)), planes=(OBLIQUE,)))
     assert side_midpoints(view, still_doc, 0) != whole
     view.set_overlay(Overlay.CROP_BOX, False)
     assert lit(view, still_doc, 0, light_blue)
@@ -398,25 +402,25 @@ def widget_px_per_image_px(widget: RenderView, document: Document) -> float:
 def test_a_ctrl_drag_moves_the_selected_plane_along_its_normal_in_one_undo_step(
     qtbot, view, still_doc
 ):
-    plane_x = ClipPlane(point=CENTRE, normal=(2.0, 0.0, 0.0))
+    plane_x = ClipPlane(point_xyz=CENTRE, normal_xyz=(2.0, 0.0, 0.0))
     still_doc.update(camera=Camera(), clip=Clip(planes=(OBLIQUE, plane_x)))
     view.select_plane(1)
     centre = view.image_rect().center().toPoint()  # the scan view: +x to the right
     ctrl_drag(qtbot, view, centre, [centre + QPoint(15, 4), centre + QPoint(40, -6)])
     moved_mm = 40.0 / widget_px_per_image_px(view, still_doc) * projection_of(still_doc).pixel_size
     oblique, moved = still_doc.settings.clip.planes
-    assert oblique == OBLIQUE and moved.normal == plane_x.normal
-    assert moved.point == pytest.approx((CENTRE[0] + moved_mm, CENTRE[1], CENTRE[2]))
+    assert oblique == OBLIQUE and moved.normal_xyz == plane_x.normal_xyz
+    assert moved.point_xyz == pytest.approx((CENTRE[0] + moved_mm, CENTRE[1], CENTRE[2]))
     assert still_doc.settings.camera == Camera()
     assert still_doc.undo() and still_doc.settings.clip.planes == (OBLIQUE, plane_x)
 
 
 def test_a_plane_seen_face_on_moves_towards_the_viewer_with_an_upward_drag(view, still_doc):
-    plane = ClipPlane(point=CENTRE, normal=(0.0, 0.0, 1.0))  # the scan view looks along +z
+    plane = ClipPlane(point_xyz=CENTRE, normal_xyz=(0.0, 0.0, 1.0))  # the scan view looks along +z
     projection = ViewProjection.of(still_doc.volume, Camera(), 48, 40)
     distance = drag_distance(plane, still_doc.volume, projection, np.array([-10.0, 3.0]))
     assert distance == pytest.approx(-10.0 * projection.pixel_size)  # along −z, to the eye
-    flipped_plane = ClipPlane(point=CENTRE, normal=(0.0, 0.0, -1.0))
+    flipped_plane = ClipPlane(point_xyz=CENTRE, normal_xyz=(0.0, 0.0, -1.0))
     assert drag_distance(flipped_plane, still_doc.volume, projection, np.array([-10.0, 0.0])) == (
         pytest.approx(10.0 * projection.pixel_size)
     )
@@ -427,9 +431,9 @@ def test_a_drag_as_far_as_the_plane_s_point_moves_on_screen_moves_it_that_far(vo
     camera = Camera.from_angles(35.0, 20.0, 10.0, zoom=1.4, pan=(0.5, -0.3))
     camera = camera.model_copy(update={"projection": projection, "fov_deg": 40.0})
     view = ViewProjection.of(volume, camera, 48, 40)
-    plane = ClipPlane(point=(11.5, 0.5, 2.0), normal=(0.6, -0.3, 0.2))
+    plane = ClipPlane(point_xyz=(11.5, 0.5, 2.0), normal_xyz=(0.6, -0.3, 0.2))
     distance_mm = 0.05
-    ends = [plane.point, moved_plane(plane, distance_mm).point]
+    ends = [plane.point_xyz, moved_plane(plane, distance_mm).point_xyz]
     moved_px = np.subtract(*view.pixels(index_points(volume, np.array(ends)))[::-1])
     assert np.hypot(*moved_px) > 0.1
     linear = projection is Projection.ORTHOGRAPHIC  # perspective: linear only near the point
@@ -440,22 +444,24 @@ def test_a_drag_as_far_as_the_plane_s_point_moves_on_screen_moves_it_that_far(vo
 
 
 def test_a_ctrl_shift_drag_turns_the_plane_about_its_point(qtbot, view, still_doc):
-    start_plane = ClipPlane(point=(12.0, 0.0, 2.0), normal=(0.0, 0.0, -3.0))  # towards the eye
+    start_plane = ClipPlane(
+        point_xyz=(12.0, 0.0, 2.0), normal_xyz=(0.0, 0.0, -3.0)
+    )  # towards the eye
     still_doc.update(camera=Camera(), clip=Clip(planes=(start_plane,)))
     view.select_plane(0)
     centre = view.image_rect().center().toPoint()
     ctrl_drag(qtbot, view, centre, [centre + QPoint(10, 0), centre + QPoint(50, 0)], shift=True)
     (turned,) = still_doc.settings.clip.planes
-    assert turned.point == start_plane.point
-    assert np.linalg.norm(turned.normal) == pytest.approx(1.0)
-    assert turned.normal[0] > 0.3 and turned.normal[1] == pytest.approx(0.0, abs=1e-12)
+    assert turned.point_xyz == start_plane.point_xyz
+    assert np.linalg.norm(turned.normal_xyz) == pytest.approx(1.0)
+    assert turned.normal_xyz[0] > 0.3 and turned.normal_xyz[1] == pytest.approx(0.0, abs=1e-12)
     assert still_doc.settings.camera == Camera()
     assert still_doc.undo() and still_doc.settings.clip.planes == (start_plane,)
 
 
 def test_the_plane_turns_as_the_camera_s_trackball_turns_the_volume():
     camera, viewport = Camera.from_angles(40.0, -20.0), Viewport(10.0, 5.0, 300.0, 200.0)
-    plane = ClipPlane(point=(0.0, 0.0, 0.0), normal=(0.2, -0.5, 0.8))
+    plane = ClipPlane(point_xyz=(0.0, 0.0, 0.0), normal_xyz=(0.2, -0.5, 0.8))
     start, end = (120.0, 90.0), (200.0, 40.0)
     turned = turned_normal(plane, camera, viewport, start, end)
     orbited = orbit(camera, start, end, viewport)

@@ -18,7 +18,9 @@ from volvis.gui.crop_box import (
     box_edges_px,
     cut_box,
     face_handles,
+    flat_box,
     moved_face,
+    nested_box,
     top_index,
     whole_box,
 )
@@ -87,7 +89,7 @@ def test_crop_starts_from_the_whole_volume_and_off_is_no_box(crop, still_doc):
     assert not any(spin.isEnabled() for spin in crop.fields.values())
     assert not crop.reset_button.isEnabled()
     crop.crop_box.setChecked(True)
-    assert still_doc.settings.clip.box == (0.0, 0.0, 0.0, 7.0, 4.0, 5.0)
+    assert flat_box(still_doc.settings.clip.box) == (0.0, 0.0, 0.0, 7.0, 4.0, 5.0)
     assert all(spin.isEnabled() for spin in crop.fields.values()) and crop.reset_button.isEnabled()
     assert history_text("&Undo", still_doc.undo_sections) == "&Undo Clipping"
     crop.crop_box.setChecked(False)
@@ -100,7 +102,7 @@ def test_the_fields_span_the_volume_in_voxels_and_show_physical_positions(crop, 
     assert crop.fields["x0"].suffix() == " vx" and crop.fields["x0"].decimals() == 1
     crop.fields["x0"].setValue(3.0)
     crop.fields["y1"].setValue(2.5)
-    assert still_doc.settings.clip.box == (3.0, 0.0, 0.0, 7.0, 2.5, 5.0)
+    assert flat_box(still_doc.settings.clip.box) == (3.0, 0.0, 0.0, 7.0, 2.5, 5.0)
     assert crop.positions["x0"].text() == "11.5 mm"  # 3 × 0.5 + 10
     assert crop.positions["y1"].text() == "0 mm"  # 2.5 × 2 − 5
     assert crop.positions["z1"].text() == "5 mm"
@@ -110,10 +112,10 @@ def test_a_face_stays_in_the_volume_and_short_of_the_opposite_face(crop, still_d
     crop.crop_box.setChecked(True)
     crop.fields["x0"].setValue(5.0)
     crop.fields["x1"].setValue(2.0)  # below x0: stops just above it
-    assert still_doc.settings.clip.box[3] == pytest.approx(5.1)
+    assert flat_box(still_doc.settings.clip.box)[3] == pytest.approx(5.1)
     assert crop.fields["x1"].value() == pytest.approx(5.1)
     crop.fields["z1"].setValue(99.0)
-    assert still_doc.settings.clip.box[5] == 5.0
+    assert flat_box(still_doc.settings.clip.box)[5] == 5.0
 
 
 def test_a_run_of_edits_of_one_field_is_one_undo_step_and_undo_shows_in_the_fields(crop, still_doc):
@@ -133,18 +135,18 @@ def test_reset_makes_the_box_the_whole_volume(crop, still_doc):
     crop.crop_box.setChecked(True)
     crop.fields["x0"].setValue(4.0)
     crop.reset_button.click()
-    assert still_doc.settings.clip.box == whole_box(still_doc.volume)
+    assert flat_box(still_doc.settings.clip.box) == whole_box(still_doc.volume)
 
 
 def test_a_scene_box_shows_in_the_fields_and_one_beyond_the_volume_is_cut_on_edit(
     crop, still_doc, volume
 ):
-    open_volume(still_doc, volume, clip=Clip(box=(1.0, 1.0, 1.0, 5.0, 3.0, 4.0)))
+    open_volume(still_doc, volume, clip=Clip(box=((1.0, 1.0, 1.0), (5.0, 3.0, 4.0))))
     assert crop.crop_box.isChecked() and shown_box(crop) == (1.0, 1.0, 1.0, 5.0, 3.0, 4.0)
-    open_volume(still_doc, volume, clip=Clip(box=(1.0, 1.0, 1.0, 50.0, 3.0, 4.0)))
+    open_volume(still_doc, volume, clip=Clip(box=((1.0, 1.0, 1.0), (50.0, 3.0, 4.0))))
     assert crop.fields["x1"].value() == 7.0
     crop.fields["y0"].setValue(2.0)
-    assert still_doc.settings.clip.box == (1.0, 2.0, 1.0, 7.0, 3.0, 4.0)
+    assert flat_box(still_doc.settings.clip.box) == (1.0, 2.0, 1.0, 7.0, 3.0, 4.0)
 
 
 def test_a_volume_without_a_box_of_its_own_shows_its_whole_box(crop, still_doc, small_volume):
@@ -286,7 +288,7 @@ def edge_midpoints(widget: RenderView, document: Document) -> list[tuple[int, in
     """Widget pixels (x, y) halfway along each projected edge of the document's box."""
     image, projection = document.settings.image, projection_of(document)
     points = []
-    for start, end in box_edges_px(document.settings.clip.box, projection):
+    for start, end in box_edges_px(flat_box(document.settings.clip.box), projection):
         point = widget_point(widget.image_rect(), image.width, image.height, (start + end) / 2)
         points.append((round(point.x()), round(point.y())))
     return points
@@ -295,7 +297,7 @@ def edge_midpoints(widget: RenderView, document: Document) -> list[tuple[int, in
 def test_the_outline_is_drawn_along_the_projected_edges_only_while_cropping(view, shells_doc):
     assert (frame_interior(view) == PLAIN).all()
     shells_doc.update(
-        camera=Camera.from_angles(30.0, 25.0), clip=Clip(box=(3.0, 4.0, 2.0, 20.0, 18.0, 21.0))
+        camera=Camera.from_angles(30.0, 25.0), clip=Clip(box=((3.0, 4.0, 2.0), (20.0, 18.0, 21.0)))
     )
     pixels = grabbed(view)
     for x, y in edge_midpoints(view, shells_doc):
@@ -309,7 +311,7 @@ def handle_point(widget: RenderView, document: Document, axis: int, upper: bool)
     image, projection = document.settings.image, projection_of(document)
     handle = next(
         h
-        for h in face_handles(document.settings.clip.box, projection)
+        for h in face_handles(flat_box(document.settings.clip.box), projection)
         if (h.axis, h.upper) == (axis, upper)
     )
     point = widget_point(widget.image_rect(), image.width, image.height, handle.pixel)
@@ -327,24 +329,24 @@ def shift_drag(qtbot, widget: RenderView, start: QPoint, moves: list[QPoint]) ->
 def test_a_shift_drag_on_a_face_handle_moves_that_face_in_one_undo_step(
     qtbot, view, shells_doc, small_volume
 ):
-    shells_doc.update(camera=Camera(), clip=Clip(box=whole_box(small_volume)))
+    shells_doc.update(camera=Camera(), clip=Clip(box=nested_box(whole_box(small_volume))))
     start = handle_point(view, shells_doc, axis=0, upper=True)
     widget_px_per_image_px = view.image_rect().width() / shells_doc.settings.image.width
     shift_drag(qtbot, view, start, [start + QPoint(-20, 0), start + QPoint(-60, 3)])
     expected = 23.0 - 60.0 / widget_px_per_image_px * projection_of(shells_doc).pixel_size
-    box = shells_doc.settings.clip.box
+    box = flat_box(shells_doc.settings.clip.box)
     assert box[3] == pytest.approx(expected, abs=0.05)
     assert box[:3] + box[4:] == (0.0, 0.0, 0.0, 23.0, 23.0)
     assert shells_doc.settings.camera == Camera()
-    assert shells_doc.undo() and shells_doc.settings.clip.box == whole_box(small_volume)
+    assert shells_doc.undo() and flat_box(shells_doc.settings.clip.box) == whole_box(small_volume)
 
 
 def test_a_shift_drag_away_from_the_handles_turns_the_camera(qtbot, view, shells_doc, small_volume):
-    shells_doc.update(camera=Camera(), clip=Clip(box=whole_box(small_volume)))
+    shells_doc.update(camera=Camera(), clip=Clip(box=nested_box(whole_box(small_volume))))
     centre = view.image_rect().center().toPoint()
     shift_drag(qtbot, view, centre, [centre + QPoint(30, 10)])
     assert shells_doc.settings.camera.rotation != Camera().rotation
-    assert shells_doc.settings.clip.box == whole_box(small_volume)
+    assert flat_box(shells_doc.settings.clip.box) == whole_box(small_volume)
 
 
 def test_the_top_index_widens_a_single_voxel_axis_as_the_renderer_does():

@@ -64,7 +64,7 @@ def _rich_settings() -> RenderSettings:
         shading=Shading(enabled=True),
         slicer=SlicerSettings(offset=3.5),
         isosurface=IsoSurface(value=90.0),
-        clip=Clip(box=(1.0, 2.0, 3.0, 40.0, 50.0, 60.0)),
+        clip=Clip(box=((1.0, 2.0, 3.0), (40.0, 50.0, 60.0))),
     )
 
 

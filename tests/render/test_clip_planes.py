@@ -60,15 +60,15 @@ def _axis(axis: int, sign: float) -> tuple[float, float, float]:
 
 @pytest.mark.parametrize("mode", MODES, ids=str)
 def test_axis_aligned_planes_cut_as_the_crop_box_does(volume, mode):
-    """Planes at x ≥ 5, x ≤ 40 and z ≥ 10 (voxel indices, given in physical coordinates) keep
-    what the box (5, 0, 10, 40, 47, 39) does."""
+    """Planes at x ≥ 5, x ≤ 40 and z ≥ 10 (voxel indices, given in physical coordinates; each
+    normal points away from what it keeps) keep what the box (5, 0, 10)–(40, 47, 39) does."""
     planes = (
-        ClipPlane(point=_at_index(0, 5.0), normal=_axis(0, 1.0)),
-        ClipPlane(point=_at_index(0, 40.0), normal=_axis(0, -1.0)),
-        ClipPlane(point=_at_index(2, 10.0), normal=_axis(2, 1.0)),
+        ClipPlane(point_xyz=_at_index(0, 5.0), normal_xyz=_axis(0, -1.0)),
+        ClipPlane(point_xyz=_at_index(0, 40.0), normal_xyz=_axis(0, 1.0)),
+        ClipPlane(point_xyz=_at_index(2, 10.0), normal_xyz=_axis(2, -1.0)),
     )
     by_planes = render(volume, _settings(volume, mode, Clip(planes=planes))).image
-    by_box = render(volume, _settings(volume, mode, Clip(box=(5, 0, 10, 40, 47, 39)))).image
+    by_box = render(volume, _settings(volume, mode, Clip(box=((5, 0, 10), (40, 47, 39))))).image
     assert np.abs(by_planes - by_box).max() <= TOLERANCE
     whole = render(volume, _settings(volume, mode, Clip())).image
     assert np.abs(by_planes - whole).max() > 0.05, "the planes cut something"
@@ -78,10 +78,10 @@ def test_oblique_planes_and_a_box_keep_the_maximum_of_what_is_left(volume):
     """Each MIP pixel is the maximum of the samples every plane and the box keep, as the
     probe (NumPy, float64) finds it along the same ray."""
     planes = (
-        ClipPlane(point=(0.0, 20.0, 60.0), normal=(1.0, 2.0, -0.5)),
-        ClipPlane(point=(5.0, 25.0, 55.0), normal=(-0.3, 0.2, 1.0)),
+        ClipPlane(point_xyz=(0.0, 20.0, 60.0), normal_xyz=(-1.0, -2.0, 0.5)),
+        ClipPlane(point_xyz=(5.0, 25.0, 55.0), normal_xyz=(0.3, -0.2, -1.0)),
     )
-    clip = Clip(box=(2, 3, 4, 50, 44, 36), planes=planes)
+    clip = Clip(box=((2, 3, 4), (50, 44, 36)), planes=planes)
     settings = _settings(volume, RenderMode.MIP, clip, window=GreyWindow(low=0.0, high=255.0))
     image = render(volume, settings).image[..., 0]
     expected = np.zeros_like(image)
@@ -97,8 +97,8 @@ def test_a_plane_and_its_flip_share_the_volume_between_them(volume):
     """What one plane keeps, its flipped twin cuts away: the larger of the two MIPs is the
     whole MIP (but for samples that move where rays enter at the plane)."""
     point, normal = (0.0, 25.0, 60.0), (0.4, -1.0, 0.3)
-    kept = Clip(planes=(ClipPlane(point=point, normal=normal),))
-    flipped = Clip(planes=(ClipPlane(point=point, normal=tuple(-n for n in normal)),))
+    kept = Clip(planes=(ClipPlane(point_xyz=point, normal_xyz=normal),))
+    flipped = Clip(planes=(ClipPlane(point_xyz=point, normal_xyz=tuple(-n for n in normal)),))
     window = GreyWindow(low=0.0, high=255.0)
     halves = [
         render(volume, _settings(volume, RenderMode.MIP, clip, window=window)).image
@@ -110,9 +110,9 @@ def test_a_plane_and_its_flip_share_the_volume_between_them(volume):
 
 
 def test_at_most_six_planes():
-    plane = ClipPlane(point=(0.0, 0.0, 0.0), normal=(0.0, 0.0, 1.0))
+    plane = ClipPlane(point_xyz=(0.0, 0.0, 0.0), normal_xyz=(0.0, 0.0, 1.0))
     Clip(planes=(plane,) * MAX_CLIP_PLANES)
     with pytest.raises(ValueError, match="at most 6"):
         Clip(planes=(plane,) * (MAX_CLIP_PLANES + 1))
     with pytest.raises(ValueError, match="has no direction"):
-        ClipPlane(point=(0.0, 0.0, 0.0), normal=(0.0, 0.0, 0.0))
+        ClipPlane(point_xyz=(0.0, 0.0, 0.0), normal_xyz=(0.0, 0.0, 0.0))

@@ -51,7 +51,7 @@ def _settings(
 
 
 def _cropped(settings: RenderSettings, box) -> RenderSettings:
-    return settings.model_copy(update={"clip": Clip(box=box)})
+    return settings.model_copy(update={"clip": Clip(box=(box[:3], box[3:]))})
 
 
 def _same_view_of_the_slice(full: Volume, settings: RenderSettings, box) -> RenderSettings:

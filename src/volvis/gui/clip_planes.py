@@ -17,6 +17,7 @@ import numpy as np
 from volvis.gui.crop_box import (
     BOX_EDGES,
     FACE_MIN_ANGLE_DEG,
+    FlatBox,
     ViewProjection,
     box_corners,
     top_index,
@@ -24,7 +25,7 @@ from volvis.gui.crop_box import (
 from volvis.interaction.orientation import PATIENT_LABELS, patient_directions
 from volvis.interaction.trackball import Viewport, drag_rotation
 from volvis.model.camera import Camera, quaternion_from_axis_angle, quaternion_to_matrix
-from volvis.model.settings import ClipPlane, CropBox
+from volvis.model.settings import ClipPlane
 from volvis.model.volume import Volume
 
 #: A normal this near (1 − cosine) a preset's direction is that preset's (else "oblique").
@@ -93,7 +94,7 @@ def _axis(axis: int) -> tuple[float, float, float]:
 
 def unit_normal(plane: ClipPlane) -> np.ndarray:
     """The plane's normal scaled to unit length."""
-    normal = np.asarray(plane.normal, dtype=np.float64)
+    normal = np.asarray(plane.normal_xyz, dtype=np.float64)
     return normal / np.linalg.norm(normal)
 
 
@@ -114,12 +115,12 @@ def index_points(volume: Volume, points: np.ndarray) -> np.ndarray:
 
 def preset_plane(volume: Volume, preset: Preset) -> ClipPlane:
     """The plane of ``preset`` through the volume's centre."""
-    return ClipPlane(point=tuple(physical_centre(volume)), normal=preset.normal)
+    return ClipPlane(point_xyz=tuple(physical_centre(volume)), normal_xyz=preset.normal)
 
 
 def plane_offset(plane: ClipPlane, volume: Volume) -> float:
     """How far the plane lies from the volume's centre along its unit normal, spacing units."""
-    return float(unit_normal(plane) @ (np.asarray(plane.point) - physical_centre(volume)))
+    return float(unit_normal(plane) @ (np.asarray(plane.point_xyz) - physical_centre(volume)))
 
 
 def offset_reach(plane: ClipPlane, volume: Volume) -> float:
@@ -129,8 +130,8 @@ def offset_reach(plane: ClipPlane, volume: Volume) -> float:
 
 def moved_plane(plane: ClipPlane, distance: float) -> ClipPlane:
     """The plane moved ``distance`` (spacing units) along its unit normal."""
-    point = np.asarray(plane.point) + distance * unit_normal(plane)
-    return ClipPlane(point=tuple(float(c) for c in point), normal=plane.normal)
+    point = np.asarray(plane.point_xyz) + distance * unit_normal(plane)
+    return ClipPlane(point_xyz=tuple(float(c) for c in point), normal_xyz=plane.normal_xyz)
 
 
 def plane_at_offset(plane: ClipPlane, volume: Volume, offset: float) -> ClipPlane:
@@ -140,7 +141,7 @@ def plane_at_offset(plane: ClipPlane, volume: Volume, offset: float) -> ClipPlan
 
 def flipped(plane: ClipPlane) -> ClipPlane:
     """The same plane keeping the other half: its normal negated."""
-    return ClipPlane(point=plane.point, normal=tuple(-c for c in plane.normal))
+    return ClipPlane(point_xyz=plane.point_xyz, normal_xyz=tuple(-c for c in plane.normal_xyz))
 
 
 def plane_kind(plane: ClipPlane, volume: Volume) -> str:
@@ -148,7 +149,7 @@ def plane_kind(plane: ClipPlane, volume: Volume) -> str:
     ``"oblique, normal (…)"``."""
     normal = unit_normal(plane)
     for preset in presets(volume):
-        alignment = float(normal @ preset.normal)
+        alignment = float(-normal @ preset.normal)  # the kept half: away from the normal
         if abs(alignment) >= 1.0 - PRESET_TOLERANCE:
             return f"{preset.name} (keeps {preset.ends[alignment > 0]})"
     return "oblique, normal (" + ", ".join(f"{c:.3g}" for c in normal) + ")"
@@ -156,17 +157,17 @@ def plane_kind(plane: ClipPlane, volume: Volume) -> str:
 
 def plane_text(number: int, plane: ClipPlane, volume: Volume) -> str:
     """The plane in words: ``"Plane 1: axial (keeps S), through (12, 0, 3.5) mm"``."""
-    point = ", ".join(f"{c:.4g}" for c in plane.point)
+    point = ", ".join(f"{c:.4g}" for c in plane.point_xyz)
     return f"Plane {number}: {plane_kind(plane, volume)}, through ({point}) {volume.length_unit}"
 
 
-def plane_polygon(plane: ClipPlane, box: CropBox, volume: Volume) -> np.ndarray:
+def plane_polygon(plane: ClipPlane, box: FlatBox, volume: Volume) -> np.ndarray:
     """Where the plane cuts ``box`` (voxel indices): the corners ``(N, 3)`` of that polygon in
     voxel indices, in order around the normal; ``(0, 3)`` where the plane misses the box or
     only touches it (N < 3)."""
     corners = box_corners(box)
     physical = physical_points(volume, corners)
-    distances = (physical - plane.point) @ unit_normal(plane)
+    distances = (physical - plane.point_xyz) @ unit_normal(plane)
     tolerance = ON_PLANE_FRACTION * float(np.linalg.norm(physical[7] - physical[0]))
     side = np.where(np.abs(distances) <= tolerance, 0, np.sign(distances))
     points = [corners[k] for k in range(8) if side[k] == 0]
@@ -203,10 +204,10 @@ def outline_px(points_index: np.ndarray, projection: ViewProjection) -> list[np.
 def normal_tick(
     points_index: np.ndarray, plane: ClipPlane, volume: Volume, length_fraction: float
 ) -> np.ndarray:
-    """Voxel index ends ``(2, 3)`` of a tick from the polygon's centre along the plane's normal
-    (towards the half kept), ``length_fraction`` of the volume's diagonal long."""
+    """Voxel index ends ``(2, 3)`` of a tick from the polygon's centre against the plane's
+    normal (towards the half kept), ``length_fraction`` of the volume's diagonal long."""
     centre = points_index.mean(axis=0)
-    step = unit_normal(plane) * length_fraction * volume.diagonal / np.asarray(volume.spacing)
+    step = -unit_normal(plane) * length_fraction * volume.diagonal / np.asarray(volume.spacing)
     return np.array([centre, centre + step])
 
 
@@ -218,7 +219,7 @@ def drag_distance(
     plane's point; with the normal within :data:`~volvis.gui.crop_box.FACE_MIN_ANGLE_DEG` of
     the view direction, the drag upwards, towards the viewer."""
     normal = unit_normal(plane)
-    anchor = index_points(volume, plane.point)
+    anchor = index_points(volume, plane.point_xyz)
     if projection.depths(anchor[None])[0] < projection.near:
         anchor = projection.centre_index  # the point is behind the eye: measure at the centre
     along_view = float(normal @ projection.view)

@@ -20,6 +20,11 @@ from volvis.model.volume import Volume
 from volvis.render.derived import kernel_data
 from volvis.render.rays import ray_parameters
 
+#: A crop box as the app edits it: ``(x0, y0, z0, x1, y1, z1)`` (``Clip.box`` nests the two
+#: corners: :func:`flat_box`, :func:`nested_box`).
+FlatBox = tuple[float, float, float, float, float, float]
+
+
 #: Least size of the box along an axis, voxels (the fields' resolution).
 MIN_SIZE_VOXELS = 0.1
 #: Decimals of a box index set by dragging a face (as the fields show them).
@@ -40,17 +45,27 @@ BOX_EDGES = tuple(
 )
 
 
+def flat_box(box: CropBox) -> FlatBox:
+    """``Clip.box``'s two corners as one six-tuple."""
+    return (*(float(c) for c in box[0]), *(float(c) for c in box[1]))  # type: ignore[return-value]
+
+
+def nested_box(box: FlatBox) -> CropBox:
+    """A six-tuple box as ``Clip.box`` holds it: its lower corner, then its upper one."""
+    return (tuple(box[:3]), tuple(box[3:]))  # type: ignore[return-value]
+
+
 def top_index(volume: Volume) -> np.ndarray:
     """The last voxel index along x, y and z of the grid the renderer samples."""
     return np.maximum(np.asarray(volume.shape_xyz, dtype=np.float64) - 1.0, 1.0)
 
 
-def whole_box(volume: Volume) -> CropBox:
+def whole_box(volume: Volume) -> FlatBox:
     """The box of the whole volume, ``(0, 0, 0, top_x, top_y, top_z)``."""
     return (0.0, 0.0, 0.0, *(float(t) for t in top_index(volume)))
 
 
-def cut_box(box: CropBox, top: np.ndarray) -> CropBox:
+def cut_box(box: FlatBox, top: np.ndarray) -> FlatBox:
     """``box`` cut to the grid ``0 .. top``, at least :data:`MIN_SIZE_VOXELS` along each axis."""
     lower, upper = [], []
     for low, high, last in zip(box[:3], box[3:], top, strict=True):
@@ -60,12 +75,12 @@ def cut_box(box: CropBox, top: np.ndarray) -> CropBox:
     return (*lower, *upper)
 
 
-def drawn_box(box: CropBox | None, volume: Volume) -> CropBox | None:
+def drawn_box(box: CropBox | None, volume: Volume) -> FlatBox | None:
     """The part of ``box`` (``Clip.box``) the renderer draws, cut to ``volume``; None: none."""
-    return None if box is None else cut_box(box, top_index(volume))
+    return None if box is None else cut_box(flat_box(box), top_index(volume))
 
 
-def moved_face(box: CropBox, axis: int, upper: bool, index: float, top: np.ndarray) -> CropBox:
+def moved_face(box: FlatBox, axis: int, upper: bool, index: float, top: np.ndarray) -> FlatBox:
     """``box`` (cut to the grid) with its lower or upper face along ``axis`` moved to
     ``index``, kept inside the grid and at least :data:`MIN_SIZE_VOXELS` from the other face."""
     cut = list(cut_box(box, top))
@@ -82,7 +97,7 @@ def physical_position(volume: Volume, axis: int, index: float) -> float:
     return index * volume.spacing[axis] + volume.origin[axis]
 
 
-def box_corners(box: CropBox) -> np.ndarray:
+def box_corners(box: FlatBox) -> np.ndarray:
     """The box's 8 corners as ``(8, 3)`` voxel indices (x, y, z), numbered as in
     :data:`BOX_EDGES`."""
     lower, upper = np.asarray(box[:3], dtype=np.float64), np.asarray(box[3:], dtype=np.float64)
@@ -176,7 +191,7 @@ class ViewProjection:
         return self.pixels(ends)
 
 
-def box_edges_px(box: CropBox, projection: ViewProjection) -> list[np.ndarray]:
+def box_edges_px(box: FlatBox, projection: ViewProjection) -> list[np.ndarray]:
     """The box's visible edges, each as pixel ends ``(2, 2)`` (row, column)."""
     corners = box_corners(box)
     segments = (projection.segment(corners[a], corners[b]) for a, b in BOX_EDGES)
@@ -213,7 +228,7 @@ class FaceHandle:
         return round(self.index + voxels, INDEX_DECIMALS)
 
 
-def face_handles(box: CropBox, projection: ViewProjection) -> list[FaceHandle]:
+def face_handles(box: FlatBox, projection: ViewProjection) -> list[FaceHandle]:
     """The handles of the faces that can be dragged: in front of the eye, their axis at least
     :data:`FACE_MIN_ANGLE_DEG` from the view direction."""
     lower, upper = np.asarray(box[:3], dtype=np.float64), np.asarray(box[3:], dtype=np.float64)

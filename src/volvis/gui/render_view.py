@@ -16,8 +16,10 @@ from volvis.gui.crop_box import (
     ViewProjection,
     drawn_box,
     face_handles,
+    flat_box,
     moved_face,
     nearest_handle,
+    nested_box,
     top_index,
 )
 from volvis.gui.overlays import Overlay, paint_overlays
@@ -354,8 +356,8 @@ class RenderView(QWidget):
             return
         moved_px = self.image_position(position) - self.image_position(pressed)
         index = handle.index_after(moved_px)
-        box = moved_face(box, handle.axis, handle.upper, index, top_index(volume))
-        clip = section_with(self._document.settings.clip, box=box)
+        moved = moved_face(flat_box(box), handle.axis, handle.upper, index, top_index(volume))
+        clip = section_with(self._document.settings.clip, box=nested_box(moved))
         self._document.update(clip=clip, coalesce=FACE_KEY)
 
     def _drag_plane(self, position: QPointF) -> None:
@@ -380,7 +382,7 @@ class RenderView(QWidget):
         drag = self._plane_drag
         start, end = (drag.pressed.x(), drag.pressed.y()), (position.x(), position.y())
         normal = turned_normal(drag.plane, drag.camera, drag.viewport, start, end)
-        return ClipPlane(point=drag.plane.point, normal=normal)
+        return ClipPlane(point_xyz=drag.plane.point_xyz, normal_xyz=normal)
 
     def mouseReleaseEvent(self, event: QMouseEvent) -> None:
         if self._face_drag is not None or self._plane_drag is not None:

@@ -135,15 +135,10 @@ class IsoSurface(Frozen):
     color: Colour = (0.9, 0.85, 0.75)
 
 
-#: A crop box: the voxel index (x, y, z) of its lower corner, then of its upper corner.
-CropBox = tuple[
-    NonNegativeIndex,
-    NonNegativeIndex,
-    NonNegativeIndex,
-    NonNegativeIndex,
-    NonNegativeIndex,
-    NonNegativeIndex,
-]
+#: A voxel index (x, y, z) of a crop box corner.
+BoxCorner = tuple[NonNegativeIndex, NonNegativeIndex, NonNegativeIndex]
+#: A crop box: its lower corner, then its upper corner (voxel indices, both included).
+CropBox = tuple[BoxCorner, BoxCorner]
 
 
 #: Most clipping planes the settings hold.
@@ -151,21 +146,22 @@ MAX_CLIP_PLANES = 6
 
 
 class ClipPlane(Frozen):
-    """A plane through the volume: what lies on the side its normal points to is kept."""
+    """A plane through the volume: what lies on the side its normal points away from is kept
+    (``normal_xyz · (x − point_xyz) ≤ 0``)."""
 
-    point: tuple[float, float, float] = Field(
+    point_xyz: tuple[float, float, float] = Field(
         description="a point of the plane, physical coordinates (index × spacing + origin)"
     )
-    normal: tuple[float, float, float] = Field(
+    normal_xyz: tuple[float, float, float] = Field(
         description="the plane's normal in physical coordinates (any non-zero length); the "
-        "half the normal points into is kept"
+        "half it points away from is kept"
     )
 
     @model_validator(mode="after")
     def _normal_has_a_direction(self) -> ClipPlane:
-        length = math.hypot(*self.normal)
+        length = math.hypot(*self.normal_xyz)
         if not (math.isfinite(length) and length > 1e-12):
-            raise ValueError(f"normal {self.normal} has no direction")
+            raise ValueError(f"normal_xyz {self.normal_xyz} has no direction")
         return self
 
 
@@ -175,8 +171,8 @@ class Clip(Frozen):
 
     box: CropBox | None = Field(
         default=None,
-        description="crop box in voxel indices (x0, y0, z0, x1, y1, z1), corners included; "
-        "null: the whole volume (a box beyond the volume is cut to it)",
+        description="crop box in voxel indices [[x0, y0, z0], [x1, y1, z1]], corners "
+        "included; null: the whole volume (a box beyond the volume is cut to it)",
     )
     planes: tuple[ClipPlane, ...] = Field(
         default=(),
@@ -187,7 +183,7 @@ class Clip(Frozen):
     @model_validator(mode="after")
     def _corners_in_order(self) -> Clip:
         if self.box is not None and not all(
-            low < high for low, high in zip(self.box[:3], self.box[3:], strict=True)
+            low < high for low, high in zip(*self.box, strict=True)
         ):
             raise ValueError(f"box {self.box}: each lower corner index must be below the upper")
         return self

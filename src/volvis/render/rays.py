@@ -50,16 +50,16 @@ def clip_rows(planes: tuple[ClipPlane, ...], volume: Volume) -> np.ndarray:
     (rows past ``len(planes)`` zero): a point at voxel index ``i`` is kept where
     ``(a, b, c) · i + d ≥ 0``.
 
-    A plane keeps ``n · (x − p) ≥ 0`` with ``x = i × spacing + origin`` (physical
-    coordinates), so ``(a, b, c) = n × spacing`` and ``d = n · (origin − p)``, scaled to unit
-    ``(a, b, c)``.
+    A plane keeps ``n · (x − p) ≤ 0`` (the side its normal points away from) with
+    ``x = i × spacing + origin`` (physical coordinates), so ``(a, b, c) = −n × spacing`` and
+    ``d = −n · (origin − p)``, scaled to unit ``(a, b, c)``.
     """
     rows = np.zeros((MAX_CLIP_PLANES, 4))
     spacing, origin = np.asarray(volume.spacing), np.asarray(volume.origin)
     for row, plane in zip(rows, planes, strict=False):
-        normal = np.asarray(plane.normal, dtype=np.float64)
-        row[:3] = normal * spacing
-        row[3] = normal @ (origin - np.asarray(plane.point, dtype=np.float64))
+        inward = -np.asarray(plane.normal_xyz, dtype=np.float64)
+        row[:3] = inward * spacing
+        row[3] = inward @ (origin - np.asarray(plane.point_xyz, dtype=np.float64))
         row /= np.linalg.norm(row[:3])
     return rows
 
@@ -72,8 +72,8 @@ def crop_corners(
     upper_grid = np.asarray(grid_shape_zyx[::-1], dtype=np.float64) - 1.0
     if box is None:
         return np.zeros(3), upper_grid
-    lower = np.minimum(np.asarray(box[:3], dtype=np.float64), upper_grid)
-    upper = np.minimum(np.asarray(box[3:], dtype=np.float64), upper_grid)
+    lower = np.minimum(np.asarray(box[0], dtype=np.float64), upper_grid)
+    upper = np.minimum(np.asarray(box[1], dtype=np.float64), upper_grid)
     return lower, upper
 
 

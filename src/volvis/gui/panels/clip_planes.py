@@ -54,7 +54,7 @@ class ClipPlanesGroup(QGroupBox):
         self._selected: int | None = None
         self._offset_step = 1.0
         self.list = QListWidget()
-        self.list.setToolTip("The planes; each keeps the half its normal points into")
+        self.list.setToolTip("The planes; each keeps the half its normal points away from")
         rows_px = self.list.fontMetrics().lineSpacing() * (MAX_CLIP_PLANES + 1)
         self.list.setMaximumHeight(rows_px + 2 * self.list.frameWidth())
         self.list.currentRowChanged.connect(lambda _row: self._show_selection())

@@ -16,9 +16,17 @@ from PySide6.QtWidgets import (
 )
 
 from volvis.document import Document
-from volvis.gui.crop_box import moved_face, physical_position, top_index, whole_box
+from volvis.gui.crop_box import (
+    FlatBox,
+    flat_box,
+    moved_face,
+    nested_box,
+    physical_position,
+    top_index,
+    whole_box,
+)
 from volvis.gui.widgets import float_spin, section_with
-from volvis.model.settings import Clip, CropBox
+from volvis.model.settings import Clip
 from volvis.model.volume import Volume
 
 #: The faces as ``(name, axis, upper)``, in the fields' order: x0, x1, y0, y1, z0, z1.
@@ -104,7 +112,7 @@ class CropBoxGroup(QGroupBox):
             for spin in self.fields.values():
                 spin.setEnabled(False)
             return
-        box = clip.box if cropping else whole_box(volume)
+        box = flat_box(clip.box) if cropping else whole_box(volume)
         for name, axis, upper in FACES:
             index = box[axis + 3 * int(upper)]
             spin = self.fields[name]
@@ -129,11 +137,12 @@ class CropBoxGroup(QGroupBox):
         volume, box = self._document.volume, self._document.settings.clip.box
         if volume is not None and box is not None:
             name, axis, upper = face
-            moved = moved_face(box, axis, upper, index, top_index(volume))
+            moved = moved_face(flat_box(box), axis, upper, index, top_index(volume))
             self._set_box(moved, coalesce=f"{FIELD_KEY}.{name}")
         self._on_clip(self._document.settings.clip)
 
-    def _set_box(self, box: CropBox | None, coalesce: str | None = None) -> None:
+    def _set_box(self, box: FlatBox | None, coalesce: str | None = None) -> None:
         """Make ``box`` the crop box, keeping the clipping planes."""
-        clip = section_with(self._document.settings.clip, box=box)
+        nested = None if box is None else nested_box(box)
+        clip = section_with(self._document.settings.clip, box=nested)
         self._document.update(clip=clip, coalesce=coalesce)
