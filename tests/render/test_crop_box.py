@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from tests.render.helpers import blob_volume
 
 from volvis.model import Camera, ImageSettings, IsoSurface, RenderMode, RenderSettings, Sampling
-from volvis.model.settings import Clip
+from volvis.model.settings import Clip, ClipPlane
 from volvis.model.volume import Volume
-from volvis.render import render
+from volvis.render import engine, render
 from volvis.render.probe import probe
 
 #: x0, y0, z0, x1, y1, z1 (voxel indices) of a box that cuts every face of the blob.
@@ -118,3 +120,20 @@ def test_the_probe_finds_nothing_outside_the_box(full):
     thin = _cropped(settings, (0, 0, 0, 55, 47, 2))
     centre = (settings.image.height // 2, settings.image.width // 2)
     assert probe(full, settings, *centre).value > probe(full, thin, *centre).value
+
+
+@pytest.mark.parametrize("mode", [RenderMode.COMPOSITE, RenderMode.TF2D, RenderMode.ISOSURFACE])
+def test_empty_space_skipping_stays_exact_inside_the_clip_region(full, mode, monkeypatch):
+    """Starting rays at their first non-empty block, with a box and an oblique plane, changes
+    no pixel and no sample count."""
+    plane = ClipPlane(point_xyz=(20.0, 24.0, 30.0), normal_xyz=(0.5, -1.0, 0.7))
+    settings = _settings(full, mode, CAMERAS["turned"], shaded=True).model_copy(
+        update={"clip": Clip(box=(BOX[:3], BOX[3:]), planes=(plane,))}
+    )
+    skipping = engine.render(full, settings)
+    entry = engine.MODES[mode]
+    assert entry.start_blocks is not None
+    monkeypatch.setitem(engine.MODES, mode, dataclasses.replace(entry, start_blocks=None))
+    walked = engine.render(full, settings)
+    assert np.array_equal(skipping.image, walked.image)
+    assert skipping.samples == walked.samples > 0
