@@ -160,12 +160,33 @@ def _ray_starts(volume: Volume, settings: RenderSettings, rows: np.ndarray, cols
     return np.broadcast_to(eye, direction.shape).copy(), direction
 
 
-def clip_to_box(volume: Volume, origin: np.ndarray, direction: np.ndarray):
-    """Slab test in index space: ``(t_in, t_out, hit)`` per ray, box = ``[0, n − 1]`` per axis."""
+def box_bounds(volume: Volume, settings: RenderSettings) -> tuple[np.ndarray, np.ndarray]:
+    """Index-space corners of the box rays are clipped to: ``clip.box`` cut to ``[0, n − 1]``,
+    else ``[0, n − 1]`` per axis."""
+    upper = _box_size(volume) - 1.0
+    box = settings.clip.box
+    if box is None:
+        return np.zeros(3), upper
+    return np.minimum(np.asarray(box[0], float), upper), np.minimum(
+        np.asarray(box[1], float), upper
+    )
+
+
+def _plane_values(volume: Volume, plane, index: np.ndarray) -> np.ndarray:
+    """``normal · (x − point)`` at voxel indices ``(N, 3)``, ``x = index × spacing + origin``
+    (physical coordinates): kept where ≤ 0."""
+    physical = index * np.asarray(volume.spacing) + np.asarray(volume.origin)
+    return (physical - np.asarray(plane.point_xyz)) @ np.asarray(plane.normal_xyz, float)
+
+
+def clip_to_box(
+    volume: Volume, settings: RenderSettings, origin: np.ndarray, direction: np.ndarray
+):
+    """Slab test in index space, then each clipping plane: ``(t_in, t_out, hit)`` per ray."""
     spacing = np.asarray(volume.spacing, dtype=np.float64)
     o = world_to_index(volume, origin)
     d = direction / spacing
-    upper = _box_size(volume) - 1.0
+    lower, upper = box_bounds(volume, settings)
     count = len(origin)
     t_in = np.full(count, -np.inf)
     t_out = np.full(count, np.inf)
@@ -173,19 +194,28 @@ def clip_to_box(volume: Volume, origin: np.ndarray, direction: np.ndarray):
     for axis in range(3):
         moving = d[:, axis] != 0.0
         with np.errstate(divide="ignore", invalid="ignore"):
-            t0 = (0.0 - o[:, axis]) / d[:, axis]
+            t0 = (lower[axis] - o[:, axis]) / d[:, axis]
             t1 = (upper[axis] - o[:, axis]) / d[:, axis]
         t_in = np.where(moving, np.maximum(t_in, np.minimum(t0, t1)), t_in)
         t_out = np.where(moving, np.minimum(t_out, np.maximum(t0, t1)), t_out)
-        still = (o[:, axis] >= 0.0) & (o[:, axis] <= upper[axis])
+        still = (o[:, axis] >= lower[axis]) & (o[:, axis] <= upper[axis])
         inside &= moving | still
+    for plane in settings.clip.planes:
+        start = _plane_values(volume, plane, o)
+        slope = _plane_values(volume, plane, o + d) - start
+        with np.errstate(divide="ignore", invalid="ignore"):
+            crossing = -start / slope
+        t_out = np.where(slope > 0.0, np.minimum(t_out, crossing), t_out)
+        t_in = np.where(slope < 0.0, np.maximum(t_in, crossing), t_in)
+        inside &= (slope != 0.0) | (start <= 0.0)
     return t_in, t_out, inside & (t_in <= t_out)
 
 
 def make_rays(volume: Volume, settings: RenderSettings, rows, cols) -> Rays:
-    """Rays through the given pixels, clipped to the volume box."""
+    """Rays through the given pixels, clipped to the volume box (or the crop box) and the
+    clipping planes."""
     origin, direction = _ray_starts(volume, settings, rows, cols)
-    t_in, t_out, hit = clip_to_box(volume, origin, direction)
+    t_in, t_out, hit = clip_to_box(volume, settings, origin, direction)
     perspective = settings.camera.projection == Projection.PERSPECTIVE
     return Rays(origin, direction, t_in, t_out, hit, perspective)
 
@@ -315,8 +345,10 @@ def _slicer(volume: Volume, settings: RenderSettings, rays: Rays) -> np.ndarray:
     """One sample on the view-aligned plane: grey, or the TF colour over the background."""
     t = _slicer_parameters(volume, settings, rays)
     index = sample_points(volume, rays, np.nan_to_num(t))
-    upper = _box_size(volume) - 1.0
-    inside = ~np.isnan(t) & np.all((index >= 0.0) & (index <= upper), axis=1)
+    lower, upper = box_bounds(volume, settings)
+    inside = ~np.isnan(t) & np.all((index >= lower) & (index <= upper), axis=1)
+    for plane in settings.clip.planes:
+        inside &= _plane_values(volume, plane, index) <= 0.0
     value = trilinear(volume.data, index)
     background = _background(settings, len(t))
     if settings.slicer.use_tf:

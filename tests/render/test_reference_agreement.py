@@ -35,6 +35,7 @@ from volvis.model import (
     TriangleWidget,
     Volume,
 )
+from volvis.model.settings import Clip, ClipPlane
 
 #: Turned so that no ray is axis-aligned.
 TURNED = Camera.from_angles(azimuth_deg=35.0, elevation_deg=25.0, roll_deg=10.0, zoom=1.8)
@@ -243,5 +244,26 @@ def test_engine_agrees_on_a_single_slice_seen_obliquely(engine, mode):
     expected = reference_render(volume, settings)
     image = engine_image(volume, settings)
     assert np.ptp(expected) > 0.1, "the case must show structure"
+    error = np.abs(image - expected)
+    assert error.max() <= ONE_LEVEL + 1e-6, describe_disagreement(error, image, expected)
+
+
+#: A crop box and an oblique plane through the blob (16 × 20 × 24 voxels, x fastest).
+CLIP = Clip(
+    box=((2.0, 3.0, 1.0), (20.0, 17.0, 13.0)),
+    planes=(ClipPlane(point_xyz=(12.0, 10.0, 8.0), normal_xyz=(1.0, -0.5, 0.8)),),
+)
+
+
+@pytest.mark.parametrize("mode", list(RenderMode), ids=str)
+@pytest.mark.parametrize("camera", [TURNED, PERSPECTIVE], ids=["turned", "perspective"])
+def test_engine_agrees_with_reference_inside_a_crop_box_and_a_plane(engine, mode, camera):
+    volume = blob_volume("uint8", inverted=mode is RenderMode.MINIP)
+    shading = SHADED if mode in (RenderMode.COMPOSITE, RenderMode.TF2D) else Shading()
+    settings = settings_for(volume, mode=mode, camera=camera, shading=shading, clip=CLIP)
+    expected = reference_render(volume, settings)
+    whole = reference_render(volume, settings.model_copy(update={"clip": Clip()}))
+    assert np.abs(expected - whole).max() > 0.05, "the clip must cut something away"
+    image = engine_image(volume, settings)
     error = np.abs(image - expected)
     assert error.max() <= ONE_LEVEL + 1e-6, describe_disagreement(error, image, expected)
