@@ -17,6 +17,7 @@ from volvis.gui.crop_box import (
     box_corners,
     box_edges_px,
     cut_box,
+    drawn_box,
     face_handles,
     flat_box,
     moved_face,
@@ -352,3 +353,10 @@ def test_a_shift_drag_away_from_the_handles_turns_the_camera(qtbot, view, shells
 def test_the_top_index_widens_a_single_voxel_axis_as_the_renderer_does():
     assert tuple(top_index(FLAT)) == (12.0, 8.0, 1.0)
     assert tuple(top_index(FLAT)) == tuple(float(n - 1) for n in kernel_data(FLAT).shape[::-1])
+
+
+def test_a_box_wholly_beyond_the_volume_is_not_drawn(volume):
+    top = top_index(volume)
+    beyond = ((float(top[0]) + 1.0, 0.0, 0.0), (float(top[0]) + 9.0, 2.0, 2.0))
+    assert drawn_box(beyond, volume) is None
+    assert drawn_box(((0.0, 0.0, 0.0), (1e6, 1e6, 1e6)), volume) == whole_box(volume)

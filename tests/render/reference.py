@@ -161,15 +161,13 @@ def _ray_starts(volume: Volume, settings: RenderSettings, rows: np.ndarray, cols
 
 
 def box_bounds(volume: Volume, settings: RenderSettings) -> tuple[np.ndarray, np.ndarray]:
-    """Index-space corners of the box rays are clipped to: ``clip.box`` cut to ``[0, n − 1]``,
-    else ``[0, n − 1]`` per axis."""
+    """Index-space corners of the box rays are clipped to: ``clip.box`` cut to ``[0, n − 1]``
+    (wholly beyond it: empty), else ``[0, n − 1]`` per axis."""
     upper = _box_size(volume) - 1.0
     box = settings.clip.box
     if box is None:
         return np.zeros(3), upper
-    return np.minimum(np.asarray(box[0], float), upper), np.minimum(
-        np.asarray(box[1], float), upper
-    )
+    return np.asarray(box[0], float), np.minimum(np.asarray(box[1], float), upper)
 
 
 def _plane_values(volume: Volume, plane, index: np.ndarray) -> np.ndarray:

@@ -137,3 +137,10 @@ def test_empty_space_skipping_stays_exact_inside_the_clip_region(full, mode, mon
     walked = engine.render(full, settings)
     assert np.array_equal(skipping.image, walked.image)
     assert skipping.samples == walked.samples > 0
+
+
+@pytest.mark.parametrize("mode", UNSHADED, ids=str)
+def test_a_box_wholly_beyond_the_volume_keeps_nothing(full, mode):
+    settings = _settings(full, mode, CAMERAS["turned"])
+    beyond = _cropped(settings, (60, 0, 0, 70, 47, 39))  # x from 60: the volume ends at 55
+    assert not render(full, beyond).image.any()

@@ -76,8 +76,12 @@ def cut_box(box: FlatBox, top: np.ndarray) -> FlatBox:
 
 
 def drawn_box(box: CropBox | None, volume: Volume) -> FlatBox | None:
-    """The part of ``box`` (``Clip.box``) the renderer draws, cut to ``volume``; None: none."""
-    return None if box is None else cut_box(flat_box(box), top_index(volume))
+    """The part of ``box`` (``Clip.box``) the renderer draws, cut to ``volume``; None: none
+    (no box, or one wholly beyond the volume, which keeps nothing)."""
+    top = top_index(volume)
+    if box is None or any(low > last for low, last in zip(box[0], top, strict=True)):
+        return None
+    return cut_box(flat_box(box), top)
 
 
 def moved_face(box: FlatBox, axis: int, upper: bool, index: float, top: np.ndarray) -> FlatBox:

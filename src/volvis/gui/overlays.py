@@ -225,7 +225,9 @@ def paint_clip_planes(
 ) -> None:
     """Each clipping plane's outline in the crop box (or the volume's box), the selected one
     last, wider, and with its normal's tick."""
-    box = drawn_box(settings.clip.box, volume) or whole_box(volume)
+    box = whole_box(volume) if settings.clip.box is None else drawn_box(settings.clip.box, volume)
+    if box is None:  # a crop box beyond the volume: nothing is drawn, nothing to cut
+        return
     width, height = settings.image.width, settings.image.height
     projection = ViewProjection.of(volume, settings.camera, width, height)
     planes = list(enumerate(settings.clip.planes))

@@ -68,11 +68,12 @@ def crop_corners(
     box: tuple[float, ...] | None, grid_shape_zyx: tuple[int, ...]
 ) -> tuple[np.ndarray, np.ndarray]:
     """Index-space lower and upper corners (x, y, z) of ``box`` (``Clip.box``) cut to the grid
-    of ``grid_shape_zyx``; the whole grid when ``box`` is None."""
+    of ``grid_shape_zyx`` (a box wholly beyond it keeps nothing); the whole grid when ``box``
+    is None."""
     upper_grid = np.asarray(grid_shape_zyx[::-1], dtype=np.float64) - 1.0
     if box is None:
         return np.zeros(3), upper_grid
-    lower = np.minimum(np.asarray(box[0], dtype=np.float64), upper_grid)
+    lower = np.asarray(box[0], dtype=np.float64)  # beyond the grid: nothing is drawn
     upper = np.minimum(np.asarray(box[1], dtype=np.float64), upper_grid)
     return lower, upper
 
