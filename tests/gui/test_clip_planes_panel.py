@@ -19,6 +19,8 @@ from tests.gui.test_crop_box_panel import (
     open_volume,
     plain_view,
     projection_of,
+    shown_panel,
+    still_document,
 )
 
 from volvis.document import Document
@@ -38,7 +40,6 @@ from volvis.gui.crop_box import ViewProjection, box_corners, drawn_box, flat_box
 from volvis.gui.help import KeyboardDialog
 from volvis.gui.main_window import history_text
 from volvis.gui.overlays import Overlay, widget_point
-from volvis.gui.panels import VolumeInfoPanel
 from volvis.gui.render_view import GESTURES, RenderView
 from volvis.interaction import Viewport, orbit
 from volvis.model import Camera, Volume
@@ -68,18 +69,12 @@ def volume() -> Volume:
 
 @pytest.fixture
 def still_doc(volume) -> Document:
-    """A document whose clock stands still: a run of edits of one field (or a drag) is always
-    one undo step."""
-    document = Document(clock=lambda: 0.0)
-    open_volume(document, volume)
-    return document
+    return still_document(volume)
 
 
 @pytest.fixture
 def panel(qtbot, still_doc):
-    widget = VolumeInfoPanel(still_doc)
-    qtbot.addWidget(widget)
-    return widget
+    return shown_panel(qtbot, still_doc)
 
 
 @pytest.fixture

@@ -52,7 +52,7 @@ def volume() -> Volume:
     return Volume(data, SPACING, ORIGIN, metadata={"spacing_unit": "mm"})
 
 
-def _still_document(volume: Volume) -> Document:
+def still_document(volume: Volume) -> Document:
     """A document on ``volume`` whose clock stands still: edits of one field (or a drag)
     always merge into one undo step."""
     document = Document(clock=lambda: 0.0)
@@ -62,14 +62,19 @@ def _still_document(volume: Volume) -> Document:
 
 @pytest.fixture
 def still_doc(volume) -> Document:
-    return _still_document(volume)
+    return still_document(volume)
+
+
+def shown_panel(qtbot, document: Document) -> VolumeInfoPanel:
+    """The Volume panel on ``document``, kept alive by ``qtbot``."""
+    widget = VolumeInfoPanel(document)
+    qtbot.addWidget(widget)
+    return widget
 
 
 @pytest.fixture
 def panel(qtbot, still_doc):
-    widget = VolumeInfoPanel(still_doc)
-    qtbot.addWidget(widget)
-    return widget
+    return shown_panel(qtbot, still_doc)
 
 
 @pytest.fixture
@@ -243,7 +248,7 @@ def test_faces_seen_edge_on_have_no_handle_and_a_handle_drag_follows_its_axis(sm
 
 @pytest.fixture
 def shells_doc(small_volume) -> Document:
-    return _still_document(small_volume)
+    return still_document(small_volume)
 
 
 def plain_view(qtbot, document: Document) -> RenderView:

@@ -89,11 +89,16 @@ class _Limited:
         return data
 
 
+def most_deflated_bytes(packed_bytes: int) -> int:
+    """The most bytes ``packed_bytes`` of deflate data (gzip, zlib, PNG) can inflate to."""
+    return packed_bytes * MAX_DEFLATE_RATIO + _DEFLATE_SLACK_BYTES
+
+
 def check_expansion(path: Path, codec: str, packed_bytes: int, needed_bytes: int) -> None:
     """Refuse a declared size that ``packed_bytes`` of deflate data cannot possibly hold."""
     if codec not in ("gzip", "zlib"):
         return
-    most = packed_bytes * MAX_DEFLATE_RATIO + _DEFLATE_SLACK_BYTES
+    most = most_deflated_bytes(packed_bytes)
     if needed_bytes > most:
         raise VolumeReadError(
             path,

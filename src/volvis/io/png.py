@@ -17,7 +17,7 @@ from typing import BinaryIO
 import numpy as np
 from PIL import Image, PngImagePlugin, UnidentifiedImageError
 
-from volvis.io.inflate import MAX_DEFLATE_RATIO
+from volvis.io.inflate import most_deflated_bytes
 from volvis.io.scenes import parse_scene, write_atomically
 from volvis.model.scene import MAX_SCENE_JSON_BYTES, Scene
 
@@ -212,7 +212,7 @@ def _check_pixel_count(image: Image.Image, file_bytes: int, path: str | os.PathL
         )
     bits = 1 if image.mode == "1" else 8 * len(image.getbands())
     pixel_bytes = width * height * bits // 8
-    if pixel_bytes > file_bytes * MAX_DEFLATE_RATIO + 1024:
+    if pixel_bytes > most_deflated_bytes(file_bytes):
         raise PngError(
             f"{path}: refused as a decompression bomb: {width}×{height} pixels cannot be held "
             f"by a {file_bytes:,}-byte file"

@@ -122,7 +122,7 @@ class Scene(Frozen):
     """A reproducible image: schema version, volume reference, render settings and, for a
     rendered image, the build that rendered it."""
 
-    schema_version: Literal[3] = SCHEMA_VERSION  # the literal is SCHEMA_VERSION
+    schema_version: Literal[SCHEMA_VERSION] = SCHEMA_VERSION
     volume: VolumeReference
     settings: RenderSettings = RenderSettings()
     build: RenderBuild | None = Field(
