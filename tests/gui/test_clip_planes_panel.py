@@ -25,6 +25,7 @@ from tests.gui.test_crop_box_panel import (
 
 from volvis.document import Document
 from volvis.gui.clip_planes import (
+    all_planes,
     drag_distance,
     index_points,
     moved_plane,
@@ -326,7 +327,7 @@ def side_midpoints(widget: RenderView, document: Document, number: int) -> list[
     box, or the volume's box."""
     settings, volume = document.settings, document.volume
     box = drawn_box(settings.clip.box, volume) or whole_box(volume)
-    polygon = plane_polygon(settings.clip.planes[number], box, volume)
+    polygon = plane_polygon(all_planes(settings.clip)[number], box, volume)
     pixels = projection_of(document).pixels(polygon)
     middles = (pixels + np.roll(pixels, -1, axis=0)) / 2.0
     image = settings.image

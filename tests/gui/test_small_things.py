@@ -27,6 +27,7 @@ from volvis.gui.help import KeyboardDialog
 from volvis.gui.main_window import MainWindow
 from volvis.gui.panels import RendererPanel, VolumeInfoPanel
 from volvis.gui.render_view import GESTURES
+from volvis.gui.slice_views import SLICE_GESTURES
 from volvis.gui.widgets import SECTION_NAMES, guard_wheels
 from volvis.interaction import standard_view
 from volvis.io.scenes import save_scene
@@ -180,7 +181,7 @@ def test_help_lists_the_menus_shortcuts_and_the_views_gestures(qtbot, window):
     assert ("Ctrl+Z", "Edit ▸ Undo") in rows and ("Ctrl+Shift+Z", "Edit ▸ Redo") in rows
     assert ("F1", "Help ▸ Keyboard and mouse") in rows
     assert ("Render view: Left drag", "Rotate the camera") in rows
-    assert len(rows) == len(GESTURES) + sum(
+    assert len(rows) == len(GESTURES) + len(SLICE_GESTURES) + sum(
         not action.shortcut().isEmpty()
         for menu in window.menuBar().actions()
         for action in menu.menu().actions()

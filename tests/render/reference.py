@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from volvis.model import Projection, RenderMode, RenderSettings, Shading, Volume
+from volvis.model.settings import Clip, ClipPlane
 
 #: Relative slack on the last sample of a ray (``t <= t_out + 1e-6 * step``), docs/rendering.md.
 _LAST_SAMPLE_SLACK = 1e-6
@@ -431,6 +432,39 @@ _MODES = {
 }
 
 
+def _capped(volume: Volume, settings: RenderSettings, rays: Rays, rgb: np.ndarray) -> np.ndarray:
+    """Caps: where a ray enters what is kept through a clipping plane (the plane's crossing is
+    the ray's entry and the ray runs into the kept side), the sample there, grey through the
+    window or coloured and weighted by the 1-D TF, laid over the ray's colour (not for the
+    slicer)."""
+    cap = settings.clip.cap
+    if cap == "none" or settings.mode == RenderMode.SLICER:
+        return rgb
+    o = world_to_index(volume, rays.origin)
+    d = rays.direction / np.asarray(volume.spacing, dtype=np.float64)
+    for plane in settings.clip.planes:
+        start = _plane_values(volume, plane, o)
+        slope = _plane_values(volume, plane, o + d) - start
+        with np.errstate(divide="ignore", invalid="ignore"):
+            crossing = -start / slope
+        entered = rays.hit & (slope < 0.0) & (crossing == rays.t_in)
+        if rays.perspective:
+            entered &= crossing >= 0.0
+        value = trilinear(volume.data, sample_points(volume, rays, np.nan_to_num(crossing)))
+        if cap == "grey":
+            colour, alpha = np.repeat(grey_of(volume, settings, value)[:, None], 3, axis=1), 1.0
+        else:
+            rgba = settings.tf1d.evaluate(value)
+            colour, alpha = rgba[:, 3:] * rgba[:, :3], rgba[:, 3:]
+        rgb = np.where(entered[:, None], colour + (1.0 - alpha) * rgb, rgb)
+    return rgb
+
+
+def _draw(volume: Volume, settings: RenderSettings, rays: Rays) -> np.ndarray:
+    """The ``(P, 3)`` colours of the rays in the settings' mode, capped."""
+    return _capped(volume, settings, rays, _MODES[settings.mode](volume, settings, rays))
+
+
 def _fill_blocks(cast: np.ndarray, settings: RenderSettings) -> np.ndarray:
     """Expand the block-centre image ``(hb, wb, 3)`` to full size, each k×k block constant."""
     k = settings.sampling.interactive_factor
@@ -472,5 +506,59 @@ def reference_render(
     volume = as_slab(volume)
     rows, cols = cast_pixels(settings, interactive)
     rays = make_rays(volume, settings, rows, cols)
-    rgb = _MODES[settings.mode](volume, settings, rays).reshape(len(rows), len(cols), 3)
+    if settings.clip.cut is None:
+        rgb = _draw(volume, settings, rays)
+    else:
+        rgb = _front_and_back(volume, settings, rays, rows, cols)
+    rgb = rgb.reshape(len(rows), len(cols), 3)
     return _fill_blocks(rgb, settings) if interactive else rgb
+
+
+# --------------------------------------------------------------------------------------------
+# Front and back
+# --------------------------------------------------------------------------------------------
+
+
+def _half(settings: RenderSettings, normal_xyz, **sides) -> RenderSettings:
+    """``settings`` without the cut, keeping the side of it ``normal_xyz`` points away from."""
+    cut, clip = settings.clip.cut, settings.clip
+    plane = ClipPlane(point_xyz=cut.point_xyz, normal_xyz=normal_xyz)
+    kept = Clip(box=clip.box, planes=(*clip.planes, plane), cap=clip.cap)
+    return settings.model_copy(update={"clip": kept, **sides})
+
+
+def _premultiplied(volume: Volume, settings: RenderSettings, rows, cols) -> np.ndarray:
+    """``(P, 4)`` premultiplied colour and opacity of a frame: every mode lays its colour over
+    the background linearly, so the frames over black and over white give both."""
+    layers = []
+    for background in ((0.0, 0.0, 0.0), (1.0, 1.0, 1.0)):
+        image = settings.image.model_copy(update={"background": background})
+        over = settings.model_copy(update={"image": image})
+        layers.append(_draw(volume, over, make_rays(volume, over, rows, cols)))
+    over_black, over_white = layers
+    alpha = 1.0 - (over_white - over_black).mean(axis=1)
+    return np.concatenate([over_black, alpha[:, None]], axis=1)
+
+
+def _front_and_back(volume: Volume, settings: RenderSettings, rays: Rays, rows, cols):
+    """The front half (the side the cut's normal points to, drawn with ``cut.front``) and the
+    back half (drawn with the settings), the one each ray enters first laid over the other."""
+    cut = settings.clip.cut
+    front = cut.front
+    back_rgba = _premultiplied(volume, _half(settings, cut.normal_xyz), rows, cols)
+    front_rgba = np.zeros_like(back_rgba)
+    if front.mode is not None:
+        sides = {"mode": front.mode}
+        for name in ("tf1d", "tf2d", "isosurface"):
+            if getattr(front, name) is not None:
+                sides[name] = getattr(front, name)
+        inverse = tuple(-c for c in cut.normal_xyz)
+        front_rgba = front.opacity * _premultiplied(
+            volume, _half(settings, inverse, **sides), rows, cols
+        )
+    # A ray whose direction runs against the normal goes from the front half to the back half.
+    front_first = (rays.direction @ np.asarray(cut.normal_xyz, dtype=np.float64) < 0.0)[:, None]
+    near = np.where(front_first, front_rgba, back_rgba)
+    far = np.where(front_first, back_rgba, front_rgba)
+    behind = far[:, :3] + (1.0 - far[:, 3:]) * _background(settings, len(near))
+    return near[:, :3] + (1.0 - near[:, 3:]) * behind

@@ -97,3 +97,31 @@ def test_the_warm_up_lock_tells_whether_a_warm_up_runs(monkeypatch, tmp_path):
 
 def test_the_apps_first_technique_compiles_first():
     assert RenderSettings().mode in warmup._kernel_modes()[0]
+
+
+def test_a_cut_with_caps_compiles_each_of_its_kernels_in_a_process_of_its_own(monkeypatch):
+    from volvis.model.settings import CapStyle, Clip, ClipPlane, CutPlane, FrontHalf
+
+    started = []
+    monkeypatch.setattr(warmup, "kernel_cached", lambda _volume, _settings: False)
+    monkeypatch.setattr(warmup, "_compile_process", lambda *args: started.append(args) or _Exited())
+    volume = Volume(np.zeros((4, 4, 4), dtype="uint8"))
+    cut = CutPlane(
+        point_xyz=(1.5, 1.5, 1.5), normal_xyz=(0.0, 0.0, 1.0), front=FrontHalf(mode="mip")
+    )
+    facing = ClipPlane(point_xyz=(1.5, 1.5, 1.5), normal_xyz=(0.0, 0.0, -1.0))
+    clip = Clip(planes=(facing,), cut=cut, cap=CapStyle.GREY)
+    settings = RenderSettings(mode=RenderMode.ISOSURFACE, clip=clip)
+    assert warmup.compile_elsewhere(volume, settings)
+    groups = {modes for modes, _dtype in started}
+    assert {(RenderMode.MIP,), (RenderMode.ISOSURFACE,), (RenderMode.SLICER,)} <= groups
+    assert len(groups) == 3 and warmup.LAYERING_MODE is RenderMode.SLICER
+
+
+class _Exited:
+    """A stand-in for a compile process that has ended well."""
+
+    exitcode = 0
+
+    def is_alive(self) -> bool:
+        return False

@@ -141,3 +141,29 @@ def test_a_rare_voxel_type_renders_as_its_values_in_the_wider_type(engine):
         np.testing.assert_array_equal(
             engine.render(blob, settings).image, engine.render(wide, settings).image
         )
+
+
+def test_kernel_ready_asks_for_the_front_half_s_kernel_and_the_slicer_s_for_caps(
+    engine, monkeypatch
+):
+    from volvis.model.settings import CapStyle, Clip, ClipPlane, CutPlane, FrontHalf
+
+    volume = blob_volume()
+    centre = tuple((n - 1) / 2.0 for n in volume.shape_xyz)
+    cut = CutPlane(point_xyz=centre, normal_xyz=(0.0, 0.0, 1.0), front=FrontHalf(mode="mip"))
+    settings = settings_for(volume, mode=RenderMode.COMPOSITE, clip=Clip(cut=cut))
+    engine.render(volume, settings)
+    assert engine.kernel_ready(volume, settings)
+    unloaded = types.SimpleNamespace(signatures=[])
+    for mode in (RenderMode.MIP, RenderMode.SLICER):
+        entry = engine.MODES[mode]
+        monkeypatch.setitem(engine.MODES, mode, dataclasses.replace(entry, kernel=unloaded))
+    assert not engine.kernel_ready(volume, settings), "the front half's MIP is not loaded"
+    monkeypatch.setattr("volvis.render.engine.slice_kernel", unloaded)
+    plane = ClipPlane(point_xyz=centre, normal_xyz=(0.0, 0.0, -1.0))
+    capped = settings_for(
+        volume, mode=RenderMode.COMPOSITE, clip=Clip(planes=(plane,), cap=CapStyle.GREY)
+    )
+    assert not engine.kernel_ready(volume, capped), "caps need the slicer's kernel"
+    open_cut = capped.model_copy(update={"clip": Clip(planes=(plane,))})
+    assert engine.kernel_ready(volume, open_cut)

@@ -12,34 +12,30 @@ import numpy as np
 import pytest
 from tests.render.helpers import (
     ONE_LEVEL,
+    PERSPECTIVE,
+    TURNED,
     blob_volume,
+    describe_disagreement,
     engine_image,
+    glass_tf,
     random_volume,
     settings_for,
+    two_widgets,
 )
 from tests.render.reference import reference_render
 
 from volvis.model import (
-    Camera,
-    ControlPoint,
     GreyWindow,
     ImageSettings,
     IsoSurface,
-    Projection,
     RenderMode,
     Sampling,
     Shading,
     SlicerSettings,
-    TransferFunction1D,
-    TransferFunction2D,
-    TriangleWidget,
     Volume,
 )
 from volvis.model.settings import Clip, ClipPlane
 
-#: Turned so that no ray is axis-aligned.
-TURNED = Camera.from_angles(azimuth_deg=35.0, elevation_deg=25.0, roll_deg=10.0, zoom=1.8)
-PERSPECTIVE = TURNED.model_copy(update={"projection": Projection.PERSPECTIVE, "fov_deg": 35.0})
 ANISOTROPIC = (1.0, 1.5, 2.5)
 
 
@@ -57,40 +53,6 @@ class Case:
     def volume(self) -> Volume:
         """The blob phantom of this case."""
         return blob_volume(self.dtype, self.spacing, inverted=self.inverted)
-
-
-def glass_tf(volume: Volume) -> TransferFunction1D:
-    """Semi-transparent colour ramp over the volume's range (so many samples contribute)."""
-    low, high = volume.value_range
-    span = high - low
-    return TransferFunction1D(
-        points=(
-            ControlPoint(value=low + 0.15 * span, r=0.1, g=0.2, b=0.9, a=0.0),
-            ControlPoint(value=low + 0.45 * span, r=0.9, g=0.5, b=0.1, a=0.15),
-            ControlPoint(value=low + 0.9 * span, r=1.0, g=1.0, b=0.8, a=0.6),
-        )
-    )
-
-
-def two_widgets(volume: Volume) -> TransferFunction2D:
-    """Two triangle widgets: a broad template-like one and a narrow one with a g_min cut."""
-    low, high = volume.value_range
-    g_max = volume.max_gradient
-    span = high - low
-    return TransferFunction2D(
-        widgets=(
-            TriangleWidget.template(high, g_max, intensity=low + 0.5 * span, radius=0.25 * span),
-            TriangleWidget(
-                intensity=low + 0.85 * span,
-                radius=0.2 * span,
-                opacity=0.6,
-                color=(0.9, 0.3, 0.2),
-                g_base=0.05 * g_max,
-                g_min=0.15 * g_max,
-                g_max=0.8 * g_max,
-            ),
-        )
-    )
 
 
 SHADED = Shading(enabled=True)
@@ -207,17 +169,6 @@ def resolve_sections(volume: Volume, sections: dict) -> dict:
     return {
         key: named[value]() if isinstance(value, str) else value for key, value in sections.items()
     }
-
-
-def describe_disagreement(error: np.ndarray, image: np.ndarray, expected: np.ndarray) -> str:
-    """Where and how badly two images disagree, for the assertion message."""
-    row, col, channel = np.unravel_index(np.argmax(error), error.shape)
-    beyond = np.count_nonzero(error.max(axis=2) > ONE_LEVEL)
-    return (
-        f"max error {error.max():.5f} ({error.max() * 255:.2f} levels) at row {row}, col {col}, "
-        f"channel {channel}: engine {image[row, col, channel]:.5f}, "
-        f"reference {expected[row, col, channel]:.5f}; {beyond} pixels beyond 1/255"
-    )
 
 
 @pytest.mark.parametrize("name", list(CASES))

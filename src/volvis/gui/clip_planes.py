@@ -5,6 +5,10 @@ A plane (``ClipPlane``) is in physical coordinates, ``index × spacing + origin`
 (:func:`volvis.gui.crop_box.physical_position`); the renderer's world differs from them only by
 a shift, so a physical direction is a world direction. The box a plane is drawn in is in voxel
 indices (:mod:`volvis.gui.crop_box`).
+
+The app numbers the clipping planes, then the cutting plane (``clip.cut``) if there is one, as
+one list (:func:`all_planes`): the panel lists them, the view draws and drags them by number,
+and :func:`with_plane` puts an edited plane back where it came from.
 """
 
 from __future__ import annotations
@@ -25,7 +29,7 @@ from volvis.gui.crop_box import (
 from volvis.interaction.orientation import PATIENT_LABELS, patient_directions
 from volvis.interaction.trackball import Viewport, drag_rotation
 from volvis.model.camera import Camera, quaternion_from_axis_angle, quaternion_to_matrix
-from volvis.model.settings import ClipPlane
+from volvis.model.settings import Clip, ClipPlane, CutPlane
 from volvis.model.volume import Volume
 
 #: A normal this near (1 − cosine) a preset's direction is that preset's (else "oblique").
@@ -87,6 +91,55 @@ def replaced_plane(
     return (*planes[:number], plane, *planes[number + 1 :])
 
 
+def all_planes(clip: Clip) -> tuple[ClipPlane, ...]:
+    """The clipping planes, then the cutting plane if there is one (numbered as one list)."""
+    return clip.planes if clip.cut is None else (*clip.planes, clip.cut)
+
+
+def is_cut(clip: Clip, number: int) -> bool:
+    """Whether plane ``number`` of :func:`all_planes` is the cutting plane."""
+    return clip.cut is not None and number == len(clip.planes)
+
+
+def with_plane(clip: Clip, number: int, plane: ClipPlane) -> Clip:
+    """``clip`` with plane ``number`` of :func:`all_planes` replaced by ``plane`` (the cutting
+    plane keeps its front half unless ``plane`` is a ``CutPlane``)."""
+    if not is_cut(clip, number):
+        return Clip(box=clip.box, planes=replaced_plane(clip.planes, number, plane), cut=clip.cut)
+    cut = (
+        plane
+        if isinstance(plane, CutPlane)
+        else CutPlane(point_xyz=plane.point_xyz, normal_xyz=plane.normal_xyz, front=clip.cut.front)
+    )
+    return Clip(box=clip.box, planes=clip.planes, cut=cut)
+
+
+def without_plane(clip: Clip, number: int) -> Clip:
+    """``clip`` without plane ``number`` of :func:`all_planes`."""
+    if is_cut(clip, number):
+        return Clip(box=clip.box, planes=clip.planes)
+    planes = clip.planes[:number] + clip.planes[number + 1 :]
+    return Clip(box=clip.box, planes=planes, cut=clip.cut)
+
+
+def as_cut(clip: Clip, number: int) -> Clip:
+    """``clip`` with clipping plane ``number`` made the cutting plane (its kept half the back
+    half, the front half hidden until the user picks its technique; the cutting plane before,
+    if any, becomes a clipping plane again)."""
+    plane = clip.planes[number]
+    planes = clip.planes[:number] + clip.planes[number + 1 :]
+    if clip.cut is not None:
+        planes = (*planes, ClipPlane(point_xyz=clip.cut.point_xyz, normal_xyz=clip.cut.normal_xyz))
+    cut = CutPlane(point_xyz=plane.point_xyz, normal_xyz=plane.normal_xyz)
+    return Clip(box=clip.box, planes=planes, cut=cut)
+
+
+def as_clipping_plane(clip: Clip) -> Clip:
+    """``clip`` with its cutting plane made the last clipping plane (its front half cut away)."""
+    plane = ClipPlane(point_xyz=clip.cut.point_xyz, normal_xyz=clip.cut.normal_xyz)
+    return Clip(box=clip.box, planes=(*clip.planes, plane))
+
+
 def _axis(axis: int) -> tuple[float, float, float]:
     """The unit vector along axis 0, 1 or 2 (x, y, z)."""
     return tuple(float(axis == other) for other in range(3))  # type: ignore[return-value]
@@ -131,7 +184,7 @@ def offset_reach(plane: ClipPlane, volume: Volume) -> float:
 def moved_plane(plane: ClipPlane, distance: float) -> ClipPlane:
     """The plane moved ``distance`` (spacing units) along its unit normal."""
     point = np.asarray(plane.point_xyz) + distance * unit_normal(plane)
-    return ClipPlane(point_xyz=tuple(float(c) for c in point), normal_xyz=plane.normal_xyz)
+    return plane.model_copy(update={"point_xyz": tuple(float(c) for c in point)})
 
 
 def plane_at_offset(plane: ClipPlane, volume: Volume, offset: float) -> ClipPlane:
@@ -141,24 +194,28 @@ def plane_at_offset(plane: ClipPlane, volume: Volume, offset: float) -> ClipPlan
 
 def flipped(plane: ClipPlane) -> ClipPlane:
     """The same plane keeping the other half: its normal negated."""
-    return ClipPlane(point_xyz=plane.point_xyz, normal_xyz=tuple(-c for c in plane.normal_xyz))
+    return plane.model_copy(update={"normal_xyz": tuple(-c for c in plane.normal_xyz)})
 
 
 def plane_kind(plane: ClipPlane, volume: Volume) -> str:
-    """The preset the plane's normal follows and the half it keeps (``"axial (keeps S)"``), or
-    ``"oblique, normal (…)"``."""
+    """The preset the plane's normal follows and the half it keeps (``"axial (keeps S)"``; a
+    cutting plane: its front half, ``"axial (front I)"``), or ``"oblique, normal (…)"``."""
     normal = unit_normal(plane)
     for preset in presets(volume):
         alignment = float(-normal @ preset.normal)  # the kept half: away from the normal
         if abs(alignment) >= 1.0 - PRESET_TOLERANCE:
+            if isinstance(plane, CutPlane):
+                return f"{preset.name} (front {preset.ends[alignment < 0]})"
             return f"{preset.name} (keeps {preset.ends[alignment > 0]})"
     return "oblique, normal (" + ", ".join(f"{c:.3g}" for c in normal) + ")"
 
 
 def plane_text(number: int, plane: ClipPlane, volume: Volume) -> str:
-    """The plane in words: ``"Plane 1: axial (keeps S), through (12, 0, 3.5) mm"``."""
+    """The plane in words: ``"Plane 1: axial (keeps S), through (12, 0, 3.5) mm"``, or for the
+    cutting plane ``"Cut: axial (front I), through (…) mm"``."""
     point = ", ".join(f"{c:.4g}" for c in plane.point_xyz)
-    return f"Plane {number}: {plane_kind(plane, volume)}, through ({point}) {volume.length_unit}"
+    name = "Cut" if isinstance(plane, CutPlane) else f"Plane {number}"
+    return f"{name}: {plane_kind(plane, volume)}, through ({point}) {volume.length_unit}"
 
 
 def plane_polygon(plane: ClipPlane, box: FlatBox, volume: Volume) -> np.ndarray:

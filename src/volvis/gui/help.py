@@ -43,18 +43,28 @@ class KeyboardDialog(QDialog):
 
     Parameters
     ----------
-    shortcuts, gestures
-        ``(keys or gesture, what it does)`` rows.
+    shortcuts, gestures, slice_gestures
+        ``(keys or gesture, what it does)`` rows: the menus', the render view's and the slice
+        views'.
     parent
         The window it belongs to.
     """
 
     def __init__(
-        self, shortcuts: Sequence[Row], gestures: Sequence[Row], parent: QWidget | None = None
+        self,
+        shortcuts: Sequence[Row],
+        gestures: Sequence[Row],
+        parent: QWidget | None = None,
+        *,
+        slice_gestures: Sequence[Row] = (),
     ) -> None:
         super().__init__(parent)
         self.setWindowTitle("Keyboard and mouse")
-        rows = [*shortcuts, *(("Render view: " + gesture, what) for gesture, what in gestures)]
+        rows = [
+            *shortcuts,
+            *(("Render view: " + gesture, what) for gesture, what in gestures),
+            *(("Slice views: " + gesture, what) for gesture, what in slice_gestures),
+        ]
         self.table = QTableWidget(len(rows), 2)
         self.table.setHorizontalHeaderLabels(["Keys or gesture", "Does"])
         self.table.verticalHeader().hide()

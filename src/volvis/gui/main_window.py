@@ -20,6 +20,7 @@ from PySide6.QtWidgets import (
     QMenu,
     QMessageBox,
     QSizePolicy,
+    QSplitter,
     QTabWidget,
     QWidget,
 )
@@ -36,6 +37,7 @@ from volvis.gui.panels import RendererPanel, VolumeInfoPanel
 from volvis.gui.probe import ProbeReader
 from volvis.gui.render_view import GESTURES, RenderView
 from volvis.gui.render_worker import FrameRequest, RenderWorker
+from volvis.gui.slice_views import SLICE_GESTURES, SliceViews
 from volvis.gui.task_progress import TaskProgress
 from volvis.gui.tasks import Task, TaskRunner
 from volvis.gui.tf1d_editor import TF1DEditor
@@ -65,6 +67,8 @@ SCENE_FILTER = "volvis scenes (*.json *.png);;Scene JSON (*.json);;PNG written b
 FILE_ERRORS = (VolumeReadError, SceneFileError, PngError, OSError)
 #: How long a refusal stays in the status bar, milliseconds.
 REFUSAL_MS = 6000
+#: The share of the central area's width the slice views take when shown.
+SLICE_VIEWS_SHARE = 1 / 3
 
 logger = logging.getLogger(__name__)
 
@@ -89,6 +93,18 @@ def frame_text(request: FrameRequest) -> str:
     """The status bar's words for a frame: what it shows and its size (``"full · 851×774"``)."""
     image = request.settings.image
     return f"{request.label} · {image.width}×{image.height}"
+
+
+def technique_text(settings: RenderSettings) -> str:
+    """The status bar's words for a frame's technique, and its cutting plane's front half:
+    ``"Isosurface · front: Compositing (1-D transfer function) at 35%"``."""
+    text = MODES[settings.mode].label
+    cut = settings.clip.cut
+    if cut is None:
+        return text
+    if cut.front.mode is None:
+        return f"{text} · front hidden"
+    return f"{text} · front: {MODES[cut.front.mode].label} at {cut.front.opacity:.0%}"
 
 
 def problem_text(path: str, error: BaseException) -> str:
@@ -140,7 +156,12 @@ class MainWindow(QMainWindow):
         self.exports = TaskRunner(self)
         self.view = RenderView(self.document, self)
         self.probe = ProbeReader(self.document, self.view, self)
-        self.setCentralWidget(self.view)
+        self.slice_views = SliceViews(self.document)
+        self.central = QSplitter(Qt.Orientation.Horizontal)
+        self.central.setChildrenCollapsible(False)
+        self.central.addWidget(self.view)
+        self.central.addWidget(self.slice_views)
+        self.setCentralWidget(self.central)
         self.setAcceptDrops(True)
         self.last_frame: Any = None
         self._build_docks()
@@ -274,6 +295,14 @@ class MainWindow(QMainWindow):
             view_menu, "&Perspective projection", self.toggle_perspective, "Ctrl+P"
         )
         self.perspective_action.setCheckable(True)
+        self.slice_views_action = self._action(
+            view_menu,
+            "&Slice views",
+            self._show_slice_views,
+            "Ctrl+L",
+            "Axial, coronal and sagittal slices beside the 3-D view, with a linked crosshair",
+        )
+        self.slice_views_action.setCheckable(True)
         view_menu.addSeparator()
         self.overlay_actions = {
             overlay: self._action(view_menu, text, lambda o=overlay: self._show_overlay(o))
@@ -309,6 +338,7 @@ class MainWindow(QMainWindow):
             )
         )
         self.probe.probed.connect(self._on_probe)
+        self.probe.probed.connect(self.slice_views.follow_probe)
         self.worker.frame_ready.connect(self._on_frame)
         self.worker.frame_failed.connect(self._on_frame_failed)
         self.worker.preparing.connect(self._on_preparing)
@@ -319,8 +349,10 @@ class MainWindow(QMainWindow):
         self.renderer_panel.frame_budget_changed.connect(self._set_frame_budget)
         self.view.resized.connect(lambda _width, _height: self.fit_image_to_view())
         planes = self.info_panel.planes
-        planes.selection_changed.connect(self.view.select_plane)
-        self.view.select_plane(planes.selected)
+        for widget in (self.view, self.slice_views):
+            planes.selection_changed.connect(widget.select_plane)
+            widget.select_plane(planes.selected)
+        self.view.plane_clicked.connect(planes.list.setCurrentRow)
 
     def _restore_preferences(self) -> None:
         geometry = self.preferences.value("geometry")
@@ -334,6 +366,8 @@ class MainWindow(QMainWindow):
         for overlay, action in self.overlay_actions.items():
             action.setChecked(self.preferences.value(f"overlay_{overlay}", True, type=bool))
             self._show_overlay(overlay)
+        self.slice_views_action.setChecked(self.preferences.value("slice_views", False, type=bool))
+        self._show_slice_views()
         delay = int(self.preferences.value("idle_delay_ms", IDLE_DELAY_MS))
         self.scheduler.idle_delay_ms = delay
         self.renderer_panel.set_idle_delay(delay)
@@ -626,6 +660,19 @@ class MainWindow(QMainWindow):
         self.view.set_overlay(overlay, shown)
         self.preferences.setValue(f"overlay_{overlay}", shown)
 
+    def _show_slice_views(self) -> None:
+        """View ▸ Slice views (on/off, kept in the preferences): the slice views beside the
+        3-D view, :data:`SLICE_VIEWS_SHARE` of the width (the render size follows the 3-D
+        view's new size)."""
+        shown = self.slice_views_action.isChecked()
+        opening = shown and not self.slice_views.isVisible()
+        self.slice_views.setVisible(shown)
+        if opening:
+            width = self.central.width()
+            share = round(width * SLICE_VIEWS_SHARE)
+            self.central.setSizes([width - share, share])
+        self.preferences.setValue("slice_views", shown)
+
     def _on_probe(self, result: Any, text: str) -> None:
         """Show the probe in the status bar and mark its value on the histograms."""
         self.probe_label.setText(text)
@@ -637,8 +684,10 @@ class MainWindow(QMainWindow):
     # -- help menu --------------------------------------------------------------------------
 
     def show_keyboard_help(self) -> None:
-        """Help ▸ Keyboard and mouse: the menus' shortcuts and the view's gestures."""
-        dialog = KeyboardDialog(shortcut_rows(self.menuBar()), GESTURES, self)
+        """Help ▸ Keyboard and mouse: the menus' shortcuts and the views' gestures."""
+        dialog = KeyboardDialog(
+            shortcut_rows(self.menuBar()), GESTURES, self, slice_gestures=SLICE_GESTURES
+        )
         dialog.setAttribute(Qt.WidgetAttribute.WA_DeleteOnClose)
         dialog.show()
 
@@ -656,7 +705,7 @@ class MainWindow(QMainWindow):
         interactive = result.interactive_factor > 1
         self.view.show_frame(result.rgba8(), interactive)
         self.preparing_label.hide()
-        self.mode_label.setText(MODES[result.settings.mode].label)
+        self.mode_label.setText(technique_text(result.settings))
         self.frame_label.setText(f"{result.elapsed_s * 1000:.0f} ms")
         self.resolution_label.setText(frame_text(request))
 

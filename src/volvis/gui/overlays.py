@@ -23,12 +23,12 @@ import numpy as np
 from PySide6.QtCore import QPointF, QRectF, Qt
 from PySide6.QtGui import QColor, QFont, QImage, QPainter, QPainterPath, QPen
 
-from volvis.gui.clip_planes import normal_tick, outline_px, plane_polygon
+from volvis.gui.clip_planes import all_planes, normal_tick, outline_px, plane_polygon
 from volvis.gui.crop_box import ViewProjection, box_edges_px, drawn_box, face_handles, whole_box
 from volvis.gui.plot import format_value, nice_ticks, value_range_with, value_unit
 from volvis.interaction.orientation import marker_ends
 from volvis.model.camera import Camera
-from volvis.model.settings import RenderMode, RenderSettings
+from volvis.model.settings import ClipPlane, CutPlane, RenderMode, RenderSettings
 from volvis.model.volume import Volume
 
 
@@ -70,6 +70,8 @@ BOX_COLOUR = QColor(235, 235, 235, 190)
 #: this fraction of the volume's diagonal long).
 PLANE_LINE_PX, SELECTED_LINE_PX = 1.0, 2.0
 PLANE_COLOUR = QColor(120, 200, 255, 200)
+#: Outline of the cutting plane (front and back techniques), dashed.
+CUT_COLOUR = QColor(235, 130, 255, 220)
 SELECTED_COLOUR = QColor(255, 190, 40, 235)
 TICK_FRACTION = 0.08
 _PANEL = QColor(0, 0, 0, 150)
@@ -163,7 +165,7 @@ def paint_overlays(
     selected_plane: int | None = None,
 ) -> None:
     """Draw the ``shown`` overlays over the frame drawn in ``frame`` (widget pixels);
-    ``selected_plane`` is the number in ``settings.clip.planes`` of the plane to highlight."""
+    ``selected_plane`` is the number in ``all_planes(settings.clip)`` of the plane to highlight."""
     painter.save()
     painter.setRenderHint(QPainter.RenderHint.Antialiasing)
     font = QFont(painter.font())
@@ -171,7 +173,7 @@ def paint_overlays(
     painter.setFont(font)
     if Overlay.CROP_BOX in shown and settings.clip.box is not None:
         paint_crop_box(painter, frame, volume, settings)
-    if Overlay.CLIP_PLANES in shown and settings.clip.planes:
+    if Overlay.CLIP_PLANES in shown and all_planes(settings.clip):
         paint_clip_planes(painter, frame, volume, settings, selected_plane)
     if Overlay.LEGEND in shown:
         paint_legend(painter, frame, legend_for(volume, settings))
@@ -216,6 +218,20 @@ def paint_crop_box(
     painter.restore()
 
 
+def plane_outlines(volume: Volume, settings: RenderSettings) -> list[tuple[int, np.ndarray]]:
+    """Each plane of ``all_planes`` that cuts the crop box (or the volume's box): its number
+    and its outline's corners in voxel indices (``plane_polygon``)."""
+    box = whole_box(volume) if settings.clip.box is None else drawn_box(settings.clip.box, volume)
+    if box is None:  # a crop box beyond the volume: nothing is drawn, nothing to cut
+        return []
+    outlines = []
+    for number, plane in enumerate(all_planes(settings.clip)):
+        polygon = plane_polygon(plane, box, volume)
+        if len(polygon):
+            outlines.append((number, polygon))
+    return outlines
+
+
 def paint_clip_planes(
     painter: QPainter,
     frame: QRectF,
@@ -225,28 +241,32 @@ def paint_clip_planes(
 ) -> None:
     """Each clipping plane's outline in the crop box (or the volume's box), the selected one
     last, wider, and with its normal's tick."""
-    box = whole_box(volume) if settings.clip.box is None else drawn_box(settings.clip.box, volume)
-    if box is None:  # a crop box beyond the volume: nothing is drawn, nothing to cut
-        return
     width, height = settings.image.width, settings.image.height
     projection = ViewProjection.of(volume, settings.camera, width, height)
-    planes = list(enumerate(settings.clip.planes))
-    planes.sort(key=lambda numbered: numbered[0] == selected_plane)
+    planes = all_planes(settings.clip)
+    outlines = plane_outlines(volume, settings)
+    outlines.sort(key=lambda numbered: numbered[0] == selected_plane)
     painter.save()
     painter.setClipRect(frame)
-    for number, plane in planes:
-        polygon = plane_polygon(plane, box, volume)
-        if not len(polygon):
-            continue
+    for number, polygon in outlines:
         segments = outline_px(polygon, projection)
         if number == selected_plane:
-            painter.setPen(QPen(SELECTED_COLOUR, SELECTED_LINE_PX))
-            tick = projection.segment(*normal_tick(polygon, plane, volume, TICK_FRACTION))
-            segments += [] if tick is None else [tick]
-        else:
-            painter.setPen(QPen(PLANE_COLOUR, PLANE_LINE_PX))
+            tick = normal_tick(polygon, planes[number], volume, TICK_FRACTION)
+            tick_px = projection.segment(*tick)
+            segments += [] if tick_px is None else [tick_px]
+        painter.setPen(plane_pen(planes[number], number == selected_plane))
         draw_segments(painter, frame, width, height, segments)
     painter.restore()
+
+
+def plane_pen(plane: ClipPlane, selected: bool) -> QPen:
+    """The pen of a plane's outline: the selected plane's, else a clipping plane's or the
+    cutting plane's (dashed)."""
+    if selected:
+        return QPen(SELECTED_COLOUR, SELECTED_LINE_PX)
+    if isinstance(plane, CutPlane):
+        return QPen(CUT_COLOUR, PLANE_LINE_PX, Qt.PenStyle.DashLine)
+    return QPen(PLANE_COLOUR, PLANE_LINE_PX)
 
 
 def draw_segments(

@@ -10,7 +10,14 @@ from PySide6.QtGui import QImage, QMouseEvent, QPainter, QPaintEvent, QResizeEve
 from PySide6.QtWidgets import QSizePolicy, QWidget
 
 from volvis.document import Document
-from volvis.gui.clip_planes import drag_distance, moved_plane, replaced_plane, turned_normal
+from volvis.gui.clip_planes import (
+    all_planes,
+    drag_distance,
+    moved_plane,
+    outline_px,
+    turned_normal,
+    with_plane,
+)
 from volvis.gui.crop_box import (
     FaceHandle,
     ViewProjection,
@@ -22,9 +29,10 @@ from volvis.gui.crop_box import (
     nested_box,
     top_index,
 )
-from volvis.gui.overlays import Overlay, paint_overlays
+from volvis.gui.overlays import Overlay, paint_overlays, plane_outlines
 from volvis.gui.widgets import section_with, to_qcolor
 from volvis.interaction import DragMode, Trackball, Viewport, reset, zoomed
+from volvis.interaction.slices import distance_to_segment
 from volvis.model.camera import Camera
 from volvis.model.settings import ClipPlane
 
@@ -35,6 +43,10 @@ FACE_KEY = "clip.face"
 PLANE_MOVE_KEY, PLANE_TURN_KEY = "clip.planes.move", "clip.planes.turn"
 #: A press this near a crop box face's handle (widget pixels) grabs the face.
 HANDLE_GRAB_PX = 8.0
+#: A click this near a plane's outline (widget pixels) selects the plane.
+PLANE_PICK_PX = 6.0
+#: A press and release of the left button at most this far apart (widget pixels) is a click.
+CLICK_SLOP_PX = 3.0
 #: The button and modifier that drag a crop box face instead of the camera.
 FACE_BUTTON, FACE_MODIFIER = Qt.MouseButton.LeftButton, Qt.KeyboardModifier.ShiftModifier
 #: The button that drags the selected clipping plane, and the modifiers that move it along its
@@ -57,6 +69,7 @@ GESTURES: tuple[tuple[str, str], ...] = (
         for button, mode in DRAG_BUTTONS.items()
     ),
     ("Shift+left drag on a face handle", "Move that face of the crop box"),
+    ("Click on a plane's outline", "Select that clipping plane (or the cutting plane)"),
     ("Ctrl+left drag", "Move the selected clipping plane along its normal"),
     ("Ctrl+Shift+left drag", "Turn the selected clipping plane (a trackball of its own)"),
     ("Wheel", "Zoom in or out"),
@@ -91,7 +104,7 @@ class PlaneDrag:
     Attributes
     ----------
     number
-        The plane's number in ``clip.planes``.
+        The plane's number in ``all_planes`` (the clipping planes, then the cutting plane).
     plane
         The plane as it was at the press.
     pressed
@@ -121,6 +134,8 @@ class RenderView(QWidget):
     hovered = Signal(object)
     """The pointer rests over image pixel ``(row, column)`` of the settings' image, or None
     (off the frame, gone from the view, or dragging)."""
+    plane_clicked = Signal(int)
+    """A click on plane ``number``'s outline (its number in ``all_planes``)."""
 
     def __init__(self, document: Document, parent: QWidget | None = None) -> None:
         super().__init__(parent)
@@ -130,6 +145,7 @@ class RenderView(QWidget):
         self._settle.setInterval(RESIZE_SETTLE_MS)
         self._settle.timeout.connect(lambda: self.resized.emit(*self.size_px()))
         self._trackball = Trackball()
+        self._pressed_at = QPointF()
         self._image: QImage | None = None
         self._interactive_frame = False
         self._overlays = set(Overlay)
@@ -216,13 +232,14 @@ class RenderView(QWidget):
 
     @property
     def selected_plane(self) -> int | None:
-        """The number in ``clip.planes`` of the plane highlighted and dragged (None: none)."""
-        planes = self._document.settings.clip.planes
+        """The number in ``all_planes`` (the clipping planes, then the cutting plane) of the plane
+        highlighted and dragged (None: none)."""
+        planes = all_planes(self._document.settings.clip)
         selected = self._selected_plane
         return selected if selected is not None and selected < len(planes) else None
 
     def select_plane(self, number: int | None) -> None:
-        """Highlight and drag plane ``number`` of ``clip.planes`` from now on (None: none)."""
+        """Highlight and drag plane ``number`` of ``all_planes`` from now on (None: none)."""
         self._selected_plane = number
         self.update()
 
@@ -302,6 +319,7 @@ class RenderView(QWidget):
             return
         self.hovered.emit(None)
         position = event.position()
+        self._pressed_at = position
         self._trackball.press(
             position.x(), position.y(), self._document.settings.camera, self.viewport(), mode
         )
@@ -318,7 +336,7 @@ class RenderView(QWidget):
         if not (turn or modifiers == PLANE_MOVE_MODIFIERS):
             return False
         settings = self._document.settings
-        plane = settings.clip.planes[number]
+        plane = all_planes(settings.clip)[number]
         self._plane_drag = PlaneDrag(
             number, plane, event.position(), turn, settings.camera, self.viewport()
         )
@@ -363,10 +381,10 @@ class RenderView(QWidget):
     def _drag_plane(self, position: QPointF) -> None:
         """Move or turn the dragged plane for the pointer now at ``position``."""
         drag, clip = self._plane_drag, self._document.settings.clip
-        if self._document.volume is None or drag.number >= len(clip.planes):
+        if self._document.volume is None or drag.number >= len(all_planes(clip)):
             return
         plane = self._turned_plane(position) if drag.turn else self._moved_plane(position)
-        clip = section_with(clip, planes=replaced_plane(clip.planes, drag.number, plane))
+        clip = with_plane(clip, drag.number, plane)
         self._document.update(clip=clip, coalesce=PLANE_TURN_KEY if drag.turn else PLANE_MOVE_KEY)
 
     def _moved_plane(self, position: QPointF) -> ClipPlane:
@@ -382,7 +400,7 @@ class RenderView(QWidget):
         drag = self._plane_drag
         start, end = (drag.pressed.x(), drag.pressed.y()), (position.x(), position.y())
         normal = turned_normal(drag.plane, drag.camera, drag.viewport, start, end)
-        return ClipPlane(point_xyz=drag.plane.point_xyz, normal_xyz=normal)
+        return drag.plane.model_copy(update={"normal_xyz": normal})
 
     def mouseReleaseEvent(self, event: QMouseEvent) -> None:
         if self._face_drag is not None or self._plane_drag is not None:
@@ -395,7 +413,37 @@ class RenderView(QWidget):
             self._trackball.release()
             self._document.end_gesture()
             self.setCursor(Qt.CursorShape.OpenHandCursor)
+            self._pick_plane(event)
             event.accept()
+
+    def _pick_plane(self, event: QMouseEvent) -> None:
+        """Select the plane whose outline a left click (a press and release in one place) is
+        on."""
+        moved = event.position() - self._pressed_at
+        if event.button() != Qt.MouseButton.LeftButton or moved.manhattanLength() > CLICK_SLOP_PX:
+            return
+        number = self.plane_at(event.position())
+        if number is not None:
+            self.select_plane(number)
+            self.plane_clicked.emit(number)
+
+    def plane_at(self, position: QPointF) -> int | None:
+        """The number in ``all_planes`` of the plane whose drawn outline is nearest a widget
+        position, within :data:`PLANE_PICK_PX` (None: none that near, or outlines hidden)."""
+        volume, settings = self._document.volume, self._document.settings
+        if volume is None or Overlay.CLIP_PLANES not in self._overlays:
+            return None
+        image = settings.image
+        projection = ViewProjection.of(volume, settings.camera, image.width, image.height)
+        widget_px = self.image_rect().width() / image.width
+        point = self.image_position(position)
+        distances = {
+            number: min(distance_to_segment(point, segment) for segment in segments) * widget_px
+            for number, polygon in plane_outlines(volume, settings)
+            if (segments := outline_px(polygon, projection))
+        }
+        nearest = min(distances, key=distances.get, default=None)
+        return nearest if nearest is not None and distances[nearest] <= PLANE_PICK_PX else None
 
     def mouseDoubleClickEvent(self, event: QMouseEvent) -> None:
         if self._document.volume is not None and event.button() == Qt.MouseButton.LeftButton:

@@ -53,8 +53,9 @@ def apply_changes(settings: RenderSettings, changes: Iterable[tuple[str, Any]]) 
 def check_keys(keys: Iterable[str]) -> None:
     """Refuse keys that name no setting before there are settings to change.
 
-    Names are checked as far as the first list index: how many entries a list has depends on
-    the settings the change is applied to.
+    Names are checked as far as the first list index or unset optional section (``clip.cut``):
+    how many entries a list has, and whether the section is set, depend on the settings the
+    change is applied to.
 
     Raises
     ------
@@ -82,7 +83,7 @@ def _assign(
     parts = key.split(".")
     node: Any = fields
     for depth, part in enumerate(parts):
-        if dry and isinstance(node, list):
+        if dry and (node is None or isinstance(node, list)):
             return
         index = _index(node, part)
         if index is None:

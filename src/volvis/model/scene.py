@@ -28,7 +28,7 @@ from volvis.model.settings import RenderSettings
 from volvis.model.transfer import MAX_CONTROL_POINTS
 
 #: The scene schema version this code writes.
-SCHEMA_VERSION = 3
+SCHEMA_VERSION = 4
 
 #: Most bytes of a scene's JSON text (UTF-8). The largest scene the settings' limits allow (every
 #: transfer function and string at its longest) stays well below it; readers refuse longer text
@@ -219,11 +219,18 @@ def _migrate_2_to_3(document: dict[str, Any]) -> dict[str, Any]:
     return document
 
 
+def _migrate_3_to_4(document: dict[str, Any]) -> dict[str, Any]:
+    """Version 3 → 4: nothing to change (version 4 adds ``settings.clip.cut`` and
+    ``settings.clip.cap``, by default no cut and open cut faces)."""
+    return document
+
+
 #: ``MIGRATIONS[v]`` turns a version-``v`` document into a version ``v + 1`` document.
 MIGRATIONS: dict[int, Callable[[dict[str, Any]], dict[str, Any]]] = {
     0: _migrate_0_to_1,
     1: _migrate_1_to_2,
     2: _migrate_2_to_3,
+    3: _migrate_3_to_4,
 }
 
 

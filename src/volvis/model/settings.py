@@ -165,9 +165,53 @@ class ClipPlane(Frozen):
         return self
 
 
+class FrontHalf(Frozen):
+    """How the half of the volume in front of a cutting plane (the side its normal points to)
+    is drawn; the half behind it is drawn with the settings' own technique and transfer
+    functions."""
+
+    mode: RenderMode | None = Field(
+        default=None, description="technique of the front half; null: the front half is hidden"
+    )
+    tf1d: TransferFunction1D | None = Field(
+        default=None, description="1-D transfer function of the front half; null: the settings'"
+    )
+    tf2d: TransferFunction2D | None = Field(
+        default=None, description="2-D transfer function of the front half; null: the settings'"
+    )
+    isosurface: IsoSurface | None = Field(
+        default=None, description="iso value and colour of the front half; null: the settings'"
+    )
+    opacity: Annotated[float, Field(ge=0.0, le=1.0)] = Field(
+        default=1.0,
+        description="the front half's picture is laid over the back half's with this opacity "
+        "(0 to 1)",
+    )
+
+
+class CutPlane(ClipPlane):
+    """A plane that cuts the volume in two: the half its normal points to (the front) is drawn
+    as ``front`` says, the other half with the settings' technique, and along each ray the half
+    it meets first is laid over the other."""
+
+    front: FrontHalf = FrontHalf()
+
+
+class CapStyle(StrEnum):
+    """What the faces where clipping planes cut the volume open show."""
+
+    NONE = "none"
+    """Nothing: the volume behind the cut shows as it is."""
+    GREY = "grey"
+    """The slice through the plane, grey through the value window (as the slicer draws it)."""
+    TF = "tf"
+    """The slice through the plane, coloured by the 1-D transfer function."""
+
+
 class Clip(Frozen):
     """What is cut away: nothing is drawn outside ``box`` or on the far side of a plane (in
-    every technique)."""
+    every technique); ``cut`` optionally splits what is left into two halves drawn with
+    different techniques."""
 
     box: CropBox | None = Field(
         default=None,
@@ -179,6 +223,17 @@ class Clip(Frozen):
         max_length=MAX_CLIP_PLANES,
         description="clipping planes, combined with the box: only what every one keeps is drawn",
     )
+    cut: CutPlane | None = Field(
+        default=None,
+        description="cutting plane with a front and a back technique (counts as one of the "
+        f"{MAX_CLIP_PLANES} planes); null: none",
+    )
+    cap: CapStyle = Field(
+        default=CapStyle.NONE,
+        description="what each clipping plane's cut face shows (none, grey, tf): the slice "
+        "through the plane where rays enter the volume through it, in every technique but the "
+        "slicer",
+    )
 
     @model_validator(mode="after")
     def _corners_in_order(self) -> Clip:
@@ -186,6 +241,11 @@ class Clip(Frozen):
             low < high for low, high in zip(*self.box, strict=True)
         ):
             raise ValueError(f"box {self.box}: each lower corner index must be below the upper")
+        if len(self.planes) + (self.cut is not None) > MAX_CLIP_PLANES:
+            raise ValueError(
+                f"{len(self.planes)} clipping planes and a cutting plane: at most "
+                f"{MAX_CLIP_PLANES} planes in all"
+            )
         return self
 
 

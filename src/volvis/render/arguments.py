@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from volvis.model.settings import RenderSettings
+from volvis.model.settings import ClipPlane, RenderSettings
 from volvis.model.volume import Volume
 from volvis.render.blocks import (
     PROJECTION_LEVELS,
@@ -85,8 +85,8 @@ def _projection_arguments(
     )
     level_scale = PROJECTION_LEVELS / (vmax - vmin) if vmax > vmin else 0.0
     return ProjectionParams(
-        step_world(volume, settings), *_window(volume, settings), background_rgb(settings),
-        bounds, leaps, vmin, level_scale, PROJECTION_SHIFT, GUESS_MARGIN * (vmax - vmin),
+        step_world(volume, settings), *_window(volume, settings), bounds, leaps, vmin,
+        level_scale, PROJECTION_SHIFT, GUESS_MARGIN * (vmax - vmin),
     )  # fmt: skip
 
 
@@ -102,23 +102,44 @@ def minimum_arguments(volume: Volume, settings: RenderSettings, _gradient) -> Pr
 
 def mean_arguments(volume: Volume, settings: RenderSettings, _gradient) -> MeanParams:
     """Average."""
-    return MeanParams(
-        step_world(volume, settings), *_window(volume, settings), background_rgb(settings)
-    )
+    return MeanParams(step_world(volume, settings), *_window(volume, settings))
 
 
 def slice_arguments(volume: Volume, settings: RenderSettings, _gradient) -> SliceParams:
     """Slicer."""
-    table = bake_1d(settings.tf1d, volume, 1.0)
     _right, _up, view = settings.camera.basis()
+    return _plane_slice(volume, settings, view, settings.slicer.offset, settings.slicer.use_tf)
+
+
+def cap_arguments(
+    volume: Volume, settings: RenderSettings, plane: ClipPlane, use_tf: bool
+) -> SliceParams:
+    """The slicer's parameters for the slice through clipping plane ``plane`` (a cap)."""
+    normal = np.asarray(plane.normal_xyz, dtype=np.float64)
+    normal /= np.linalg.norm(normal)
+    centre = _centre_index(kernel_data(volume).shape)
+    point_world = np.subtract(plane.point_xyz, volume.origin) - centre * volume.spacing
+    return _plane_slice(volume, settings, normal, float(normal @ point_world), use_tf)
+
+
+def _centre_index(shape_zyx: tuple[int, ...]) -> np.ndarray:
+    """Index-space (x, y, z) of the world origin: the middle of the grid, ``(n − 1) / 2``."""
+    return (np.asarray(shape_zyx[::-1], dtype=np.float64) - 1) / 2.0
+
+
+def _plane_slice(
+    volume: Volume, settings: RenderSettings, normal: np.ndarray, offset: float, use_tf: bool
+) -> SliceParams:
+    """The slicer's parameters for the plane ``normal · x = offset`` (world coordinates, unit
+    ``normal``), shown inside the crop box and on the kept side of the clipping planes."""
+    table = bake_1d(settings.tf1d, volume, 1.0)
     shape_zyx = kernel_data(volume).shape
-    centre = (np.asarray(shape_zyx[::-1], dtype=np.float64) - 1) / 2.0
     t_min = -np.inf if settings.camera.projection == "orthographic" else 0.0
     lower, upper = crop_corners(settings.clip.box, shape_zyx)
     plane = record(
         PLANE,
-        normal=view,
-        centre_index=centre,
+        normal=normal,
+        centre_index=_centre_index(shape_zyx),
         spacing=volume.spacing,
         box_lower=lower,
         box_upper=upper,
@@ -126,8 +147,8 @@ def slice_arguments(volume: Volume, settings: RenderSettings, _gradient) -> Slic
         plane_count=len(settings.clip.planes),
     )
     return SliceParams(
-        settings.slicer.offset, settings.slicer.use_tf, table.rgba, table.low, table.scale,
-        *_window(volume, settings), background_rgb(settings), plane, t_min,
+        offset, use_tf, table.rgba, table.low, table.scale, *_window(volume, settings), plane,
+        t_min,
     )  # fmt: skip
 
 
@@ -191,8 +212,8 @@ def _composite(use_2d: bool):
         return CompositeParams(
             gradient, step_world(volume, settings), step_voxels, use_2d, table.rgba, table.low,
             table.scale, widgets, g_low, g_high, settings.shading.enabled,
-            _shade(volume, settings), termination if termination < 1.0 else np.inf,
-            background_rgb(settings), leaps, SURFACE_SHIFT,
+            _shade(volume, settings), termination if termination < 1.0 else np.inf, leaps,
+            SURFACE_SHIFT,
         )  # fmt: skip
 
     return arguments
@@ -224,7 +245,7 @@ def isosurface_arguments(volume: Volume, settings: RenderSettings, gradient) -> 
     colour = np.asarray(settings.isosurface.color, dtype=np.float64)
     return IsosurfaceParams(
         gradient, step_world(volume, settings), iso_value, colour, _shade(volume, settings),
-        background_rgb(settings), leaps, SURFACE_SHIFT,
+        leaps, SURFACE_SHIFT,
     )  # fmt: skip
 
 

@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 
 from volvis.model.settings import MAX_STEP_VOXELS, RenderSettings
 from volvis.model.volume import Volume
+from volvis.render.cut import frame_parts
 from volvis.render.engine import RenderResult, render
 from volvis.render.registry import MODES
 
@@ -117,9 +118,10 @@ def _shown_factor(settings: RenderSettings, on_screen: RenderSettings | None) ->
     return factor if frame_settings(settings, factor, 1.0) == on_screen else math.inf
 
 
-def _cost_key(settings: RenderSettings) -> tuple[object, bool]:
-    """Frames with the same key share a cost estimate: the technique and whether it shades."""
-    return settings.mode, settings.shading.enabled
+def _cost_key(settings: RenderSettings) -> tuple[object, ...]:
+    """Frames with the same key share a cost estimate: the techniques of the frame's parts (both
+    halves of a cut) and whether they shade."""
+    return *(part.mode for part in frame_parts(settings)), settings.shading.enabled
 
 
 @dataclass

@@ -9,13 +9,17 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from volvis.model.settings import RenderSettings
+from volvis.model.settings import CapStyle, ClipPlane, RenderSettings
 from volvis.model.volume import Volume
-from volvis.render.arguments import START_SHIFT, background_rgb
+from volvis.render.arguments import START_SHIFT, background_rgb, cap_arguments
 from volvis.render.bands import FrameTooCostly, frame_bands
+from volvis.render.caps import capped_planes
+from volvis.render.cut import frame_parts, front_first, halves
 from volvis.render.derived import kernel_data
 from volvis.render.kernels.cast import Frame
+from volvis.render.kernels.layers import lay_over
 from volvis.render.kernels.rgba8 import fill_rgba8
+from volvis.render.kernels.slicer import slice_kernel
 from volvis.render.ray_starts import NO_STARTS, ray_starts
 from volvis.render.rays import ray_parameters
 from volvis.render.registry import MODES
@@ -62,17 +66,34 @@ class RenderResult:
 
 
 def kernel_ready(volume: Volume, settings: RenderSettings) -> bool:
-    """Whether the kernel of ``settings.mode`` is loaded in this process (one kernel reads every
-    voxel type); if not, the next such frame first loads it from Numba's cache or compiles it
-    (a compile takes seconds), so a front end can say so."""
-    return bool(MODES[settings.mode].kernel.signatures)
+    """Whether the kernels of the frame (``settings.mode``'s, the front half's with a cutting
+    plane, the slicer's for caps) are loaded in this process (one kernel reads every voxel
+    type); if not, the next such frame first loads them from Numba's cache or compiles them (a
+    compile takes seconds), so a front end can say so."""
+    return all(kernel.signatures for kernel in frame_kernels(volume, settings))
 
 
 def kernel_cached(volume: Volume, settings: RenderSettings) -> bool:
-    """Whether the kernel of ``settings.mode`` is loaded or in the on-disk cache (loading it
-    takes a fraction of a second; else it must be compiled)."""
-    kernel = MODES[settings.mode].kernel
-    return kernel_ready(volume, settings) or bool(kernel._cache._cache_file._load_index())
+    """Whether the kernels of the frame are loaded or in the on-disk cache (loading takes a
+    fraction of a second; else they must be compiled)."""
+    return all(
+        kernel.signatures or kernel._cache._cache_file._load_index()
+        for kernel in frame_kernels(volume, settings)
+    )
+
+
+def frame_kernels(volume: Volume, settings: RenderSettings) -> list[Callable[..., None]]:
+    """The kernels a frame of ``settings`` calls: its techniques', the slicer's for caps, and
+    the layering of a cut's halves and of caps."""
+    parts = frame_parts(settings)
+    kernels = [MODES[part.mode].kernel for part in parts]
+    rays = ray_parameters(volume, kernel_data(volume).shape, settings.camera, 1, 1)
+    capped = any(capped_planes(volume, part, rays) for part in parts)
+    if capped:
+        kernels.append(slice_kernel)
+    if capped or settings.clip.cut is not None:
+        kernels.append(lay_over)
+    return kernels
 
 
 def render(
@@ -115,9 +136,69 @@ def render(
         ``cancel`` returned True.
     """
     start = time.perf_counter()
-    entry = MODES[settings.mode]
     k = settings.sampling.interactive_factor if interactive else 1
-    width, height = settings.image.width, settings.image.height
+    shape = (settings.image.height, settings.image.width)
+    if settings.clip.cut is None:
+        image = np.empty((*shape, 3), dtype=np.float32)
+        samples = _cast(volume, settings, k, image, progress, cancel)
+    else:
+        image, samples = _cast_halves(volume, settings, k, progress, cancel)
+    return RenderResult(
+        image=image,
+        settings=settings,
+        elapsed_s=time.perf_counter() - start,
+        samples=samples,
+        interactive_factor=k,
+    )
+
+
+def _cast_halves(
+    volume: Volume,
+    settings: RenderSettings,
+    k: int,
+    progress: Callable[[float], None] | None,
+    cancel: Callable[[], bool] | None,
+) -> tuple[np.ndarray, int]:
+    """The RGB image and samples of a frame with a cutting plane (``volvis.render.cut``)."""
+    height, width = settings.image.height, settings.image.width
+    layers = []
+    samples = 0
+    for index, half in enumerate(halves(settings)):
+        rgba = np.zeros((height, width, 4), dtype=np.float32)
+        if half is not None:
+            shared = None if progress is None else _share(progress, index, 2)
+            samples += _cast(volume, half, k, rgba, shared, cancel)
+        layers.append(rgba)
+    front, back = layers
+    opacity = settings.clip.cut.front.opacity
+    image = np.empty((height, width, 3), dtype=np.float32)
+    image[...] = background_rgb(settings)
+    if front_first(volume, settings):
+        lay_over(back, image, 1.0)
+        lay_over(front, image, opacity)
+    else:
+        lay_over(front, image, opacity)
+        lay_over(back, image, 1.0)
+    return image, samples
+
+
+def _share(progress: Callable[[float], None], part: int, parts: int) -> Callable[[float], None]:
+    """``progress`` for part ``part`` of ``parts`` equal parts of a frame."""
+    return lambda fraction: progress((part + fraction) / parts)
+
+
+def _cast(
+    volume: Volume,
+    settings: RenderSettings,
+    k: int,
+    image: np.ndarray,
+    progress: Callable[[float], None] | None,
+    cancel: Callable[[], bool] | None,
+) -> int:
+    """Cast the frame of ``settings`` at block size ``k`` into ``image`` (RGB over the
+    background, or premultiplied RGBA); returns the samples taken."""
+    entry = MODES[settings.mode]
+    height, width = image.shape[:2]
     data = kernel_data(volume)
     grid = grid_of(data)
     rays = ray_parameters(volume, data.shape, settings.camera, width, height, settings.clip)
@@ -127,7 +208,6 @@ def render(
     if entry.start_blocks is not None:
         blocks = entry.start_blocks(volume, settings)
         starts = ray_starts(blocks, START_SHIFT, data.shape, rays, k, width, height)
-    image = np.empty((height, width, 3), dtype=np.float32)
     block_rows = -(-height // k)
     counts = np.zeros(block_rows, dtype=np.int64)
     threads = numba.get_num_threads()
@@ -139,10 +219,27 @@ def render(
         entry.kernel(image, counts, frame, grid, params)
         if progress is not None:
             progress(row_stop / block_rows)
-    return RenderResult(
-        image=image,
-        settings=settings,
-        elapsed_s=time.perf_counter() - start,
-        samples=int(counts.sum()),
-        interactive_factor=k,
-    )
+    caps = capped_planes(volume, settings, rays)
+    cap_frame = Frame(0, block_rows, threads, k, rays, NO_STARTS, background)
+    return int(counts.sum()) + _lay_caps(volume, settings, caps, cap_frame, image)
+
+
+def _lay_caps(
+    volume: Volume,
+    settings: RenderSettings,
+    caps: tuple[ClipPlane, ...],
+    frame: Frame,
+    image: np.ndarray,
+) -> int:
+    """Lay the caps of the clipping planes ``caps`` over ``image`` (``volvis.render.caps``),
+    cast as ``frame`` (every block row); returns the samples taken."""
+    grid = grid_of(kernel_data(volume))
+    counts = np.zeros(frame.row_stop, dtype=np.int64)
+    cap = np.empty((*image.shape[:2], 4), dtype=np.float32)
+    samples = 0
+    for plane in caps:
+        params = cap_arguments(volume, settings, plane, settings.clip.cap is CapStyle.TF)
+        slice_kernel(cap, counts, frame, grid, params)
+        samples += int(counts.sum())
+        lay_over(cap, image, 1.0)
+    return samples

@@ -29,6 +29,7 @@ from volvis.model.settings import RenderMode, RenderSettings
 from volvis.model.transfer import opacity_for_step
 from volvis.model.volume import Volume
 from volvis.render.arguments import step_world
+from volvis.render.cut import front_first, halves
 from volvis.render.derived import kernel_data, kernel_gradient
 from volvis.render.lut import bake_1d
 from volvis.render.rays import clip_rows, crop_corners, ray_parameters
@@ -152,7 +153,13 @@ def trilinear(array: np.ndarray, index_xyz: np.ndarray) -> np.ndarray:
 
 
 def probe(volume: Volume, settings: RenderSettings, row: int, column: int) -> Probe | None:
-    """What pixel (row, column) of the frame ``settings`` describe shows (module docstring)."""
+    """What pixel (row, column) of the frame ``settings`` describe shows (module docstring);
+    with a cutting plane, what the half the ray meets first shows, else the other half."""
+    if settings.clip.cut is not None:
+        front, back = halves(settings)
+        order = (front, back) if front_first(volume, settings) else (back, front)
+        found = (probe(volume, half, row, column) for half in order if half is not None)
+        return next((result for result in found if result is not None), None)
     ray = _ray(volume, settings, row, column)
     grid = kernel_data(volume)
     if settings.mode is RenderMode.SLICER:

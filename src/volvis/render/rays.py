@@ -141,3 +141,16 @@ def ray_parameters(
         t_min=0.0,
         **common,
     )
+
+
+def from_normal_side(volume: Volume, rays: np.ndarray, plane: ClipPlane) -> bool:
+    """Whether the rays (a ``RAYS`` array) that cross ``plane`` all run from the side its normal
+    points to into the other: perspective, the eye is on that side; orthographic, the view
+    direction runs against the normal (the rays of a frame cross a plane in one direction)."""
+    row = clip_rows((plane,), volume)[0]
+    ray = rays[0]
+    scale = np.array(ray["inverse_spacing"].tolist())
+    if np.isfinite(ray["t_min"]):  # perspective: the eye is where the row is negative
+        eye = np.array(ray["origin"].tolist()) * scale + np.array(ray["centre_index"].tolist())
+        return float(row[:3] @ eye + row[3]) < 0.0
+    return float(row[:3] @ (np.array(ray["direction"].tolist()) * scale)) > 0.0

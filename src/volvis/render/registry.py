@@ -16,6 +16,7 @@ import numpy as np
 from volvis.model.settings import RenderMode, RenderSettings
 from volvis.model.volume import Volume
 from volvis.render import arguments
+from volvis.render.cut import frame_parts
 from volvis.render.derived import kernel_gradient
 from volvis.render.kernels.composite import composite_kernel
 from volvis.render.kernels.isosurface import isosurface_kernel
@@ -60,6 +61,9 @@ class ModeEntry:
         For techniques that start each ray at the first block it must sample (``ray_starts``):
         ``(volume, settings) -> map`` (0 = must sample; blocks of ``2**arguments.START_SHIFT``
         cells); None: rays start where they enter the volume.
+    capped
+        Whether the clipping planes' cut faces show their slice (``clip.cap``, ``caps.py``);
+        not for the slicer, which shows one plane.
     """
 
     label: str
@@ -68,6 +72,7 @@ class ModeEntry:
     sections: frozenset[str]
     gradient: GradientUse = GradientUse.NEVER
     start_blocks: Callable[[Volume, RenderSettings], np.ndarray] | None = None
+    capped: bool = True
 
     @property
     def uses_grey_window(self) -> bool:
@@ -96,7 +101,11 @@ _GREY = frozenset({"sampling", "window"})
 
 MODES: dict[RenderMode, ModeEntry] = {
     RenderMode.SLICER: ModeEntry(
-        "Slicer", slice_kernel, arguments.slice_arguments, frozenset({"window", "tf1d", "slicer"})
+        "Slicer",
+        slice_kernel,
+        arguments.slice_arguments,
+        frozenset({"window", "tf1d", "slicer"}),
+        capped=False,
     ),
     RenderMode.MIP: ModeEntry(
         "Maximum intensity projection (MIP)", maximum_kernel, arguments.maximum_arguments, _GREY
@@ -133,6 +142,6 @@ MODES: dict[RenderMode, ModeEntry] = {
 
 
 def reads_gradient(settings: RenderSettings) -> bool:
-    """Whether rendering ``settings`` reads the gradient volume (so front ends can compute it
-    first, with progress)."""
-    return MODES[settings.mode].reads_gradient(settings)
+    """Whether rendering ``settings`` reads the gradient volume, in either half of a cut (so
+    front ends can compute it first, with progress)."""
+    return any(MODES[part.mode].reads_gradient(part) for part in frame_parts(settings))

@@ -27,12 +27,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from volvis.model.settings import ImageSettings, RenderMode, RenderSettings
+from volvis.model.settings import Clip, CutPlane, ImageSettings, RenderMode, RenderSettings
 from volvis.model.shading import Shading
 from volvis.model.volume import Volume
 from volvis.render.derived import KERNEL_DTYPES, kernel_dtype
-from volvis.render.engine import kernel_cached, render
+from volvis.render.engine import frame_kernels, kernel_cached, render
 from volvis.render.kernel_cache import cache_folder, prune_other_versions
+from volvis.render.kernels.layers import lay_over
 from volvis.render.registry import MODES
 
 
@@ -56,8 +57,14 @@ def _tiny_volume(dtype: str) -> Volume:
     return Volume((core * 100 + x).astype(dtype), name=f"warm-up {dtype}")
 
 
+#: The technique whose warm-up also compiles the layering of a cut's halves and of caps
+#: (``kernels.layers``), so that one process only writes its cache.
+LAYERING_MODE = RenderMode.SLICER
+
+
 def _render_modes(modes: tuple[RenderMode, ...], dtype: str) -> Compiled:
-    """Render the tiny volume in each of ``modes`` (shaded) and convert it to 8 bits."""
+    """Render the tiny volume in each of ``modes`` (shaded) and convert it to 8 bits (and, for
+    :data:`LAYERING_MODE`, once more with a cutting plane)."""
     start = time.perf_counter()
     volume = _tiny_volume(dtype)
     for mode in modes:
@@ -65,6 +72,9 @@ def _render_modes(modes: tuple[RenderMode, ...], dtype: str) -> Compiled:
             volume, mode=mode, image=ImageSettings(width=8, height=8), shading=Shading(enabled=True)
         )
         render(volume, settings).rgba8()  # the 8-bit conversion is compiled too
+        if mode is LAYERING_MODE:
+            cut = CutPlane(point_xyz=(3.5, 3.5, 3.5), normal_xyz=(0.0, 0.0, 1.0))
+            render(volume, settings.model_copy(update={"clip": Clip(cut=cut)}))
     return Compiled(modes, dtype, time.perf_counter() - start)
 
 
@@ -212,11 +222,11 @@ def compile_elsewhere(
     cancel: Callable[[], bool] | None = None,
     on_compile: Callable[[], object] | None = None,
 ) -> bool:
-    """Make the kernel of ``settings.mode`` cached on disk without compiling in this process:
-    wait for a running warm-up to cache it, or compile it in a process of its own (polling
-    ``cancel``; a cancelled wait leaves the compile running for the next frame).
-    ``on_compile`` is called first when the kernel is not cached already. Returns whether the
-    kernel is now cached; a render then loads it."""
+    """Make the kernels of a frame of ``settings`` (``engine.frame_kernels``) cached on disk
+    without compiling in this process: wait for a running warm-up to cache them, or compile
+    them in processes of their own, one per kernel (polling ``cancel``; a cancelled wait leaves
+    the compiles running for the next frame). ``on_compile`` is called first when a kernel is
+    not cached already. Returns whether the kernels are now cached; a render then loads them."""
     if kernel_cached(volume, settings):
         return True
     if on_compile is not None:
@@ -224,10 +234,20 @@ def compile_elsewhere(
     waited = _wait_for_warm_up(volume, settings, cancel)
     if waited is not None:
         return waited
-    modes = next(group for group in _kernel_modes() if settings.mode in group)
-    process = _compile_process(modes, str(kernel_dtype(volume.data.dtype)))
-    while process.is_alive():
-        process.join(0.05)
+    dtype = str(kernel_dtype(volume.data.dtype))
+    processes = [_compile_process(modes, dtype) for modes in _frame_groups(volume, settings)]
+    while any(process.is_alive() for process in processes):
+        processes[0].join(0.05)
         if cancel is not None and cancel():
             return False
-    return process.exitcode == 0
+    return all(process.exitcode == 0 for process in processes)
+
+
+def _frame_groups(volume: Volume, settings: RenderSettings) -> list[tuple[RenderMode, ...]]:
+    """The warm-up groups (``_kernel_modes``) that compile the kernels a frame calls."""
+    kernels = frame_kernels(volume, settings)
+    return [
+        modes
+        for modes in _kernel_modes()
+        if MODES[modes[0]].kernel in kernels or (LAYERING_MODE in modes and lay_over in kernels)
+    ]

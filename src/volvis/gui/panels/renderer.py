@@ -31,9 +31,10 @@ from volvis.gui.widgets import (
     int_spin,
 )
 from volvis.model.camera import Camera, Projection
-from volvis.model.settings import GreyWindow, RenderMode, SlicerSettings
+from volvis.model.settings import GreyWindow, SlicerSettings
 from volvis.model.volume import Volume
 from volvis.render.budget import TARGET_FRAME_MS
+from volvis.render.cut import frame_parts
 from volvis.render.registry import MODES
 
 #: The sections whose fields have a group of their own (titled by ``SECTION_NAMES``): a group is
@@ -92,12 +93,13 @@ class RendererPanel(QWidget):
         layout = QVBoxLayout(self)
         layout.setContentsMargins(0, 0, 0, 0)
         layout.addWidget(scroll)
-        document.mode_changed.connect(self._on_mode)
+        document.mode_changed.connect(lambda _mode: self._show_sections())
+        document.clip_changed.connect(lambda _clip: self._show_sections())
         document.slicer_changed.connect(self._on_slicer)
         document.camera_changed.connect(self._on_camera)
         document.window_changed.connect(self._on_window)
         document.volume_changed.connect(self._on_volume)
-        self._on_mode(document.settings.mode)
+        self._show_sections()
         if document.volume is not None:
             self._on_volume(document.volume)
 
@@ -268,8 +270,11 @@ class RendererPanel(QWidget):
                 self.offset_slider.setRange(-reach, reach)
             self._on_slicer(self._document.settings.slicer)
 
-    def _on_mode(self, mode: RenderMode) -> None:
-        sections = MODES[mode].sections
+    def _show_sections(self) -> None:
+        """Grey out the groups no technique of the frame reads (with a cutting plane, the front
+        half's technique reads them too)."""
+        parts = frame_parts(self._document.settings)
+        sections = frozenset().union(*(MODES[part.mode].sections for part in parts))
         for section in SECTION_GROUPS:
             self.groups[section].setEnabled(section in sections)
         self.step_field.setEnabled("sampling" in sections)

@@ -3,8 +3,10 @@
 About this technique: an image is cast block row by block row in parallel (Numba ``prange`` in
 each technique's kernel, GIL released); each pixel's ray is set up from the packed camera
 parameters and clipped to the volume's box, and the technique's march function turns it into a
-colour. For interactive frames only the centre pixel of each ``k × k`` block is cast and its
-colour fills the block (specification §2.1.5), so a frame costs about ``1/k²`` of a full one.
+premultiplied colour and an opacity, laid over the background here (or kept with its opacity,
+for an RGBA image). For interactive frames only the centre pixel of each ``k × k`` block is
+cast and its colour fills the block (specification §2.1.5), so a frame costs about ``1/k²`` of
+a full one.
 
 Each technique has a *row function*, ``x_row(image, block_row, view, grid, params) =
 cast_row(image, block_row, view, grid, march_x, params)``, and a kernel written out as ``for slot
@@ -99,10 +101,14 @@ def cast_slot(image, counts, frame, slot, grid, row, params):  # pragma: no cove
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def cast_row(image, block_row, view, grid, march, params):  # pragma: no cover
-    """Cast one row of k×k blocks of ``image`` with ``march``; returns the samples taken."""
+    """Cast one row of k×k blocks of ``image`` with ``march``; returns the samples taken.
+
+    ``march`` returns the ray's premultiplied colour and opacity; an RGB ``image`` gets it laid
+    over the background, an RGBA one (four channels) gets it as it is.
+    """
     k, starts, background = view.k, view.starts, view.background
     rays = view.rays[0]
-    height, width, _ = image.shape
+    height, width, channels = image.shape
     row = min(block_row * k + k // 2, height - 1)
     parallel = parallel_rays(rays)
     direction = ray_direction(0, 0, rays)
@@ -113,19 +119,28 @@ def cast_row(image, block_row, view, grid, march, params):  # pragma: no cover
     for block_col in range((width + k - 1) // k):
         col = min(block_col * k + k // 2, width - 1)
         t_first = starts[start_row, min(block_col, last_start_col)]
-        if t_first == math.inf:
-            r, g, b = background[0], background[1], background[2]
-        else:
+        r, g, b, a = 0.0, 0.0, 0.0, 0.0
+        if t_first != math.inf:
             ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz = setup_ray(
                 row, col, rays, parallel, direction
             )
-            r, g, b, samples, hint = march(
+            r, g, b, a, samples, hint = march(
                 grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint
             )
             taken += samples
+        if channels == 3:
+            rest = 1.0 - a
+            r, g, b, a = (
+                r + rest * background[0],
+                g + rest * background[1],
+                b + rest * background[2],
+                1.0,
+            )
         for fill_row in range(block_row * k, min(block_row * k + k, height)):
             for fill_col in range(block_col * k, min(block_col * k + k, width)):
                 image[fill_row, fill_col, 0] = r
                 image[fill_row, fill_col, 1] = g
                 image[fill_row, fill_col, 2] = b
+                if channels == 4:
+                    image[fill_row, fill_col, 3] = a
     return taken

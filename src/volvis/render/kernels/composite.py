@@ -7,7 +7,8 @@ away, every sample is classified to a colour c and opacity a — by the baked 1-
 ``1 − Π(1 − α_i)`` with α-weighted colours and corrected for the step. Optionally Phong-shaded,
 it is laid under what is in front with the over operator ``C += (1 − A)·a·c; A += (1 − A)·a``;
 the ray stops once A reaches the early-termination threshold and jumps over blocks the transfer
-function makes fully transparent. The background shows through ``1 − A``.
+function makes fully transparent. The ray's colour C and opacity A go to ``cast_row``, where the
+background shows through ``1 − A``.
 """
 
 from __future__ import annotations
@@ -76,8 +77,6 @@ class CompositeParams(NamedTuple):
     """Phong's constants (a one-element ``common.SHADE`` array)."""
     termination: float
     """Opacity at which a ray stops (inf: never)."""
-    background: np.ndarray
-    """float64 (r, g, b)."""
     leaps: np.ndarray
     """Leap maps per octant of ray directions of the blocks the TF makes transparent."""
     shift: int
@@ -140,7 +139,7 @@ def march_composite(
     grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint
 ):  # pragma: no cover
     """Composite one ray; ``params`` is a :class:`CompositeParams`."""
-    grad, step, shift, background = params.gradient, params.step, params.shift, params.background
+    grad, step, shift = params.gradient, params.step, params.shift
     nx, ny, nz = grid.nx, grid.ny, grid.nz
     n = sample_count(t_in, t_out, step)
     acc_r = 0.0
@@ -149,7 +148,7 @@ def march_composite(
     acc_a = 0.0
     taken = 0
     if n == 0:
-        return background[0], background[1], background[2], taken, hint
+        return 0.0, 0.0, 0.0, 0.0, taken, hint
     inv_step = 1.0 / step
     rx, ry, rz = reciprocals(ix, iy, iz)
     s = first_sample(t_first, t_in, inv_step)
@@ -202,14 +201,7 @@ def march_composite(
                 taken -= s_end - 1 - k
                 break
         s = s_end
-    rest = 1.0 - acc_a
-    return (
-        acc_r + rest * background[0],
-        acc_g + rest * background[1],
-        acc_b + rest * background[2],
-        taken,
-        hint,
-    )
+    return acc_r, acc_g, acc_b, acc_a, taken, hint
 
 
 @numba.njit(cache=True, fastmath=FASTMATH)

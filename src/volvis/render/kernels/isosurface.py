@@ -43,8 +43,6 @@ class IsosurfaceParams(NamedTuple):
     """float64 (r, g, b) of the surface before shading."""
     shade: np.ndarray
     """Phong's constants (a one-element ``common.SHADE`` array)."""
-    background: np.ndarray
-    """float64 (r, g, b)."""
     leaps: np.ndarray
     """Leap maps per octant of the blocks whose largest value is below the iso value."""
     shift: int
@@ -57,12 +55,12 @@ def march_isosurface(
 ):  # pragma: no cover
     """The first iso crossing of one ray; ``params`` is an :class:`IsosurfaceParams`."""
     grad, step, iso_value, colour = params.gradient, params.step, params.iso_value, params.colour
-    shift, background = params.shift, params.background
+    shift = params.shift
     nx, ny, nz = grid.nx, grid.ny, grid.nz
     n = sample_count(t_in, t_out, step)
     taken = 0
     if n == 0:
-        return background[0], background[1], background[2], taken, hint
+        return 0.0, 0.0, 0.0, 0.0, taken, hint
     inv_step = 1.0 / step
     rx, ry, rz = reciprocals(ix, iy, iz)
     s = first_sample(t_first, t_in, inv_step)
@@ -97,11 +95,12 @@ def march_isosurface(
                     min(max(intensity * colour[0], 0.0), 1.0),
                     min(max(intensity * colour[1], 0.0), 1.0),
                     min(max(intensity * colour[2], 0.0), 1.0),
+                    1.0,
                     taken,
                     hint,
                 )
         s = s_end
-    return background[0], background[1], background[2], taken, hint
+    return 0.0, 0.0, 0.0, 0.0, taken, hint
 
 
 @numba.njit(cache=True, fastmath=FASTMATH)

@@ -42,8 +42,6 @@ class ProjectionParams(NamedTuple):
     window_low: float
     window_scale: float
     """1 / (window high − window low)."""
-    background: np.ndarray
-    """float64 (r, g, b)."""
     bounds: np.ndarray
     """Per block, the largest ``sign · value`` of its cells."""
     leaps: np.ndarray
@@ -65,7 +63,6 @@ class MeanParams(NamedTuple):
     step: float
     window_low: float
     window_scale: float
-    background: np.ndarray
 
 
 @numba.njit(cache=True, fastmath=FASTMATH)
@@ -176,7 +173,7 @@ def march_maximum(
 ):  # pragma: no cover
     """MIP of one ray; ``params`` is a :class:`ProjectionParams`."""
     value, n, taken = _extreme(grid, ox, oy, oz, ix, iy, iz, t_in, t_out, params, 1.0, hint)
-    return _grey_or_background(value, n, taken, params, hint)
+    return _grey_or_clear(value, n, taken, params, hint)
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
@@ -185,17 +182,17 @@ def march_minimum(
 ):  # pragma: no cover
     """MinIP of one ray; ``params`` is a :class:`ProjectionParams` of negated values."""
     value, n, taken = _extreme(grid, ox, oy, oz, ix, iy, iz, t_in, t_out, params, -1.0, hint)
-    return _grey_or_background(value, n, taken, params, hint)
+    return _grey_or_clear(value, n, taken, params, hint)
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
-def _grey_or_background(value, n, taken, params, hint):  # pragma: no cover - compiled
-    """The pixel of a projection and the hint for the next ray (``value``; kept on a miss)."""
-    background = params.background
+def _grey_or_clear(value, n, taken, params, hint):  # pragma: no cover - compiled
+    """The grey pixel of a projection (clear on a miss) and the hint for the next ray (``value``;
+    kept on a miss)."""
     if n == 0:
-        return background[0], background[1], background[2], 0, hint
+        return 0.0, 0.0, 0.0, 0.0, 0, hint
     level = grey(value, params.window_low, params.window_scale)
-    return level, level, level, taken, value
+    return level, level, level, 1.0, taken, value
 
 
 @numba.njit(cache=True, fastmath=FASTMATH)
@@ -203,11 +200,11 @@ def march_mean(
     grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint
 ):  # pragma: no cover
     """Average of one ray; ``params`` is a :class:`MeanParams`."""
-    step, low, scale, background = params
+    step, low, scale = params
     nx, ny, nz = grid.nx, grid.ny, grid.nz
     n = sample_count(t_in, t_out, step)
     if n == 0:
-        return background[0], background[1], background[2], 0, hint
+        return 0.0, 0.0, 0.0, 0.0, 0, hint
     total = 0.0
     x, y, z = ox + t_in * ix, oy + t_in * iy, oz + t_in * iz
     for _ in range(n):
@@ -219,7 +216,7 @@ def march_mean(
         y += iy * step
         z += iz * step
     level = grey(total / n, low, scale)
-    return level, level, level, n, hint
+    return level, level, level, 1.0, n, hint
 
 
 @numba.njit(cache=True, fastmath=FASTMATH)

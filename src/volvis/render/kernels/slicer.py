@@ -54,8 +54,6 @@ class SliceParams(NamedTuple):
     window_low: float
     window_scale: float
     """1 / (window high − window low)."""
-    background: np.ndarray
-    """float64 (r, g, b)."""
     plane: np.ndarray
     """The plane's geometry (a one-element ``PLANE`` array)."""
     t_min: float
@@ -69,7 +67,6 @@ def march_slice(
     """The plane's sample on one ray; ``params`` is a :class:`SliceParams`."""
     plane = params.plane[0]
     normal, centre, spacing = plane.normal, plane.centre_index, plane.spacing
-    background = params.background
     lower, upper = plane.box_lower, plane.box_upper
     # World position of the ray origin along the view direction, then the plane crossing.
     along = (
@@ -96,14 +93,13 @@ def march_slice(
         )
         inside = inside and a * x + b * y + c * z + d >= -_INSIDE
     if not inside:
-        return background[0], background[1], background[2], 0, hint
+        return 0.0, 0.0, 0.0, 0.0, 0, hint
     value = trilinear(grid, x, y, z)
     if params.use_tf:
         r, g, b, a = classify_1d(value, params.table, params.table_low, params.table_scale)
-        rest = 1.0 - a
-        return r + rest * background[0], g + rest * background[1], b + rest * background[2], 1, hint
+        return r, g, b, a, 1, hint
     level = grey(value, params.window_low, params.window_scale)
-    return level, level, level, 1, hint
+    return level, level, level, 1.0, 1, hint
 
 
 @numba.njit(cache=True, fastmath=FASTMATH)
