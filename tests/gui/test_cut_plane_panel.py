@@ -19,9 +19,11 @@ from tests.gui.test_clip_planes_panel import (
 )
 from tests.gui.test_crop_box_panel import plain_view, shown_panel, still_document
 
+from volvis.analysis.presets import transfer_function
 from volvis.gui.clip_planes import all_planes, as_clipping_plane, as_cut, with_plane, without_plane
 from volvis.gui.main_window import technique_text
-from volvis.gui.panels.clip_planes import HIDDEN_TEXT
+from volvis.gui.panels.clip_planes import HIDDEN_TEXT, OWN_TF_TEXT, SAME_TF_TEXT
+from volvis.io.presets import presets_for
 from volvis.model import Camera, RenderMode, RenderSettings
 from volvis.model.settings import CapStyle, Clip, ClipPlane, CutPlane, FrontHalf
 from volvis.render.registry import MODES
@@ -170,3 +172,24 @@ def test_a_click_on_a_plane_s_outline_selects_it(qtbot, still_doc):
     corner = view.image_rect().topLeft().toPoint() + QPoint(2, 2)
     qtbot.mouseClick(view, Qt.MouseButton.LeftButton, pos=corner)
     assert clicked == [1, 0] and view.selected_plane == 0
+
+
+def test_the_front_half_takes_a_preset_s_transfer_function_or_the_renderer_s(planes, still_doc):
+    planes.add_actions["z"].trigger()
+    planes.cut_button.click()
+    box = planes.front_tf_box
+    assert box.isEnabled() and box.placeholderText() == SAME_TF_TEXT
+    box.showPopup()
+    box.hidePopup()
+    names = [box.itemText(index) for index in range(box.count())]
+    assert names[0] == SAME_TF_TEXT and len(names) > 1
+    preset = next(p for p in presets_for(still_doc.volume) if p.name == names[1])
+    before = still_doc.settings.tf1d
+    box.activated.emit(1)
+    front = still_doc.settings.clip.cut.front
+    assert front.tf1d == transfer_function(preset, still_doc.volume)
+    assert still_doc.settings.tf1d == before, "the back half keeps the renderer's"
+    assert box.placeholderText() == OWN_TF_TEXT
+    box.activated.emit(0)
+    assert still_doc.settings.clip.cut.front.tf1d is None
+    assert still_doc.undo() and still_doc.settings.clip.cut.front.tf1d is not None

@@ -39,6 +39,9 @@ class PresetBox(QComboBox):
         ``"tf1d"`` or ``"tf2d"``: which presets are listed (those that have that function).
     extras
         Entries listed first, by their text, with what choosing each does.
+    apply
+        What choosing a preset does (given the preset; the volume is open); default: apply it
+        to the document's settings (``apply_preset``) as one undo step.
     """
 
     def __init__(
@@ -46,10 +49,12 @@ class PresetBox(QComboBox):
         document: Document,
         section: Section,
         extras: Mapping[str, Callable[[], None]] | None = None,
+        apply: Callable[[Preset], None] | None = None,
         parent: QWidget | None = None,
     ) -> None:
         super().__init__(parent)
         self._document = document
+        self._apply = apply or self._apply_to_settings
         self._section = section
         self._extras = dict(extras or {})
         self._presets: dict[str, Preset] = {}
@@ -109,7 +114,11 @@ class PresetBox(QComboBox):
         if name in self._extras:
             self._extras[name]()
         elif volume is not None and name in self._presets:
-            settings = apply_preset(self._document.settings, self._presets[name], volume)
-            self._document.replace_settings(settings)
+            self._apply(self._presets[name])
         with QSignalBlocker(self):
             self.setCurrentIndex(-1)
+
+    def _apply_to_settings(self, preset: Preset) -> None:
+        """Apply ``preset`` to the document's settings."""
+        settings = apply_preset(self._document.settings, preset, self._document.volume)
+        self._document.replace_settings(settings)

@@ -19,6 +19,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from volvis.analysis.presets import transfer_function, transfer_function_2d
 from volvis.document import Document
 from volvis.gui.clip_planes import (
     Preset,
@@ -36,7 +37,9 @@ from volvis.gui.clip_planes import (
     with_plane,
     without_plane,
 )
+from volvis.gui.preset_box import PresetBox
 from volvis.gui.widgets import float_spin, section_with
+from volvis.model.preset import Preset as TransferPreset
 from volvis.model.settings import MAX_CLIP_PLANES, CapStyle, Clip, ClipPlane, FrontHalf
 from volvis.model.volume import Volume
 from volvis.render.registry import MODES
@@ -51,6 +54,9 @@ CAP_TEXTS = {
     CapStyle.GREY: "Grey slice",
     CapStyle.TF: "Slice through the 1-D transfer function",
 }
+#: What the front transfer function box says while the front half uses the renderer's (and
+#: its entry that makes it so), or one of its own.
+SAME_TF_TEXT, OWN_TF_TEXT = "TF: the renderer's", "TF: its own"
 #: Coalesce key of the front half's opacity field.
 FRONT_OPACITY_KEY = "clip.cut.front.opacity"
 #: What the front technique box says for a hidden front half.
@@ -155,10 +161,17 @@ class ClipPlanesGroup(QGroupBox):
         self.front_opacity = float_spin(0.0, 100.0, 5.0, 0, " %")
         self.front_opacity.setToolTip("Opacity of the front half's picture over the back half's")
         self.front_opacity.valueChanged.connect(lambda _value: self._set_front(FRONT_OPACITY_KEY))
+        self.front_tf_box = PresetBox(
+            self._document, "tf1d", {SAME_TF_TEXT: self._share_tfs}, apply=self._front_preset
+        )
+        self.front_tf_box.setToolTip(
+            "The front half's transfer function: the renderer's, or a preset of its own"
+        )
         row = QHBoxLayout()
         row.addWidget(QLabel("Front"))
         row.addWidget(self.front_box, 1)
         row.addWidget(self.front_opacity)
+        row.addWidget(self.front_tf_box, 1)
         return row
 
     def _cap_row(self) -> QHBoxLayout:
@@ -255,9 +268,11 @@ class ClipPlanesGroup(QGroupBox):
         with QSignalBlocker(self.cut_button):
             self.cut_button.setEnabled(selected is not None)
             self.cut_button.setChecked(cut)
-        for control in (self.front_box, self.front_opacity):
+        for control in (self.front_box, self.front_opacity, self.front_tf_box):
             control.setEnabled(cut)
         front = clip.cut.front if cut else FrontHalf()
+        own = front.tf1d is not None or front.tf2d is not None
+        self.front_tf_box.setPlaceholderText(OWN_TF_TEXT if own else SAME_TF_TEXT)
         with QSignalBlocker(self.front_box), QSignalBlocker(self.front_opacity):
             shown = "" if front.mode is None else front.mode.value
             self.front_box.setCurrentIndex(self.front_box.findData(shown))
@@ -302,17 +317,33 @@ class ClipPlanesGroup(QGroupBox):
     def _set_front(self, coalesce: str | None) -> None:
         """Give the cutting plane's front half the technique and opacity the controls show."""
         clip = self._document.settings.clip
-        if self._selected is None or not is_cut(clip, self._selected):
-            return
-        cut = clip.cut
-        mode = self.front_box.currentData() or None
-        front = section_with(cut.front, mode=mode, opacity=self.front_opacity.value() / 100.0)
-        self._replace_selected(cut.model_copy(update={"front": front}), coalesce)
+        if self._selected is not None and is_cut(clip, self._selected):
+            mode = self.front_box.currentData() or None
+            self._replace_front(coalesce, mode=mode, opacity=self.front_opacity.value() / 100.0)
 
     def _set_cap(self) -> None:
         """Make the planes' cut faces show what the Cut faces box says."""
         cap = CapStyle(self.cap_box.currentData())
         self._set_clip(section_with(self._document.settings.clip, cap=cap))
+
+    def _front_preset(self, preset: TransferPreset) -> None:
+        """Give the front half the preset's transfer functions (on the open volume)."""
+        volume = self._document.volume
+        tfs = {"tf1d": transfer_function(preset, volume)}
+        if preset.tf2d is not None:
+            tfs["tf2d"] = transfer_function_2d(preset, volume)
+        self._replace_front(**tfs)
+
+    def _share_tfs(self) -> None:
+        """Let the front half use the renderer's transfer functions."""
+        self._replace_front(tf1d=None, tf2d=None)
+
+    def _replace_front(self, coalesce: str | None = None, **fields) -> None:
+        """The cutting plane's front half with ``fields`` replaced."""
+        clip = self._document.settings.clip
+        if clip.cut is not None:
+            front = section_with(clip.cut.front, **fields)
+            self._set_clip(section_with(clip, cut=section_with(clip.cut, front=front)), coalesce)
 
     def _set_offset(self, offset: float) -> None:
         """Move the selected plane along its normal to ``offset`` from the volume's centre."""
