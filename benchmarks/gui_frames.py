@@ -274,7 +274,7 @@ def open_volume(window: MainWindow, frames: Frames, path: Path) -> float:
     """Open ``path`` and wait for its full frame; returns the seconds that took."""
     started = time.perf_counter()
     window.open_path(path)
-    wait_until(lambda: window.document.volume is not None and not window.tasks.busy)
+    wait_until(lambda: window.document.volume is not None and not window.loads.busy)
     window.fit_image_to_view()
     wait_until(lambda: frames.full_frame() is not None)
     return time.perf_counter() - started

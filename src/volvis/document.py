@@ -48,7 +48,7 @@ def first_settings(volume: Volume, **fields: Any) -> RenderSettings:
     CT data, else the automatic 1-D TF: :func:`~volvis.analysis.presets.first_transfer_functions`)
     and its first view (facing the patient, or the scan view upright:
     :func:`~volvis.interaction.views.first_view`); ``fields`` replace whole sections after that.
-    Computes the gradient volume and the joint histogram.
+    Computes the joint histogram (not the gradient volume).
     """
     joint = joint_histogram(volume)
     settings = first_transfer_functions(RenderSettings.for_volume(volume), volume, joint)

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from volvis.model import Volume
+from volvis.model.gradient import strided_magnitudes
 
 #: Most voxels used for the 2-D histogram; larger volumes are subsampled with a regular stride.
 MAX_HISTOGRAM_VOXELS = 1 << 22
@@ -65,14 +66,15 @@ def joint_histogram(
     gradient_bins: int = 128,
     gradient_quantile: float = 0.999,
 ) -> JointHistogram:
-    """Counts over value × gradient magnitude; computes the gradient volume if needed.
+    """Counts over value × gradient magnitude (of every n-th voxel of large volumes, computed
+    on the way: the gradient volume is not needed).
 
     The gradient axis spans 0 up to the ``gradient_quantile`` of the magnitudes, so a few
     outliers do not squash the arches into the bottom rows; larger values land in the top row.
     """
     stride = _subsample_stride(volume.data.shape, MAX_HISTOGRAM_VOXELS)
     values = volume.data[::stride, ::stride, ::stride].ravel()
-    magnitudes = volume.gradient()[::stride, ::stride, ::stride, 3].ravel()
+    magnitudes = strided_magnitudes(volume.data, stride).ravel()
     low, high = volume.value_range
     if high <= low:
         high = low + 1.0

@@ -7,7 +7,6 @@ import json
 from pathlib import Path
 
 from volvis.cli.arguments import add_command, check_output
-from volvis.cli.progress import ensure_gradient
 from volvis.cli.sources import (
     add_source_arguments,
     has_source,
@@ -123,7 +122,6 @@ def run_defaults(args: argparse.Namespace) -> int:
     assignments = view_assignments(args)
     preset = chosen_preset(args)
     source = load_source(args)
-    ensure_gradient(source.volume)
     settings = with_preset(first_settings(source.volume), preset, source.volume)
     settings = apply_assignments(settings, assignments)
     _emit(Scene(volume=source.reference, settings=settings).to_json(), args.output)

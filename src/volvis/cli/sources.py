@@ -19,7 +19,7 @@ from volvis.cli.arguments import (
     positive_int,
 )
 from volvis.cli.errors import CliError, warn
-from volvis.cli.progress import ensure_gradient, progress_bar
+from volvis.cli.progress import progress_bar
 from volvis.cli.view import apply_assignments, chosen_preset, view_assignments, with_preset
 from volvis.data import PHANTOMS
 from volvis.document import first_settings
@@ -222,10 +222,6 @@ def scene_and_volume(args: argparse.Namespace) -> tuple[Source, RenderSettings]:
         source = Source(volume, scene.volume.model_dump(exclude={"sha256"}))
     else:
         raise CliError("give a volume (PATH, --demo or --phantom NAME) or --scene FILE")
-    if scene is not None:
-        settings = scene.settings
-    else:
-        ensure_gradient(source.volume)
-        settings = first_settings(source.volume)
+    settings = scene.settings if scene is not None else first_settings(source.volume)
     settings = with_preset(settings, preset, source.volume)
     return source, apply_assignments(settings, assignments)

@@ -268,8 +268,9 @@ class RenderSettings(Frozen):
     def for_volume(cls, volume: Volume, **fields) -> RenderSettings:
         """Defaults that follow a volume: the VolVis ramp over its value range, the template widget.
 
-        The template widget needs the volume's largest gradient magnitude, so this computes the
-        gradient volume (cached on the volume).
+        The template widget needs the volume's largest gradient magnitude: one pass over the
+        voxels that stores nothing (the gradient volume is computed only by frames that read
+        it).
         """
         low, high = volume.value_range
         defaults = {

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from volvis.model.gradient import compute_gradient
+from volvis.model.gradient import compute_gradient, max_gradient_magnitude
 
 #: The metadata key of the patient directions of the volume's axes (``Volume.patient_axes``).
 PATIENT_AXES = "patient_axes"
@@ -187,5 +187,8 @@ class Volume:
 
     @cached_property
     def max_gradient(self) -> float:
-        """Largest gradient magnitude (value units per voxel); computes the gradient if needed."""
-        return float(self.gradient()[..., 3].max())
+        """Largest gradient magnitude (value units per voxel), from the gradient volume where it
+        is computed, else in a pass over the voxels that stores nothing."""
+        if self.has_gradient:
+            return float(self.gradient()[..., 3].max())
+        return max_gradient_magnitude(self.data)
