@@ -124,6 +124,7 @@ def test_hovering_gives_the_pixel_under_the_pointer_and_leaving_clears_it(qtbot,
 
 
 def test_the_probe_reads_the_latest_pixel_at_most_once_per_interval(qtbot, view, doc):
+    doc.volume.gradient()  # as the app's loading does: the probe then gives |∇f| too
     reader = ProbeReader(doc, view)
     readings = []
     reader.probed.connect(lambda result, text: readings.append((result, text)))

@@ -37,10 +37,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numcodecs
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from zarr.codecs import GzipCodec
 
 from volvis.io import VolumeReadError, read_volume
 from volvis.io.png import PngError, encode_png, read_png, read_png_scene
@@ -724,6 +726,62 @@ def _raw() -> dict[str, Part]:
     return {"vol.raw": Part(b"", _RAW)}
 
 
+_ZARR_METADATA = frozenset({"zarr.json", ".zarray", ".zattrs", ".zgroup"})
+_ZARR_WORDS = (
+    b'"0"', b'"1"', b'"../0"', b'"/etc"', b'"0/.."', b'"."', b'"space"', b'"time"', b'"channel"',
+    b'"x"', b'"q"', b'"millimeter"', b'"parsec"', b'"scale"', b'"translation"', b'"0.4"',
+    b'"0.5"', b'"gzip"', b'"zstd"', b'"blosc"', b'"bytes"', b'"uint8"', b'"float64"',
+    b'"string"', b'"<f8"', b'"|O"', b"[1, 1]", b"[0, 0, 0]", b"[-1, 1, 1]", b"[1e308, 1, 1]",
+    b"[4000000, 4000000, 4000000]", b"[64, 64, 64]", b"[0, 5, 6]", b"null", b"[]", b"{}",
+    b'{"id": "zlib"}', b'[{"name": "bytes"}]', b'{"name": "regular"}',
+)  # fmt: skip
+_ZARR_OPTIONS = st.fixed_dictionaries(
+    {},
+    optional={
+        "level": st.sampled_from([0, 1, 2, -1, "1", "auto", None, True, 10**12]),
+        "time": st.sampled_from([0, 1, -1, "0"]),
+        "channel": st.sampled_from([0, 1, 1.5]),
+    },
+)
+
+
+def _json_lines(document: Any) -> bytes:
+    """JSON with one key a line and each list of plain values on one line, so that
+    :data:`LINE_FIELDS` finds every value."""
+    text = json.dumps(document, indent=1)
+    return re.sub(
+        r"\[\s+([^\[\]{}]*?)\s+\]", lambda m: f"[{' '.join(m[1].split())}]", text
+    ).encode()
+
+
+def _omezarr(ngff: str) -> dict[str, Part]:
+    """A two-level OME-Zarr image (gzip chunks) with a scale and a translation: its metadata
+    files as lines of JSON, its chunks as payloads."""
+    from tests.io.ngff_stores import write_ngff
+
+    with tempfile.TemporaryDirectory() as folder:
+        store = write_ngff(
+            Path(folder) / "v.ome.zarr",
+            _VOXELS,
+            ngff=ngff,
+            levels=2,
+            scale=(2.0, 1.0, 1.0),
+            translation=(5.0, 0.0, -3.0),
+            unit="millimeter",
+            chunks=(2, 5, 6),
+            compressor=[GzipCodec()] if ngff == "0.5" else numcodecs.GZip(),
+        )
+        files = sorted(file for file in store.rglob("*") if file.is_file())
+        return {
+            f"v.ome.zarr/{file.relative_to(store)}": (
+                Part(_json_lines(json.loads(file.read_bytes())), words=_ZARR_WORDS)
+                if file.name in _ZARR_METADATA
+                else Part(b"", file.read_bytes())
+            )
+            for file in files
+        }
+
+
 CASES = (
     *(Case(f"nrrd-{e}", functools.partial(_nrrd, e), "v.nrrd") for e in _NRRD_ENCODINGS),
     Case("nhdr", _nhdr, "v.nhdr"),
@@ -744,6 +802,8 @@ CASES = (
     Case("fld-external", _fld_external, "v.fld"),
     Case("raw", _raw, "vol.raw", _RAW_OPTIONS, {"shape": (6, 5, 4), "dtype": "int16"}),
     Case("tuwien", _tuwien, "v.dat", _SPACING),
+    Case("omezarr-0.4", functools.partial(_omezarr, "0.4"), "v.ome.zarr", _ZARR_OPTIONS),
+    Case("omezarr-0.5", functools.partial(_omezarr, "0.5"), "v.ome.zarr", _ZARR_OPTIONS),
 )
 
 

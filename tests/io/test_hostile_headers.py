@@ -7,6 +7,7 @@ from __future__ import annotations
 import bz2
 import gzip
 import json
+import os
 import re
 import subprocess
 import sys
@@ -14,10 +15,14 @@ import textwrap
 import time
 import tracemalloc
 import zlib
+from collections.abc import Callable
 from pathlib import Path
 
+import numcodecs
 import numpy as np
 import pytest
+from tests.io.ngff_stores import write_ngff
+from zarr.codecs import BloscCodec, GzipCodec
 
 from volvis.io import VolumeReadError, VolumeReadWarning, read_volume
 from volvis.io.nrrd import MAX_DATA_FILES
@@ -161,6 +166,48 @@ HUGE = (2000, 2000, 2000)  # 16 GB of uint16
 SMALL = (64, 64, 64)  # 256 KiB of uint8
 SMALL_OVERFLOW = "inflates to more than the 262,144 bytes the header declares"
 EXPANSION = r"inflate to at most|of memory free"
+ZARR_OVERFLOW = "chunk decodes to more than the 262,144 bytes of its chunk's voxels"
+#: The compressors of the hostile OME-Zarr stores, by NGFF version (zarr v3, zarr v2).
+ZARR_CODECS = {"0.5": {"gzip": [GzipCodec()], "blosc": [BloscCodec()]}, "0.4": {"gzip": None}}
+
+
+def _zarr(folder: Path, ngff: str = "0.5", codec: str = "gzip") -> Path:
+    """``hostile.ome.zarr``: one level of SMALL uint8 voxels in one compressed chunk."""
+    data = (np.arange(np.prod(SMALL)) % 251).reshape(SMALL).astype(np.uint8)
+    compressor = ZARR_CODECS[ngff][codec] if ngff == "0.5" else numcodecs.GZip()
+    store = folder / "hostile.ome.zarr"
+    return write_ngff(store, data, ngff=ngff, levels=1, chunks=SMALL, compressor=compressor)
+
+
+def _zarr_chunk(store: Path) -> Path:
+    """The one chunk file of :func:`_zarr`'s level."""
+    v3 = store / "0" / "c" / "0" / "0" / "0"
+    return v3 if v3.exists() else store / "0" / "0.0.0"
+
+
+def _zarr_with_chunk(folder: Path, ngff: str, packed: bytes) -> Path:
+    store = _zarr(folder, ngff)
+    _zarr_chunk(store).write_bytes(packed)
+    return store
+
+
+def _zarr_blosc_claiming(folder: Path, declared: int) -> Path:
+    """A Blosc chunk whose header declares ``declared`` decoded bytes."""
+    store = _zarr(folder, "0.5", "blosc")
+    chunk = bytearray(_zarr_chunk(store).read_bytes())
+    chunk[4:8] = declared.to_bytes(4, "little")
+    _zarr_chunk(store).write_bytes(bytes(chunk))
+    return store
+
+
+def _zarr_of_shape(folder: Path, shape: list[int]) -> Path:
+    """A store whose level's metadata claims ``shape`` (uint8), its chunk left as it is."""
+    store = _zarr(folder)
+    metadata = json.loads((store / "0" / "zarr.json").read_text())
+    metadata["shape"] = shape
+    (store / "0" / "zarr.json").write_text(json.dumps(metadata))
+    return store
+
 
 #: name -> (builder of the hostile file in a folder, the refusal expected)
 HOSTILE = {
@@ -198,6 +245,22 @@ HOSTILE = {
     ),
     "mhd-zlib-of-8-bytes-claims-16GB": (
         lambda d: _mhd(d, "2000 2000 2000", zlib.compress(bytes(8)), type_="MET_USHORT"),
+        EXPANSION,
+    ),
+    "omezarr-0.5-gzip-chunk-bomb-256MiB": (
+        lambda d: _zarr_with_chunk(d, "0.5", gzip_bomb(256 * MIB)),
+        ZARR_OVERFLOW,
+    ),
+    "omezarr-0.4-gzip-chunk-of-19-members-304MiB": (
+        lambda d: _zarr_with_chunk(d, "0.4", multi_member_bomb(304 * MIB)),
+        ZARR_OVERFLOW,
+    ),
+    "omezarr-blosc-chunk-claims-2GiB": (
+        lambda d: _zarr_blosc_claiming(d, 2**31 - 1),
+        ZARR_OVERFLOW,
+    ),
+    "omezarr-level-claims-64GB": (
+        lambda d: _zarr_of_shape(d, [4000, 4000, 4000]),
         EXPANSION,
     ),
 }
@@ -604,3 +667,70 @@ def test_an_outside_data_file_reads_when_allowed_for_that_read(folders, kind, ho
 def test_a_data_file_below_the_folder_or_linked_inside_it_reads(folders, kind, name):
     _, inside, data = folders
     np.testing.assert_array_equal(read_volume(_containment_header(inside, kind, name)).data, data)
+
+
+# --- OME-Zarr: every file zarr reads inside the folder, regular and of a bounded size ---------
+
+
+def _zarr_edited(edit) -> Callable[[Path], Path]:
+    """A builder: :func:`_zarr`'s store in a folder, then ``edit(store, folder)``."""
+
+    def build(folder: Path) -> Path:
+        store = _zarr(folder)
+        edit(store, folder)
+        return store
+
+    return build
+
+
+def _link_chunk(target: str) -> Callable[[Path, Path], None]:
+    def edit(store: Path, folder: Path) -> None:
+        chunk = _zarr_chunk(store)
+        chunk.unlink()
+        chunk.symlink_to(target)
+
+    return edit
+
+
+def _level_folder_outside(store: Path, folder: Path) -> None:
+    (store / "0").rename(folder / "level0")
+    (store / "0").symlink_to(folder / "level0")
+
+
+def _padded_metadata(store: Path, folder: Path) -> None:
+    metadata = json.loads((store / "zarr.json").read_text())
+    metadata["attributes"]["padding"] = "x" * (2 * MIB)
+    (store / "zarr.json").write_text(json.dumps(metadata))
+
+
+def _fifo_chunk(store: Path, folder: Path) -> None:
+    chunk = _zarr_chunk(store)
+    chunk.unlink()
+    os.mkfifo(chunk)
+
+
+ZARR_HOSTILE = {
+    "chunk-linked-to-dev-zero": (_link_chunk("/dev/zero"), "lies outside the header's folder"),
+    "chunk-linked-to-etc-passwd": (
+        _link_chunk("/etc/passwd"),
+        "lies outside the header's folder",
+    ),
+    "level-folder-linked-outside": (_level_folder_outside, "lies outside the header's folder"),
+    "chunk-a-fifo": (_fifo_chunk, "the zarr file '0/c/0/0/0' is not a regular file"),
+    "metadata-of-2MiB": (_padded_metadata, "'zarr.json' holds 2.0 MiB, more than a metadata"),
+    "chunk-of-1MiB": (
+        lambda store, _: _zarr_chunk(store).write_bytes(bytes(MIB)),
+        "holds 1.0 MiB, more than one chunk of the level may",
+    ),
+}
+
+
+@pytest.mark.parametrize("name", list(ZARR_HOSTILE))
+def test_a_hostile_omezarr_store_is_refused_before_reading_much(tmp_path, name):
+    edit, problem = ZARR_HOSTILE[name]
+    _refused_cheaply(_zarr_edited(edit)(tmp_path), problem)
+
+
+def test_a_level_linked_outside_the_store_reads_when_allowed(tmp_path):
+    store = _zarr_edited(_level_folder_outside)(tmp_path)
+    assert read_volume(store, allow_outside_folder=True).shape_xyz == SMALL

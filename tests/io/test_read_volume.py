@@ -26,8 +26,8 @@ def test_supported_formats_describe_every_reader():
     formats = supported_formats()
     names = [f.name for f in formats]
     assert names == [
-        "AVS field", "NRRD", "MetaImage", "NIfTI", "DICOM series", "TIFF stack", "NumPy", "raw",
-        "TU Wien dat",
+        "AVS field", "NRRD", "MetaImage", "NIfTI", "OME-Zarr", "DICOM series", "TIFF stack",
+        "NumPy", "raw", "TU Wien dat",
     ]  # fmt: skip
     for name, suffixes, description in formats:
         assert suffixes and all(s.startswith(".") and s == s.lower() for s in suffixes)

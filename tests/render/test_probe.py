@@ -158,7 +158,8 @@ def test_the_2d_transfer_function_classifies_by_value_and_gradient():
     volume = Volume(ramp.astype(np.float32), origin=ORIGIN)
     widget = TriangleWidget(intensity=50.0, radius=10.0, opacity=1.0, g_max=20.0)
     tf2d = TransferFunction2D(widgets=(widget,))
-    settings = voxel_settings(volume, SIZE, mode=RenderMode.TF2D, tf2d=tf2d)  # gradient computed
+    settings = voxel_settings(volume, SIZE, mode=RenderMode.TF2D, tf2d=tf2d)
+    volume.gradient()  # as the app does when a volume loads
     # |∇f| = 10 everywhere: the widget reaches ±5 around 50, so only the sample z = 5 is seen.
     result = probe(volume, settings, ROW, COLUMN)
     assert_at_voxel(result, volume, 5)

@@ -14,6 +14,7 @@ from typing import Any
 
 from volvis.cli.errors import CliError
 from volvis.io.scenes import shorten
+from volvis.model.memory import SizeError, parse_size
 
 #: The most digits of an integer in a JSON value of an option (a 64-bit integer has 20).
 MAX_INT_DIGITS = 20
@@ -69,6 +70,19 @@ def finite_float(text: str) -> float:
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"must be a finite number, got {shorten(text)!r}")
     return value
+
+
+def level_or_auto(text: str) -> int | None:
+    """A pyramid level of at least 0, or ``auto`` for None (argparse ``type``)."""
+    return None if text.strip().lower() == "auto" else non_negative_int(text)
+
+
+def memory_size(text: str) -> int:
+    """An option's size in bytes, such as ``4GiB``, ``512MB`` or ``2e9`` (argparse ``type``)."""
+    try:
+        return parse_size(text)
+    except SizeError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
 
 
 def whole_number(text: str) -> int:

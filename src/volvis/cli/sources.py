@@ -7,13 +7,17 @@ What to open is checked here in the command line's terms (its messages name the 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 from volvis.cli.arguments import (
     finite_float,
     key_value,
+    level_or_auto,
+    memory_size,
     non_negative_int,
     parse_value,
     positive_int,
@@ -27,6 +31,7 @@ from volvis.io.references import open_reference
 from volvis.io.scenes import load_scene
 from volvis.io.sources import Source, open_source
 from volvis.model import RenderSettings, Volume
+from volvis.model.memory import MEMORY_BUDGET_BYTES, MEMORY_BUDGET_ENV, MEMORY_BUDGET_FRACTION
 from volvis.model.scene import Scene, VolumeReference
 
 
@@ -92,6 +97,27 @@ def add_reader_options(parser: argparse.ArgumentParser) -> None:
         help="DICOM: read a series with broken or missing slices, warning about each gap",
     )
     group.add_argument(
+        "--level",
+        type=level_or_auto,
+        metavar="N|auto",
+        help="OME-Zarr: the pyramid level to read, 0 the finest (default auto: the finest "
+        "that fits the memory budget)",
+    )
+    group.add_argument(
+        "--time", type=non_negative_int, metavar="T", help="OME-Zarr: the time point, from 0"
+    )
+    group.add_argument(
+        "--channel", type=non_negative_int, metavar="C", help="OME-Zarr: the channel, from 0"
+    )
+    group.add_argument(
+        "--memory-budget",
+        type=memory_size,
+        metavar="SIZE",
+        help="memory for volume data, e.g. 4GiB, 512MB, 2e9 or 25%% (of the physical memory); "
+        f"default ${MEMORY_BUDGET_ENV}, else {MEMORY_BUDGET_FRACTION * 100:g}%% of the physical "
+        "memory; picks the OME-Zarr level",
+    )
+    group.add_argument(
         "--allow-outside-folder",
         action="store_true",
         help="let a header (.nhdr, .mhd, .fld) name a data file outside its own folder",
@@ -110,7 +136,29 @@ def add_scene_source_arguments(parser: argparse.ArgumentParser, scene_help: str)
 
 
 #: The reader options of the command line, by their keyword in ``read_volume``, as given.
-READER_OPTIONS = ("shape", "dtype", "spacing", "format", "series", "array", "index", "allow_gaps")
+READER_OPTIONS = (
+    "shape",
+    "dtype",
+    "spacing",
+    "format",
+    "series",
+    "array",
+    "index",
+    "allow_gaps",
+    "level",
+    "time",
+    "channel",
+)
+
+
+@contextlib.contextmanager
+def memory_budget(args: argparse.Namespace) -> Iterator[None]:
+    """While the body runs, reads take ``--memory-budget`` as the memory budget (when given)."""
+    token = MEMORY_BUDGET_BYTES.set(getattr(args, "memory_budget", None))
+    try:
+        yield
+    finally:
+        MEMORY_BUDGET_BYTES.reset(token)
 
 
 def reader_options(args: argparse.Namespace) -> dict[str, Any]:
@@ -150,7 +198,7 @@ def load_source(args: argparse.Namespace) -> Source:
             return open_source(phantom=args.phantom, options=params)
         except (TypeError, ValueError) as error:
             raise CliError(f"--phantom {args.phantom}: {error}") from None
-    with progress_bar(f"reading {Path(args.path).name}") as update:
+    with progress_bar(f"reading {Path(args.path).name}") as update, memory_budget(args):
         return open_source(
             args.path, options=options, progress=update, allow_outside_folder=allow_outside
         )
@@ -218,7 +266,8 @@ def scene_and_volume(args: argparse.Namespace) -> tuple[Source, RenderSettings]:
     if has_source(args):
         source = load_source(args)
     elif scene is not None:
-        volume = load_reference(scene.volume, scene_path=str(args.scene), force=args.force)
+        with memory_budget(args):
+            volume = load_reference(scene.volume, scene_path=str(args.scene), force=args.force)
         source = Source(volume, scene.volume.model_dump(exclude={"sha256"}))
     else:
         raise CliError("give a volume (PATH, --demo or --phantom NAME) or --scene FILE")

@@ -255,7 +255,13 @@ class MainWindow(QMainWindow):
             QKeySequence.StandardKey.Open,
             "Open a volume file",
         )
-        self._action(file_menu, "Open &DICOM folder…", self.open_folder_dialog, "Ctrl+Shift+D")
+        self._action(
+            file_menu,
+            "Open &folder…",
+            self.open_folder_dialog,
+            "Ctrl+Shift+D",
+            "Open a DICOM series, a folder of TIFF slices or an OME-Zarr image (.ome.zarr)",
+        )
         self._action(
             file_menu, "Open d&emo", self.open_demo, "Ctrl+Shift+E", "The built-in piggy bank"
         )
@@ -419,8 +425,10 @@ class MainWindow(QMainWindow):
             self.open_path(path)
 
     def open_folder_dialog(self) -> None:
-        """File ▸ Open DICOM folder…"""
-        path = QFileDialog.getExistingDirectory(self, "Open DICOM folder", self._last_folder())
+        """File ▸ Open folder…: a DICOM series, TIFF slices or an OME-Zarr image."""
+        path = QFileDialog.getExistingDirectory(
+            self, "Open folder (DICOM, TIFF slices, OME-Zarr)", self._last_folder()
+        )
         if path:
             self.open_volume(path)
 

@@ -1,8 +1,9 @@
 """Volume readers behind one entry point, :func:`read_volume`.
 
 A format is chosen by ``format=``, else by the file's magic bytes (which win over a wrong
-suffix), else by its suffix; a folder is a DICOM series (or a folder of TIFF slices). Every
-problem with the input is one :class:`VolumeReadError` naming the file and the problem.
+suffix), else by its suffix; a folder is an OME-Zarr image, a DICOM series or a folder of TIFF
+slices. Every problem with the input is one :class:`VolumeReadError` naming the file and the
+problem.
 """
 
 from __future__ import annotations
@@ -11,13 +12,25 @@ import os
 from pathlib import Path
 from typing import Any
 
-from volvis.io import dicom, fld, metaimage, nifti, npy, nrrd, raw, registry, tiff, tuwien
+from volvis.io import (
+    dicom,
+    fld,
+    metaimage,
+    nifti,
+    npy,
+    nrrd,
+    omezarr,
+    raw,
+    registry,
+    tiff,
+    tuwien,
+)
 from volvis.io.common import OUTSIDE_FOLDER_ALLOWED, Progress, finish, report
 from volvis.io.errors import VolumeReadError, VolumeReadWarning
 from volvis.io.registry import FormatInfo
 from volvis.model import Volume
 
-for _module in (fld, nrrd, metaimage, nifti, dicom, tiff, npy, raw, tuwien):
+for _module in (fld, nrrd, metaimage, nifti, omezarr, dicom, tiff, npy, raw, tuwien):
     registry.register(_module.FORMAT)
 
 
@@ -29,12 +42,12 @@ def read_volume(
     allow_outside_folder: bool = False,
     **options: Any,
 ) -> Volume:
-    """Read a volume file (or DICOM folder) into a :class:`~volvis.model.Volume`.
+    """Read a volume file (or DICOM folder, OME-Zarr image) into a :class:`~volvis.model.Volume`.
 
     Parameters
     ----------
     path
-        File, or folder of DICOM (or TIFF) slices.
+        File, folder of DICOM (or TIFF) slices, or OME-Zarr image folder.
     format
         Force a format by key, name or suffix (``"raw"``, ``"NRRD"``, ``"nii"``); default: detect.
     progress

@@ -125,9 +125,14 @@ def _by_suffix(path: Path) -> Format | None:
 
 
 def _detect_folder(path: Path) -> Format:
+    """The format that claims the folder, else the folder format its name's suffix names
+    (``x.ome.zarr``: its reader says what is wrong with it)."""
     for fmt in _FORMATS:
         if fmt.claims_folder is not None and fmt.claims_folder(path):
             return fmt
+    by_suffix = _by_suffix(path)
+    if by_suffix is not None and by_suffix.claims_folder is not None:
+        return by_suffix
     readers = " or ".join(f.name for f in _FORMATS if f.claims_folder is not None)
     raise VolumeReadError(path, f"the folder holds no files of a known kind ({readers})")
 
