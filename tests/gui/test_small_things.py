@@ -200,6 +200,7 @@ def test_the_volume_panel_shows_units_and_metadata_rows(qtbot, doc):
         "rescale_slope": 1.0,
         "header": {"dim1": "5", "ndim": "3"},
         "affine": [[2.0, 0.0], [0.0, 0.5]],
+        "ome_zarr_levels": [{"path": "0", "dtype": "uint8"}, {"path": "1", "dtype": "uint8"}],
     }
     volume = Volume(data, spacing=(2.0, 1.0, 0.5), name="ct", metadata=metadata)
     doc.open(volume, VolumeReference(path="ct", sha256=volume.sha256))
@@ -219,6 +220,11 @@ def test_the_volume_panel_shows_units_and_metadata_rows(qtbot, doc):
         ("ndim", "3"),
     ]
     assert rows["affine"].child(1).text(1) == "0  0.5"
+    level = rows["ome zarr levels"].child(1)  # a list of mappings: one row per entry
+    assert level.text(0) == "1" and (level.child(1).text(0), level.child(1).text(1)) == (
+        "path",
+        "1",
+    )
     plain = Volume(data, name="plain")
     doc.open(plain, VolumeReference(path="plain", sha256=plain.sha256))
     assert panel.text("Spacing") == "1 × 1 × 1 units"

@@ -49,16 +49,18 @@ def value_text(value: Any) -> str:
 
 
 def _rows(value: Any) -> list[tuple[Any, Any]] | None:
-    """The child rows of a mapping (sorted by key) or of a matrix (by row), else None."""
+    """The child rows of a mapping (sorted by key), of a matrix (by row) or of a list of
+    mappings (by entry: the levels of a pyramid), else None."""
     if isinstance(value, Mapping):
         return sorted(value.items(), key=lambda kv: str(kv[0]))
-    if isinstance(value, list | tuple) and value and isinstance(value[0], list | tuple):
+    if isinstance(value, list | tuple) and value and isinstance(value[0], list | tuple | Mapping):
         return list(enumerate(value))
     return None
 
 
 def metadata_items(metadata: Mapping[Any, Any]) -> list[QTreeWidgetItem]:
-    """Tree rows ``key | value`` of reader metadata; a nested mapping or matrix gets child rows."""
+    """Tree rows ``key | value`` of reader metadata; a nested mapping, matrix or list of
+    mappings gets child rows."""
     return _items(_rows(metadata) or [])
 
 
