@@ -65,6 +65,7 @@ def patient_step(volume: Volume, axis: int) -> np.ndarray:
 
 
 def test_without_patient_axes_the_views_are_z_y_and_x_with_the_remaining_axes_right_and_up():
+    """... but the z view shows y down, as the 3-D scan view does."""
     z_view, y_view, x_view = slice_orientations(phantom())
     assert [view.title for view in (z_view, y_view, x_view)] == ["z (x–y)", "y (x–z)", "x (y–z)"]
     assert [(v.axis, v.right_axis, v.up_axis) for v in (z_view, y_view, x_view)] == [
@@ -72,8 +73,12 @@ def test_without_patient_axes_the_views_are_z_y_and_x_with_the_remaining_axes_ri
         (1, 0, 2),
         (0, 1, 2),
     ]
-    assert all(v.right_sign == v.up_sign == 1 for v in (z_view, y_view, x_view))
-    assert z_view.labels == ("", "x", "y", "") and x_view.labels == ("", "y", "z", "")
+    assert [(v.right_sign, v.up_sign) for v in (z_view, y_view, x_view)] == [
+        (1, -1),
+        (1, 1),
+        (1, 1),
+    ]
+    assert z_view.labels == ("", "x", "", "y") and x_view.labels == ("", "y", "z", "")
 
 
 @pytest.mark.parametrize("patient_axes", [None, np.eye(3), CORONAL_AXES, SAGITTAL_AXES])
@@ -89,11 +94,13 @@ def test_each_voxel_shows_its_value_where_the_screen_maps_it(patient_axes):
             assert pixels[row, column] == value_at(voxel)
 
 
-def test_the_z_view_has_the_last_y_row_at_the_top_and_x_to_the_right():
+def test_the_z_view_has_the_first_y_row_at_the_top_and_x_to_the_right():
+    """As the 3-D scan view (and an image viewer) shows it: y down."""
     volume = phantom()
     z_view = slice_orientations(volume)[0]
     pixels = slice_pixels(volume, z_view, 2)
-    assert pixels[0, 0] == value_at((0, 3, 2)) and pixels[-1, -1] == value_at((5, 0, 2))
+    assert pixels[0, 0] == value_at((0, 0, 2)) and pixels[-1, -1] == value_at((5, 3, 2))
+    assert z_view.labels == ("", "x", "", "y")
 
 
 def test_the_slice_keeps_its_physical_proportions_letterboxed_in_the_middle():
@@ -108,8 +115,8 @@ def test_the_slice_keeps_its_physical_proportions_letterboxed_in_the_middle():
         75.0,
         200.0,
     )
-    np.testing.assert_allclose(screen.screen_point([0, 3, 0]), [118.75, 25.0])
-    np.testing.assert_allclose(screen.screen_point([5, 0, 0]), [181.25, 175.0])
+    np.testing.assert_allclose(screen.screen_point([0, 0, 0]), [118.75, 25.0])
+    np.testing.assert_allclose(screen.screen_point([5, 3, 0]), [181.25, 175.0])
 
 
 def test_widget_pixels_voxels_and_physical_positions_map_back_and_forth():
@@ -250,7 +257,7 @@ def test_dragging_a_plane_moves_its_point_along_the_normal_by_the_physical_drag(
     np.testing.assert_allclose(moved, (12.0, 0.0, 0.0), atol=1e-12)  # 1 mm to the right
     across = ClipPlane(point_xyz=(11.0, 0.0, 0.0), normal_xyz=(0.0, 3.0, 0.0))
     moved = screen.dragged_plane_point(volume, across, np.array([25.0, 50.0]))
-    np.testing.assert_allclose(moved, (11.0, -2.0, 0.0), atol=1e-12)  # 2 mm down: y falls
+    np.testing.assert_allclose(moved, (11.0, 2.0, 0.0), atol=1e-12)  # 2 mm down: y grows
 
 
 def test_dragging_in_a_flipped_view_follows_the_screen():
@@ -268,7 +275,7 @@ def test_an_oblique_plane_dragged_keeps_its_line_under_the_pointer():
     screen = SliceScreen.fit(volume, slice_orientations(volume)[0], AREA_PX)
     plane = ClipPlane(point_xyz=(11.25, -2.0, 2.0), normal_xyz=(1.0, 2.0, 0.5))
     grabbed = screen.plane_segment(volume, plane, 2).mean(axis=0)
-    moved_px = np.array([14.0, -9.0])
+    moved_px = np.array([14.0, 9.0])
     point = screen.dragged_plane_point(volume, plane, moved_px)
     assert point != plane.point_xyz
     line = screen.plane_segment(volume, plane.model_copy(update={"point_xyz": point}), 2)

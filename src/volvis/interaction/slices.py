@@ -6,7 +6,8 @@ sagittal views, each cutting the volume axis nearest the patient's S, P or L dir
 in the radiological convention: axial seen from the feet (the patient's right on the screen's
 left, anterior up), coronal from the front (right on the left, superior up), sagittal from the
 patient's left (anterior on the left, superior up). Any other volume gets views along z, y and
-x, each with the first remaining axis to the right and the second up.
+x, each with the first remaining axis to the right and the second up, but for the z view, which
+shows y down as the 3-D scan view does.
 
 Voxel indices (x, y, z) have integers at voxel centres; physical positions are ``index ×
 spacing + origin``. A view's slice is an image of ``columns × rows`` voxels (row 0 at the top,
@@ -114,9 +115,13 @@ def _patient_orientation(
 
 
 def _volume_orientation(axis: int) -> SliceOrientation:
-    """The view along volume axis ``axis``: the first other axis to the right, the second up."""
+    """The view along volume axis ``axis``: the first other axis to the right, the second up,
+    but for the z view, which shows y down as the 3-D scan view (and an image viewer) does."""
     right, up = (other for other in range(3) if other != axis)
+    up_sign = -1 if axis == 2 else 1
     names = "xyz"
+    low, high = VOLUME_LABELS[up]
+    top, bottom = (high, low) if up_sign > 0 else (low, high)
     return SliceOrientation(
         name=names[axis],
         title=f"{names[axis]} ({names[right]}–{names[up]})",
@@ -124,8 +129,8 @@ def _volume_orientation(axis: int) -> SliceOrientation:
         right_axis=right,
         up_axis=up,
         right_sign=1,
-        up_sign=1,
-        labels=(VOLUME_LABELS[right][0], VOLUME_LABELS[right][1], *VOLUME_LABELS[up][::-1]),
+        up_sign=up_sign,
+        labels=(VOLUME_LABELS[right][0], VOLUME_LABELS[right][1], top, bottom),
         marker_axis=axis,
     )
 
