@@ -62,3 +62,19 @@ def shown_window(qtbot, monkeypatch, preferences, doc):
     qtbot.waitExposed(main)
     yield main
     main.close()
+
+
+@pytest.fixture
+def panel(qtbot, still_doc):
+    """The Volume panel on the test module's ``still_doc`` fixture, kept alive by ``qtbot``."""
+    from volvis.gui.panels import VolumeInfoPanel
+
+    widget = VolumeInfoPanel(still_doc)
+    qtbot.addWidget(widget)
+    return widget
+
+
+@pytest.fixture
+def planes(panel):
+    """The Volume panel's clipping planes section (the panel fixture keeps the panel alive)."""
+    return panel.planes

@@ -19,7 +19,6 @@ from tests.gui.test_crop_box_panel import (
     open_volume,
     plain_view,
     projection_of,
-    shown_panel,
     still_document,
 )
 
@@ -71,17 +70,6 @@ def volume() -> Volume:
 @pytest.fixture
 def still_doc(volume) -> Document:
     return still_document(volume)
-
-
-@pytest.fixture
-def panel(qtbot, still_doc):
-    return shown_panel(qtbot, still_doc)
-
-
-@pytest.fixture
-def planes(panel):
-    """The Volume panel's clipping planes section (the panel fixture keeps the panel alive)."""
-    return panel.planes
 
 
 def shown_texts(group) -> list[str]:

@@ -27,7 +27,6 @@ from volvis.gui.crop_box import (
 )
 from volvis.gui.main_window import history_text
 from volvis.gui.overlays import Overlay, widget_point
-from volvis.gui.panels import VolumeInfoPanel
 from volvis.gui.render_view import RenderView
 from volvis.model import Camera, RenderSettings, Volume
 from volvis.model.camera import Projection
@@ -63,18 +62,6 @@ def still_document(volume: Volume) -> Document:
 @pytest.fixture
 def still_doc(volume) -> Document:
     return still_document(volume)
-
-
-def shown_panel(qtbot, document: Document) -> VolumeInfoPanel:
-    """The Volume panel on ``document``, kept alive by ``qtbot``."""
-    widget = VolumeInfoPanel(document)
-    qtbot.addWidget(widget)
-    return widget
-
-
-@pytest.fixture
-def panel(qtbot, still_doc):
-    return shown_panel(qtbot, still_doc)
 
 
 @pytest.fixture

@@ -17,7 +17,7 @@ from tests.gui.test_clip_planes_panel import (
     shown_texts,
     side_midpoints,
 )
-from tests.gui.test_crop_box_panel import plain_view, shown_panel, still_document
+from tests.gui.test_crop_box_panel import plain_view, still_document
 
 from volvis.analysis.presets import transfer_function
 from volvis.gui.clip_planes import all_planes, as_clipping_plane, as_cut, with_plane, without_plane
@@ -34,17 +34,6 @@ Z_PLANE = ClipPlane(point_xyz=CENTRE, normal_xyz=(0.0, 0.0, 1.0))
 @pytest.fixture
 def still_doc():
     return still_document(make_volume())
-
-
-@pytest.fixture
-def panel(qtbot, still_doc):
-    return shown_panel(qtbot, still_doc)
-
-
-@pytest.fixture
-def planes(panel):
-    """The Volume panel's clipping planes section (the panel fixture keeps the panel alive)."""
-    return panel.planes
 
 
 def test_the_cut_is_numbered_after_the_clipping_planes_and_edited_in_its_place():

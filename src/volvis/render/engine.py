@@ -23,7 +23,7 @@ from volvis.render.kernels.slicer import slice_kernel
 from volvis.render.ray_starts import NO_STARTS, ray_starts
 from volvis.render.rays import ray_parameters
 from volvis.render.registry import MODES
-from volvis.render.sampling import grid_of
+from volvis.render.sampling import Grid, grid_of
 
 __all__ = ["FrameTooCostly", "RenderCancelled", "RenderResult", "kernel_ready", "render"]
 
@@ -159,26 +159,24 @@ def _cast_halves(
     progress: Callable[[float], None] | None,
     cancel: Callable[[], bool] | None,
 ) -> tuple[np.ndarray, int]:
-    """The RGB image and samples of a frame with a cutting plane (``volvis.render.cut``)."""
+    """The RGB image and samples of a frame with a cutting plane (``volvis.render.cut``): each
+    half cast into an RGBA layer and laid over what is behind it, the far half first (a hidden
+    front half costs nothing)."""
     height, width = settings.image.height, settings.image.width
-    layers = []
-    samples = 0
-    for index, half in enumerate(halves(settings)):
-        rgba = np.zeros((height, width, 4), dtype=np.float32)
-        if half is not None:
-            shared = None if progress is None else _share(progress, index, 2)
-            samples += _cast(volume, half, k, rgba, shared, cancel)
-        layers.append(rgba)
-    front, back = layers
-    opacity = settings.clip.cut.front.opacity
     image = np.empty((height, width, 3), dtype=np.float32)
     image[...] = background_rgb(settings)
-    if front_first(volume, settings):
-        lay_over(back, image, 1.0)
-        lay_over(front, image, opacity)
-    else:
-        lay_over(front, image, opacity)
-        lay_over(back, image, 1.0)
+    front, back = halves(settings)
+    far_first = [(back, 1.0), (front, settings.clip.cut.front.opacity)]
+    if not front_first(volume, settings):
+        far_first.reverse()
+    samples = 0
+    for index, (half, opacity) in enumerate(far_first):
+        if half is None:
+            continue
+        rgba = np.empty((height, width, 4), dtype=np.float32)  # every pixel is cast
+        shared = None if progress is None else _share(progress, index, len(far_first))
+        samples += _cast(volume, half, k, rgba, shared, cancel)
+        lay_over(rgba, image, opacity)
     return image, samples
 
 
@@ -220,8 +218,10 @@ def _cast(
         if progress is not None:
             progress(row_stop / block_rows)
     caps = capped_planes(volume, settings, rays)
+    if not caps:
+        return int(counts.sum())
     cap_frame = Frame(0, block_rows, threads, k, rays, NO_STARTS, background)
-    return int(counts.sum()) + _lay_caps(volume, settings, caps, cap_frame, image)
+    return int(counts.sum()) + _lay_caps(volume, settings, caps, cap_frame, grid, image)
 
 
 def _lay_caps(
@@ -229,11 +229,11 @@ def _lay_caps(
     settings: RenderSettings,
     caps: tuple[ClipPlane, ...],
     frame: Frame,
+    grid: Grid,
     image: np.ndarray,
 ) -> int:
     """Lay the caps of the clipping planes ``caps`` over ``image`` (``volvis.render.caps``),
-    cast as ``frame`` (every block row); returns the samples taken."""
-    grid = grid_of(kernel_data(volume))
+    cast as ``frame`` (every block row) from the voxels ``grid``; returns the samples taken."""
     counts = np.zeros(frame.row_stop, dtype=np.int64)
     cap = np.empty((*image.shape[:2], 4), dtype=np.float32)
     samples = 0
