@@ -22,13 +22,26 @@ def bench():
     return module
 
 
+#: The results of one recorded full run (2026-12-13), whose section the first test knows.
+RECORDED_RUN = (
+    Path(__file__).resolve().parents[1] / "data" / "benchmarks" / ("render_vs_vtk-2026-12-13.json")
+)
+
+
 @pytest.fixture(scope="module")
 def report(bench) -> dict:
     """The committed results of the last full run."""
     return json.loads(bench.RESULTS_JSON.read_text())
 
 
-def test_the_section_holds_the_run_the_table_and_the_extra_lines(bench, report):
+@pytest.fixture(scope="module")
+def recorded() -> dict:
+    """The results of the recorded run (the latest run's figures change with every run)."""
+    return json.loads(RECORDED_RUN.read_text())
+
+
+def test_the_section_holds_the_run_the_table_and_the_extra_lines(bench, recorded):
+    report = recorded
     section = bench.results_section(report)
     words = " ".join(section.split())
     assert section.startswith(f"{report['machine']['date']}: 7 timed frames per mode at 512²")
