@@ -5,10 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from volvis.analysis.auto_tf import auto_tf1d, auto_tf2d
+from volvis.analysis.auto_tf import SURFACE_COLOUR, SURFACE_OPACITY, auto_tf1d, auto_tf2d
 from volvis.analysis.histograms import joint_histogram
 from volvis.analysis.materials import find_materials, split_background, volume_materials
 from volvis.data import nested_shells, sphere
+from volvis.data.demo import demo_volume
 from volvis.model import Volume
 
 
@@ -44,6 +45,17 @@ def test_the_1d_tf_puts_a_tent_on_each_material_and_hides_the_background():
     assert air[3] == 0.0 and between[3] == 0.0
     assert 0 < outer[3] < middle[3] < inner[3], "denser materials are more opaque"
     assert tuple(inner[:3]) == (1.0, 1.0, 1.0), "the densest material is white"
+    assert outer[3] == pytest.approx(SURFACE_OPACITY, abs=0.01), (
+        "the main material reads as a surface"
+    )
+    assert tuple(outer[:3]) == pytest.approx(SURFACE_COLOUR)
+
+
+def test_the_demo_shell_is_a_light_surface_with_its_coins_inside():
+    volume = demo_volume()
+    shell, coin = auto_tf1d(volume).evaluate(np.array([120.0, 180.0]))
+    assert shell[3] == pytest.approx(SURFACE_OPACITY, abs=0.02) and coin[3] > shell[3]
+    assert min(shell[:3]) > 0.7, "ivory, not the dim red the palette's rank gave"
 
 
 def _noisy_sphere() -> Volume:

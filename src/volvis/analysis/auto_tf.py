@@ -48,17 +48,43 @@ def _palette(n: int) -> list[tuple[float, float, float]]:
     return [PALETTE[min(i, len(PALETTE) - 1)] for i in range(n)]
 
 
-def _opacities(n: int, lowest: float = 0.04, highest: float = 0.5) -> np.ndarray:
-    """Opacities rising geometrically with density, so outer materials let inner ones show."""
-    return np.geomspace(lowest, highest, n) if n > 1 else np.array([highest])
+#: Least opacity of the object's main material (the one with the most voxels): it is usually
+#: the object's body or shell, a surface the eye must read (the demo's shell was a dim glow at
+#: the 0.075 its rank gave it).
+SURFACE_OPACITY = 0.2
+
+#: Colour of the main material when a denser one is inside it (ivory: the palette's rank colour
+#: painted the demo's shell a dim red).
+SURFACE_COLOUR = (0.93, 0.86, 0.74)
+
+
+def _main_material(materials: list[Material]) -> int:
+    """Index of the material with the most voxels."""
+    return max(range(len(materials)), key=lambda k: materials[k].voxels)
+
+
+def _opacities(materials: list[Material], lowest: float = 0.04, highest: float = 0.5) -> np.ndarray:
+    """Opacities rising geometrically with density, so outer materials let inner ones show:
+    from ``lowest`` up to :data:`SURFACE_OPACITY` at the main material (most voxels), then on
+    up to ``highest`` at the densest."""
+    main = _main_material(materials)
+    if main == len(materials) - 1:  # the densest is the main material
+        return np.geomspace(lowest, highest, main + 1) if main else np.array([highest])
+    below = np.geomspace(lowest, SURFACE_OPACITY, main + 1)[:-1]
+    return np.concatenate([below, np.geomspace(SURFACE_OPACITY, highest, len(materials) - main)])
 
 
 def tf1d_from_materials(
     materials: list[Material], value_max: float, bin_width: float
 ) -> TransferFunction1D:
-    """One tent per material (the densest a plateau up to ``value_max``); zero elsewhere."""
+    """One tent per material (the densest a plateau up to ``value_max``); zero elsewhere. The
+    main material (most voxels) is drawn as a surface: ivory and at least
+    :data:`SURFACE_OPACITY` opaque."""
     points: list[ControlPoint] = []
-    colours, opacities = _palette(len(materials)), _opacities(len(materials))
+    colours, opacities = _palette(len(materials)), _opacities(materials)
+    main = _main_material(materials)
+    if main < len(materials) - 1:
+        colours[main] = SURFACE_COLOUR
     for k, material in enumerate(materials):
         (r, g, b), alpha = colours[k], float(opacities[k])
         left = material.value - max(0.6 * (material.value - material.low), 0.5 * bin_width)
