@@ -1,13 +1,15 @@
 #!/usr/bin/env bash
 # Install volvis and everything it needs on a fresh Debian machine (run as root, or with sudo).
 #   tools/install.sh          the application (CLI + GUI)
-#   tools/install.sh --test   also the test tools
+#   tools/install.sh --test   also the test tools (and Chromium, for the notebook's browser test)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 # Shared libraries Qt's xcb/offscreen platforms load; installed only when one is missing.
 system_packages=(libegl1 libgl1 libxkbcommon0 libxkbcommon-x11-0 libfontconfig1 libdbus-1-3
   libxcb-cursor0 libxcb-icccm4 libxcb-keysyms1 libxcb-image0 libxcb-render-util0 libxcb-shape0)
+# The notebook's browser test drives Debian's Chromium (never a browser downloaded at run time).
+[ "${1:-}" = "--test" ] && system_packages+=(chromium)
 missing=()
 for p in "${system_packages[@]}"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done
 if [ ${#missing[@]} -gt 0 ] && command -v apt-get >/dev/null 2>&1; then

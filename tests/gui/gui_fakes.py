@@ -18,12 +18,14 @@ from volvis.render import RenderCancelled
 
 @dataclass
 class FakeResult:
-    """What the worker hands on: the settings, the block size, the cost and a blank image."""
+    """What the worker hands on: the settings, the block size, the cost, the level of detail
+    and a blank image."""
 
     settings: object
     interactive_factor: int
     elapsed_s: float = 0.001
     samples: int = 0
+    level: int = 0
 
     def rgba8(self) -> np.ndarray:
         image = self.settings.image

@@ -138,8 +138,8 @@ def window(qtbot, monkeypatch, preferences, doc):
     discard = QMessageBox.StandardButton.Discard
     monkeypatch.setattr(QMessageBox, "question", lambda *_args, **_kwargs: discard)
     main = MainWindow(preferences, doc)
-    main.worker._render = ControlledRender(cost_s=slow)
-    main.worker._ready = lambda _volume, _settings: True
+    main.worker.core._render = ControlledRender(cost_s=slow)
+    main.worker.core._ready = lambda _volume, _settings: True
     qtbot.addWidget(main)
     main.resize(900, 600)
     main.show()

@@ -145,10 +145,11 @@ class Renderer:
 
 
 def engine_image(volume: Volume, settings: RenderSettings, interactive: bool = False):
-    """The engine's image as float64 ``(H, W, 3)``."""
+    """The engine's image as float64 ``(H, W, 3)``, read at full resolution (level 0: the
+    reference has no coarser levels of detail; ``test_levels.py`` checks those)."""
     import volvis.render  # here, so a broken engine fails its tests, not the reference's
 
-    result = volvis.render.render(volume, settings, interactive=interactive)
+    result = volvis.render.render(volume, settings, interactive=interactive, level=0)
     return np.asarray(result.image, dtype=np.float64)
 
 

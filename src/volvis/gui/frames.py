@@ -1,28 +1,85 @@
-"""When to render what: frames within the frame-time budget while the user edits, then coarse to
-full frames once idle."""
+"""When to render what in the app: :class:`FrameScheduler`, the shared policy of
+:mod:`volvis.scheduler` with its idle pause on a Qt timer, so every edit, frame and refinement
+is handled on the GUI thread."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from PySide6.QtCore import QObject, QTimer
 
+from volvis import scheduler
 from volvis.document import Document
-from volvis.gui.render_worker import FrameRequest, RenderWorker
-from volvis.model.settings import RenderSettings
-from volvis.render import RenderResult
+from volvis.gui.render_worker import RenderWorker
 from volvis.render.budget import FrameBudget
 
 #: Default idle time before the full-resolution frame, milliseconds (specification §2.1.5).
-IDLE_DELAY_MS = 1000
+IDLE_DELAY_MS = round(1000 * scheduler.IDLE_DELAY_S)
 
 
-class FrameScheduler(QObject):
-    """Turns document changes into render requests.
+class QtIdleTimer:
+    """The scheduler's idle timer (a :class:`volvis.scheduler.Countdown`) on a single-shot
+    :class:`QTimer`: ``callback`` runs on the GUI thread ``delay_ms`` after the last start.
 
-    A continuous edit (a drag, a slider, a spin box, the wheel) asks for the frame the budget
-    plans (:meth:`FrameBudget.plan`) and restarts the idle timer; when the timer runs out, the
-    budget's refinement passes are rendered, coarse to full. A discrete edit (a menu, a combo
-    box, undo, opening a file) asks for the refinement passes at once. Every frame rendered
-    without a kernel compile teaches the budget its cost; opening a volume resets it.
+    Parameters
+    ----------
+    delay_ms
+        The countdown, milliseconds.
+    callback
+        Called on the GUI thread when the countdown runs out.
+    parent
+        The QTimer's parent.
+    """
+
+    def __init__(
+        self, delay_ms: int, callback: Callable[[], None], parent: QObject | None = None
+    ) -> None:
+        self._timer = QTimer(parent)
+        self._timer.setSingleShot(True)
+        self._timer.setInterval(delay_ms)
+        self._timer.timeout.connect(callback)
+
+    @property
+    def delay_s(self) -> float:
+        """Seconds from :meth:`start` to the call."""
+        return self._timer.interval() / 1000
+
+    @delay_s.setter
+    def delay_s(self, value: float) -> None:
+        self._timer.setInterval(round(1000 * value))
+
+    @property
+    def active(self) -> bool:
+        """Whether the call is due."""
+        return self._timer.isActive()
+
+    def start(self) -> None:
+        """(Re)start the countdown."""
+        self._timer.start()
+
+    def stop(self) -> None:
+        """Cancel the countdown."""
+        self._timer.stop()
+
+
+class FrameScheduler(scheduler.FrameScheduler, QObject):
+    """Turns document changes into render requests (:class:`volvis.scheduler.FrameScheduler`)
+    with the idle pause on a Qt timer.
+
+    It is a QObject so that Qt delivers the worker's signals and the timer's to it on the GUI
+    thread and drops them once it is deleted.
+
+    Parameters
+    ----------
+    document, budget
+        As for :class:`volvis.scheduler.FrameScheduler` (the budget's ``target_ms`` is the
+        app's preference).
+    worker
+        The app's worker.
+    idle_delay_ms
+        Milliseconds without input before the full frame.
+    parent
+        The Qt parent.
     """
 
     def __init__(
@@ -33,67 +90,16 @@ class FrameScheduler(QObject):
         budget: FrameBudget | None = None,
         parent: QObject | None = None,
     ) -> None:
-        super().__init__(parent)
-        self._document = document
-        self._worker = worker
-        self.budget = budget if budget is not None else FrameBudget()
-        """The frame-time budget (its ``target_ms`` is the app's preference)."""
-        self._compiled: set[int] = set()
-        self._on_screen: RenderSettings | None = None
-        self._idle = QTimer(self)
-        self._idle.setSingleShot(True)
-        self._idle.setInterval(idle_delay_ms)
-        self._idle.timeout.connect(self.render_full)
-        document.settings_changed.connect(self._on_settings_changed)
-        document.volume_changed.connect(lambda _volume: self.budget.reset())
-        worker.preparing.connect(self._on_preparing)
-        worker.frame_ready.connect(self._on_frame)
+        QObject.__init__(self, parent)
+        scheduler.FrameScheduler.__init__(
+            self, document, worker, lambda due: QtIdleTimer(idle_delay_ms, due, self), budget
+        )
 
     @property
     def idle_delay_ms(self) -> int:
         """Milliseconds without input before the full frame."""
-        return self._idle.interval()
+        return round(1000 * self.idle_delay_s)
 
     @idle_delay_ms.setter
     def idle_delay_ms(self, value: int) -> None:
-        self._idle.setInterval(max(0, int(value)))
-
-    @property
-    def waiting_for_idle(self) -> bool:
-        """Whether a full frame is due when the idle timer runs out."""
-        return self._idle.isActive()
-
-    def render_full(self) -> None:
-        """Ask for the current snapshot's refinement passes, ending with the full frame, now."""
-        self._idle.stop()
-        if self._document.volume is not None:
-            passes = self.budget.refinement(self._document.settings, self._on_screen)
-            self._worker.request_passes(self._document.volume, passes)
-
-    def render_interactive(self) -> None:
-        """Ask for the budget's frame now and the refinement passes after the idle delay."""
-        volume = self._document.volume
-        if volume is None:
-            return
-        frame = self.budget.plan(self._document.settings)
-        if not frame.interactive:
-            self.render_full()
-            return
-        self._worker.request_passes(volume, [frame])
-        self._idle.start()
-
-    def _on_preparing(self, request: FrameRequest) -> None:
-        self._compiled.add(request.serial)
-
-    def _on_frame(self, result: RenderResult, request: FrameRequest) -> None:
-        compiled = request.serial in self._compiled
-        self._compiled = {serial for serial in self._compiled if serial > request.serial}
-        self._on_screen = request.settings if request.interactive else None
-        if not compiled and request.volume is self._document.volume:
-            self.budget.observe(result)
-
-    def _on_settings_changed(self, _settings: RenderSettings, continuous: bool) -> None:
-        if continuous:
-            self.render_interactive()
-        else:
-            self.render_full()
+        self.idle_delay_s = max(0, int(value)) / 1000

@@ -36,7 +36,7 @@ from volvis.gui.overlays import OVERLAY_TEXTS, Overlay
 from volvis.gui.panels import RendererPanel, VolumeInfoPanel
 from volvis.gui.probe import ProbeReader
 from volvis.gui.render_view import GESTURES, RenderView
-from volvis.gui.render_worker import FrameRequest, RenderWorker
+from volvis.gui.render_worker import RenderWorker
 from volvis.gui.slice_views import SLICE_GESTURES, SliceViews
 from volvis.gui.task_progress import TaskProgress
 from volvis.gui.tasks import Task, TaskRunner
@@ -53,6 +53,8 @@ from volvis.model.camera import Projection
 from volvis.model.settings import ImageSettings, RenderSettings
 from volvis.model.volume import Volume
 from volvis.render.budget import TARGET_FRAME_MS
+from volvis.render.frame_queue import FrameRequest
+from volvis.render.levels import detail_label
 from volvis.render.preview import preview_axis, preview_image
 from volvis.render.registry import MODES
 from volvis.render.warmup import compile_elsewhere
@@ -89,10 +91,13 @@ def history_text(verb: str, sections: tuple[str, ...]) -> str:
     return " ".join([verb, ", ".join(SECTION_NAMES[name] for name in sections)]).rstrip()
 
 
-def frame_text(request: FrameRequest) -> str:
-    """The status bar's words for a frame: what it shows and its size (``"full · 851×774"``)."""
+def frame_text(request: FrameRequest, level: int = 0) -> str:
+    """The status bar's words for a frame: what it shows, the level of detail it read if
+    coarser, and its size (``"1/8 res · level 2: 128×128×34 voxels · 851×774"``)."""
     image = request.settings.image
-    return f"{request.label} · {image.width}×{image.height}"
+    shape = request.volume.data.shape
+    parts = [request.label, detail_label(level, shape), f"{image.width}×{image.height}"]
+    return " · ".join(part for part in parts if part)
 
 
 def technique_text(settings: RenderSettings) -> str:
@@ -715,7 +720,7 @@ class MainWindow(QMainWindow):
         self.preparing_label.hide()
         self.mode_label.setText(technique_text(result.settings))
         self.frame_label.setText(f"{result.elapsed_s * 1000:.0f} ms")
-        self.resolution_label.setText(frame_text(request))
+        self.resolution_label.setText(frame_text(request, result.level))
 
     def _on_frame_failed(self, _request: FrameRequest, message: str) -> None:
         self.preparing_label.hide()

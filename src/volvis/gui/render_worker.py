@@ -1,85 +1,54 @@
-"""Rendering off the UI thread: a worker that renders the latest requested snapshot.
+"""The app's render worker: :class:`RenderWorker`, a Qt face on
+:class:`volvis.render.frame_queue.FrameWorker`.
 
-A request is one frame or a sequence of passes (coarse to full, each shown as it finishes). A
-new request replaces the pending passes and cancels the frame in flight through the renderer's
-``cancel`` callback, so the newest scene always wins. One exception keeps a drag fluid: an
-interactive frame in flight is left to finish when the new request starts with an interactive
-frame too (it is a few milliseconds from done, and cancelling every frame of a fast drag would
-show none), unless it is still waiting for its kernel.
-
-Before a frame whose kernel is not yet loaded (the first frame of a technique: Numba loads it
-from its cache or compiles it, up to a minute), the worker says so
-(``preparing``), so the app never shows a stale frame without a word; with a ``prepare_function``
-(the app's: :func:`volvis.render.warmup.compile_elsewhere`) a compile runs in another process,
-so the window stays responsive meanwhile, and with a ``preview_function`` a quick picture of
-the volume (``preview_ready``) comes before a compile.
+The toolkit-free worker (shared with the notebook) renders the latest requested snapshot on its
+own thread and holds the rules: the newest request wins, an interactive frame in flight is kept
+when the next request is interactive too, ``preparing`` and ``preview_ready`` while a kernel
+compiles. This adapter owns one and re-emits its signals as Qt signals; they are emitted on the
+worker thread, so Qt delivers them queued to receivers in the GUI thread.
 """
 
 from __future__ import annotations
 
-import threading
-from collections import deque
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
-from typing import Any
+from collections.abc import Sequence
 
-import numpy as np
 from PySide6.QtCore import QObject, Signal
 
 from volvis.model.settings import RenderSettings
 from volvis.model.volume import Volume
-from volvis.render import RenderCancelled, kernel_ready, render
-from volvis.render.budget import FramePass, level_label
-
-RenderFunction = Callable[..., Any]
-ReadyFunction = Callable[[Volume, RenderSettings], bool]
-PrepareFunction = Callable[..., object]
-"""``prepare(volume, settings, cancel, on_compile)``: see ``RenderWorker``."""
-PreviewFunction = Callable[[Volume, RenderSettings], np.ndarray]
-
-
-@dataclass(frozen=True, eq=False)
-class FrameRequest:
-    """One frame to render: the snapshot, whether it is a fast interactive frame, and what it
-    shows (:attr:`volvis.render.budget.FramePass.label`)."""
-
-    serial: int
-    volume: Volume
-    settings: RenderSettings
-    interactive: bool
-    label: str
+from volvis.render import kernel_ready, render
+from volvis.render.budget import FramePass
+from volvis.render.frame_queue import (
+    FrameRequest,
+    FrameWorker,
+    PrepareFunction,
+    PreviewFunction,
+    ReadyFunction,
+    RenderFunction,
+)
 
 
 class RenderWorker(QObject):
     """Renders requests one at a time on its own thread; results arrive as Qt signals.
 
+    Its signals ``frame_ready``, ``frame_failed``, ``progressed``, ``preparing`` and
+    ``preview_ready`` are those of :class:`~volvis.render.frame_queue.FrameWorker`, as Qt
+    signals.
+
     Parameters
     ----------
-    render_function
-        ``render(volume, settings, *, progress, cancel, interactive) -> RenderResult``;
-        :func:`volvis.render.render` unless given.
-    ready_function
-        ``ready(volume, settings) -> bool``: whether that frame's kernel is loaded;
-        :func:`volvis.render.kernel_ready` unless given.
-    prepare_function
-        ``prepare(volume, settings, cancel, on_compile)``: makes a frame's kernel ready before
-        the frame whose kernel is not, calling ``on_compile()`` if it must compile (the render
-        itself does it unless given).
-    preview_function
-        ``preview(volume, settings) -> float32 (H, W, 3)``: a quick picture shown while a
-        kernel compiles (:func:`volvis.render.preview.preview_image` in the app).
+    render_function, ready_function, prepare_function, preview_function
+        Those of :class:`~volvis.render.frame_queue.FrameWorker`.
+    parent
+        The Qt parent.
     """
 
+    # Each re-emits the FrameWorker signal of its name, with the same arguments.
     frame_ready = Signal(object, object)
-    """A frame finished: ``(RenderResult, FrameRequest)``."""
     frame_failed = Signal(object, str)
-    """A frame could not be rendered: ``(FrameRequest, message)``."""
     progressed = Signal(object, float)
-    """Progress of a full frame: ``(FrameRequest, fraction)``."""
     preparing = Signal(object)
-    """A frame starts whose kernel must first be loaded or compiled: ``FrameRequest``."""
     preview_ready = Signal(object, object)
-    """A preview while that frame's kernel compiles: ``(uint8 RGBA (H, W, 4), FrameRequest)``."""
 
     def __init__(
         self,
@@ -90,127 +59,33 @@ class RenderWorker(QObject):
         preview_function: PreviewFunction | None = None,
     ) -> None:
         super().__init__(parent)
-        self._render = render_function
-        self._ready = ready_function
-        self._prepare = prepare_function
-        self._preview = preview_function
-        self._preparing = False
-        self._condition = threading.Condition()
-        self._pending: deque[FrameRequest] = deque()
-        self._running: FrameRequest | None = None
-        self._cancelled_through = 0
-        self._serial = 0
-        self._stopping = False
-        self._thread = threading.Thread(target=self._loop, name="volvis-render", daemon=True)
-        self._thread.start()
+        self.core = FrameWorker(render_function, ready_function, prepare_function, preview_function)
+        """The toolkit-free worker that renders (its signals come on the worker thread)."""
+        self.core.frame_ready.connect(self.frame_ready.emit)
+        self.core.frame_failed.connect(self.frame_failed.emit)
+        self.core.progressed.connect(self.progressed.emit)
+        self.core.preparing.connect(self.preparing.emit)
+        self.core.preview_ready.connect(self.preview_ready.emit)
 
     @property
     def idle(self) -> bool:
         """Whether nothing is rendering or waiting to render."""
-        with self._condition:
-            return not self._pending and self._running is None
+        return self.core.idle
 
     def request(
         self, volume: Volume, settings: RenderSettings, interactive: bool = False
     ) -> FrameRequest:
-        """Render this snapshot next; cancels the frame in flight (see the module docstring)."""
-        k = settings.sampling.interactive_factor if interactive else 1
-        (request,) = self.request_passes(
-            volume, [FramePass(settings, interactive, level_label(k, None))]
-        )
-        return request
+        """Render this snapshot next; see :meth:`FrameWorker.request`."""
+        return self.core.request(volume, settings, interactive)
 
     def request_passes(self, volume: Volume, passes: Sequence[FramePass]) -> list[FrameRequest]:
-        """Render these frames in order next, each delivered as it finishes; cancels the frame
-        in flight and the passes still pending (see the module docstring)."""
-        with self._condition:
-            requests = []
-            for frame in passes:
-                self._serial += 1
-                requests.append(
-                    FrameRequest(
-                        self._serial, volume, frame.settings, frame.interactive, frame.label
-                    )
-                )
-            running = self._running
-            keep = running is not None and running.interactive and not self._preparing
-            if running is not None and not (keep and requests[0].interactive):
-                self._cancelled_through = running.serial
-            self._pending = deque(requests)
-            self._condition.notify()
-        return requests
+        """Render these frames in order next; see :meth:`FrameWorker.request_passes`."""
+        return self.core.request_passes(volume, passes)
 
     def cancel(self) -> None:
         """Drop the pending requests and cancel the frame in flight."""
-        with self._condition:
-            self._pending.clear()
-            self._cancelled_through = self._serial
+        self.core.cancel()
 
     def shutdown(self, timeout_s: float = 5.0) -> None:
         """Stop the worker thread (cancelling any frame) and wait for it."""
-        with self._condition:
-            self._stopping = True
-            self._pending.clear()
-            self._cancelled_through = self._serial
-            self._condition.notify()
-        self._thread.join(timeout_s)
-
-    def _is_cancelled(self, request: FrameRequest) -> bool:
-        return self._stopping or request.serial <= self._cancelled_through
-
-    def _next(self) -> FrameRequest | None:
-        with self._condition:
-            self._running = None
-            while not self._pending and not self._stopping:
-                self._condition.wait()
-            if self._stopping:
-                return None
-            request = self._pending.popleft()
-            self._running = request
-            return request
-
-    def _loop(self) -> None:
-        while (request := self._next()) is not None:
-            self._render_one(request)
-
-    def _send_preview(self, request: FrameRequest) -> None:
-        """Emit ``preview_ready`` for ``request`` (if there is a preview function)."""
-        if self._preview is not None:
-            image = self._preview(request.volume, request.settings)
-            rgba = np.full((*image.shape[:2], 4), 255, dtype=np.uint8)
-            rgba[..., :3] = np.rint(np.clip(image, 0.0, 1.0) * np.float32(255.0))
-            self.preview_ready.emit(rgba, request)
-
-    def _render_one(self, request: FrameRequest) -> None:
-        def progress(fraction: float) -> None:
-            if not request.interactive:
-                self.progressed.emit(request, float(fraction))
-
-        if not self._ready(request.volume, request.settings):
-            self.preparing.emit(request)
-            if self._prepare is not None:
-                self._preparing = True  # a frame waiting for its kernel is not nearly done
-                try:
-                    self._prepare(
-                        request.volume,
-                        request.settings,
-                        lambda: self._is_cancelled(request),
-                        lambda: self._send_preview(request),
-                    )
-                finally:
-                    self._preparing = False
-        try:
-            result = self._render(
-                request.volume,
-                request.settings,
-                progress=progress,
-                cancel=lambda: self._is_cancelled(request),
-                interactive=request.interactive,
-            )
-        except RenderCancelled:
-            return
-        except Exception as error:
-            self.frame_failed.emit(request, f"{type(error).__name__}: {error}")
-            return
-        if not self._is_cancelled(request):
-            self.frame_ready.emit(result, request)
+        self.core.shutdown(timeout_s)

@@ -20,6 +20,7 @@ from volvis.io import (
     npy,
     nrrd,
     omezarr,
+    png,  # noqa: F401  (registers the writer of PNGs carrying a scene: volvis.model.scene)
     raw,
     registry,
     tiff,
@@ -63,7 +64,8 @@ def read_volume(
     Returns
     -------
     Volume
-        With ``name`` (the file or folder name) and ``metadata["format"]``, ``metadata["path"]``.
+        With ``name`` (the file or folder name) and ``metadata["format"]``, ``metadata["path"]``
+        and, if any were given, ``metadata["reader_options"]``.
 
     Raises
     ------
@@ -76,7 +78,7 @@ def read_volume(
     try:
         fmt = _choose(where, format)
         registry.check_options(where, fmt, options)
-        volume = finish(where, fmt.read(where, guard, **options), fmt.name)
+        volume = finish(where, fmt.read(where, guard, **options), fmt.name, options)
     except VolumeReadError:
         raise
     except Exception as exc:

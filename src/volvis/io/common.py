@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from contextvars import ContextVar
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -15,7 +15,7 @@ import numpy as np
 from volvis.io.errors import DataOutsideFolder, VolumeReadError, VolumeReadWarning
 from volvis.model import Volume
 from volvis.model.memory import usable_memory_bytes
-from volvis.model.volume import SUPPORTED_DTYPES
+from volvis.model.volume import READER_OPTIONS, SOURCE_PATH, SUPPORTED_DTYPES
 
 Progress = Callable[[float], None] | None
 
@@ -368,8 +368,11 @@ def _check_values(path: Path, data: np.ndarray) -> None:
         )
 
 
-def finish(path: Path, decoded: Decoded, format_name: str) -> Volume:
-    """Validate a reader's result and build the :class:`~volvis.model.Volume`."""
+def finish(
+    path: Path, decoded: Decoded, format_name: str, options: Mapping[str, Any] | None = None
+) -> Volume:
+    """Validate a reader's result and build the :class:`~volvis.model.Volume`, with the file
+    and the reader ``options`` it was read with in its metadata (so a scene can name it)."""
     data = _storable(path, decoded.data)
     if data.ndim != 3:
         raise VolumeReadError(path, f"the data has shape {data.shape}, not 3-D")
@@ -377,7 +380,9 @@ def finish(path: Path, decoded: Decoded, format_name: str) -> Volume:
     spacing = tuple(float(s) for s in decoded.spacing)
     if len(spacing) != 3 or not all(math.isfinite(s) and s > 0 for s in spacing):
         raise VolumeReadError(path, f"voxel spacing {spacing} is not three positive numbers")
-    metadata = {**decoded.metadata, "format": format_name, "path": str(path)}
+    metadata = {**decoded.metadata, "format": format_name, SOURCE_PATH: str(path)}
+    if options:
+        metadata[READER_OPTIONS] = dict(options)
     try:
         return Volume(
             data=data,

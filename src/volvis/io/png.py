@@ -19,7 +19,7 @@ from PIL import Image, PngImagePlugin, UnidentifiedImageError
 
 from volvis.io.inflate import most_deflated_bytes
 from volvis.io.scenes import parse_scene, write_atomically
-from volvis.model.scene import MAX_SCENE_JSON_BYTES, Scene
+from volvis.model.scene import MAX_SCENE_JSON_BYTES, Scene, register_png_encoder
 
 #: The PNG text chunk keyword under which the scene JSON is stored (an iTXt chunk, UTF-8).
 SCENE_KEY = "volvis:scene"
@@ -54,6 +54,9 @@ def encode_png(pixels: np.ndarray, scene: Scene | None = None) -> bytes:
     buffer = io.BytesIO()
     Image.fromarray(np.ascontiguousarray(array)).save(buffer, format="PNG", pnginfo=info)
     return buffer.getvalue()
+
+
+register_png_encoder(encode_png)
 
 
 def write_png(path: str | os.PathLike[str], pixels: np.ndarray, scene: Scene | None = None) -> None:

@@ -20,12 +20,13 @@ import json
 from collections.abc import Callable
 from typing import Annotated, Any, Literal
 
-from pydantic import Field, StringConstraints, model_validator
+from pydantic import Field, StringConstraints, ValidationError, model_validator
 
 from volvis.model.base import Frozen
 from volvis.model.camera import Camera
 from volvis.model.settings import RenderSettings
 from volvis.model.transfer import MAX_CONTROL_POINTS
+from volvis.model.volume import READER_OPTIONS, SOURCE_PATH, Volume
 
 #: The scene schema version this code writes.
 SCHEMA_VERSION = 4
@@ -94,6 +95,21 @@ class VolumeReference(Frozen):
         if sum(sources) != 1:
             raise ValueError("a volume reference needs exactly one of 'path', 'demo' or 'phantom'")
         return self
+
+    @classmethod
+    def of(cls, volume: Volume) -> VolumeReference | None:
+        """The reference of a volume read from a file or folder (its metadata's
+        :data:`~volvis.model.volume.SOURCE_PATH` and
+        :data:`~volvis.model.volume.READER_OPTIONS`); None for a volume built in memory or
+        read with options a scene cannot hold."""
+        path = volume.metadata.get(SOURCE_PATH)
+        if path is None:
+            return None
+        options = dict(volume.metadata.get(READER_OPTIONS, {}))
+        try:
+            return cls(path=str(path), sha256=volume.sha256, options=options)
+        except ValidationError:
+            return None
 
     def describe(self) -> str:
         """Short human-readable name of the source: the path, ``demo`` or ``phantom NAME``."""
@@ -287,3 +303,21 @@ def _too_long(text: str | bytes) -> bool:
     if len(text) > MAX_SCENE_JSON_BYTES or isinstance(text, bytes):
         return len(text) > MAX_SCENE_JSON_BYTES
     return len(text.encode("utf-8", "surrogatepass")) > MAX_SCENE_JSON_BYTES
+
+
+#: ``encode(uint8 (H, W, 3|4) pixels, scene or None) -> PNG bytes``, the scene in a text chunk.
+ScenePngEncoder = Callable[[Any, "Scene | None"], bytes]
+_png_encoders: list[ScenePngEncoder] = []
+
+
+def register_png_encoder(encode: ScenePngEncoder) -> None:
+    """Name the function that writes PNGs carrying a scene (``volvis.io.png`` does, when it is
+    imported), so that layers below the PNG writer (a rendered frame's ``_repr_png_``) can
+    write them too."""
+    _png_encoders[:] = [encode]
+
+
+def png_with_scene(pixels: Any, scene: Scene | None) -> bytes | None:
+    """PNG bytes of ``pixels`` carrying ``scene`` (if given); None before a PNG writer was
+    registered (:func:`register_png_encoder`)."""
+    return _png_encoders[0](pixels, scene) if _png_encoders else None

@@ -14,6 +14,10 @@ import numpy as np
 
 from volvis.model.gradient import compute_gradient, max_gradient_magnitude
 
+#: The metadata keys of where a volume was read from, as ``volvis.io.read_volume`` records them:
+#: the file or folder, and the reader options it was read with (absent when there were none).
+SOURCE_PATH = "path"
+READER_OPTIONS = "reader_options"
 #: The metadata key of the patient directions of the volume's axes (``Volume.patient_axes``).
 PATIENT_AXES = "patient_axes"
 

@@ -3,16 +3,19 @@
 from __future__ import annotations
 
 import time
+import weakref
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numba
 import numpy as np
 
+from volvis.model.scene import Scene, VolumeReference, png_with_scene
 from volvis.model.settings import CapStyle, ClipPlane, RenderSettings
 from volvis.model.volume import Volume
 from volvis.render.arguments import START_SHIFT, background_rgb, cap_arguments
 from volvis.render.bands import FrameTooCostly, frame_bands
+from volvis.render.build import current_build
 from volvis.render.caps import capped_planes
 from volvis.render.cut import frame_parts, front_first, halves
 from volvis.render.derived import kernel_data
@@ -20,6 +23,7 @@ from volvis.render.kernels.cast import Frame
 from volvis.render.kernels.layers import lay_over
 from volvis.render.kernels.rgba8 import fill_rgba8
 from volvis.render.kernels.slicer import slice_kernel
+from volvis.render.levels import MAX_LEVEL, at_level, interactive_level, level_volume
 from volvis.render.ray_starts import NO_STARTS, ray_starts
 from volvis.render.rays import ray_parameters
 from volvis.render.registry import MODES
@@ -48,6 +52,14 @@ class RenderResult:
         Number of ray samples taken (skipped empty space not counted).
     interactive_factor
         Block size k of the frame (1 for a full-resolution frame).
+    level
+        Level of detail read: 0 the full resolution, L a volume of blocks of ``2**L`` voxels
+        (``volvis.render.levels``; interactive frames only).
+    reference
+        The volume the frame shows as a scene names it, where whoever rendered it knows better
+        than :meth:`VolumeReference.of` the rendered volume (see :meth:`scene`).
+    volume
+        A weak reference to the rendered volume (the result does not keep it alive).
     """
 
     image: np.ndarray
@@ -55,6 +67,9 @@ class RenderResult:
     elapsed_s: float
     samples: int
     interactive_factor: int
+    level: int = 0
+    reference: VolumeReference | None = field(default=None, repr=False)
+    volume: Callable[[], Volume | None] = field(default=lambda: None, repr=False)
 
     def rgba8(self) -> np.ndarray:
         """The image as uint8 ``(H, W, 4)`` RGBA: each channel clipped to [0, 1], times 255 in
@@ -63,6 +78,24 @@ class RenderResult:
         out = np.empty((height, width, 4), dtype=np.uint8)
         fill_rgba8(self.image, out)
         return out
+
+    def scene(self) -> Scene | None:
+        """The frame's scene (its volume's reference, settings and this build): the reference
+        given, else that of the volume read from a file (its digest computed now, if the volume
+        is still alive); None for a volume built in memory."""
+        volume = self.volume()
+        reference = self.reference
+        if reference is None and volume is not None:
+            reference = VolumeReference.of(volume)
+        if reference is None:
+            return None
+        return Scene(volume=reference, settings=self.settings, build=current_build())
+
+    def _repr_png_(self) -> bytes | None:
+        """PNG bytes of the frame carrying its scene where the volume's reference is known, for
+        IPython's rich display (a notebook shows the picture); None, so the text is shown,
+        before ``volvis.io`` (the PNG writer) was imported."""
+        return png_with_scene(self.rgba8(), self.scene())
 
 
 def kernel_ready(volume: Volume, settings: RenderSettings) -> bool:
@@ -103,6 +136,7 @@ def render(
     progress: Callable[[float], None] | None = None,
     cancel: Callable[[], bool] | None = None,
     interactive: bool = False,
+    level: int | None = None,
 ) -> RenderResult:
     """Render ``volume`` with ``settings``.
 
@@ -121,6 +155,10 @@ def render(
     interactive
         Cast only every k-th pixel (k = ``settings.sampling.interactive_factor``) and fill its
         k×k block, for fast frames while the user drags.
+    level
+        The level of detail to read (``volvis.render.levels``): 0 the full resolution; None
+        (the default) the coarsest whose voxels are no wider on screen than the frame's blocks
+        (:func:`frame_level`: 0 for a full frame).
 
     Returns
     -------
@@ -134,13 +172,16 @@ def render(
         cast; the message names the settings to change).
     RenderCancelled
         ``cancel`` returned True.
+    ValueError
+        ``level`` is not one the frame can read.
     """
     start = time.perf_counter()
     k = settings.sampling.interactive_factor if interactive else 1
     shape = (settings.image.height, settings.image.width)
+    level = frame_level(volume, settings, k) if level is None else _checked_level(settings, level)
     if settings.clip.cut is None:
         image = np.empty((*shape, 3), dtype=np.float32)
-        samples = _cast(volume, settings, k, image, progress, cancel)
+        samples = _cast(volume, settings, k, image, progress, cancel, level)
     else:
         image, samples = _cast_halves(volume, settings, k, progress, cancel)
     return RenderResult(
@@ -149,6 +190,31 @@ def render(
         elapsed_s=time.perf_counter() - start,
         samples=samples,
         interactive_factor=k,
+        level=level,
+        volume=weakref.ref(volume),
+    )
+
+
+def frame_level(volume: Volume, settings: RenderSettings, k: int) -> int:
+    """The level of detail a frame of k × k blocks reads (``levels.interactive_level``): 0
+    for a full frame, for techniques without coarser levels (``ModeEntry.detail``) and for
+    frames with clipping planes or a cut (their faces and caps are placed in full-resolution
+    voxels)."""
+    return interactive_level(volume, settings, k) if _has_levels(settings) else 0
+
+
+def _has_levels(settings: RenderSettings) -> bool:
+    clip = settings.clip
+    return MODES[settings.mode].detail is not None and not clip.planes and clip.cut is None
+
+
+def _checked_level(settings: RenderSettings, level: int) -> int:
+    """``level``, if a frame of ``settings`` can read it (see :func:`frame_level`)."""
+    coarsest = MAX_LEVEL if _has_levels(settings) else 0
+    if 0 <= level <= coarsest:
+        return level
+    raise ValueError(
+        f"this {settings.mode.value} frame reads levels of detail 0 … {coarsest}, not {level}"
     )
 
 
@@ -192,14 +258,18 @@ def _cast(
     image: np.ndarray,
     progress: Callable[[float], None] | None,
     cancel: Callable[[], bool] | None,
+    level: int = 0,
 ) -> int:
-    """Cast the frame of ``settings`` at block size ``k`` into ``image`` (RGB over the
-    background, or premultiplied RGBA); returns the samples taken."""
+    """Cast the frame of ``settings`` at block size ``k`` and level of detail ``level`` into
+    ``image`` (RGB over the background, or premultiplied RGBA); returns the samples taken."""
     entry = MODES[settings.mode]
     height, width = image.shape[:2]
     data = kernel_data(volume)
-    grid = grid_of(data)
     rays = ray_parameters(volume, data.shape, settings.camera, width, height, settings.clip)
+    if level:
+        volume = level_volume(volume, level, entry.detail)
+        data, rays = kernel_data(volume), at_level(rays, level)
+    grid = grid_of(data)
     bands = frame_bands(volume, settings, rays, k)
     params = entry.arguments(volume, settings, entry.gradient_of(volume, settings))
     starts = NO_STARTS

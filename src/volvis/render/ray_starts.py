@@ -167,6 +167,22 @@ def _box_distance(low, high, eye):  # pragma: no cover - compiled
     return max(low - eye, 0.0, eye - high)
 
 
+@numba.njit(cache=True)
+def _block_low(b, size, box_lower):  # pragma: no cover - compiled
+    """Lowest index-space coordinate of block ``b`` along an axis; the first block reaches down
+    to the rays' box where that starts before the grid (a coarser level of detail's does:
+    ``levels.at_level``)."""
+    return float(b * size) if b > 0 else min(0.0, box_lower)
+
+
+@numba.njit(cache=True)
+def _block_high(b, size, n, box_upper):  # pragma: no cover - compiled
+    """Highest index-space coordinate of block ``b`` along an axis of ``n`` voxels; the last
+    block reaches up to the rays' box where that ends beyond the grid."""
+    high = (b + 1) * size
+    return float(high) if high < n - 1 else max(float(n - 1), box_upper)
+
+
 @numba.njit(parallel=True, nogil=True, cache=True)
 def _footprints(leaps, shift, grid_xyz, rays, k, width, height, out, counts):  # pragma: no cover
     """Rows ``0 .. counts[bz] − 1`` of ``out[bz]``: the slot footprints of the blocks of block
@@ -195,11 +211,16 @@ def _slab_footprints(
         for bx in range(nbx):
             if leaps[bz, by, bx] != 0:
                 continue
-            wlo = _world(float(bx * size), float(by * size), float(bz * size), rays)
+            wlo = _world(
+                _block_low(bx, size, rays.box_lower.x),
+                _block_low(by, size, rays.box_lower.y),
+                _block_low(bz, size, rays.box_lower.z),
+                rays,
+            )
             whi = _world(
-                float(min((bx + 1) * size, nx - 1)),
-                float(min((by + 1) * size, ny - 1)),
-                float(min((bz + 1) * size, nz - 1)),
+                _block_high(bx, size, nx, rays.box_upper.x),
+                _block_high(by, size, ny, rays.box_upper.y),
+                _block_high(bz, size, nz, rays.box_upper.z),
                 rays,
             )
             eye, direction = rays.origin, rays.direction

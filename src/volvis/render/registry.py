@@ -22,6 +22,7 @@ from volvis.render.kernels.composite import composite_kernel
 from volvis.render.kernels.isosurface import isosurface_kernel
 from volvis.render.kernels.projection import maximum_kernel, mean_kernel, minimum_kernel
 from volvis.render.kernels.slicer import slice_kernel
+from volvis.render.levels import Reduction
 
 
 class GradientUse(StrEnum):
@@ -64,6 +65,11 @@ class ModeEntry:
     capped
         Whether the clipping planes' cut faces show their slice (``clip.cap``, ``caps.py``);
         not for the slicer, which shows one plane.
+    detail
+        How a coarser level of detail summarises a block of voxels for the technique's frames
+        while the user drags (``levels.py``); None: always the full resolution (the slicer's
+        one plane is cheap, and the 2-D TF classifies by the gradient per voxel, which a
+        coarser level changes).
     """
 
     label: str
@@ -73,6 +79,7 @@ class ModeEntry:
     gradient: GradientUse = GradientUse.NEVER
     start_blocks: Callable[[Volume, RenderSettings], np.ndarray] | None = None
     capped: bool = True
+    detail: Reduction | None = None
 
     @property
     def uses_grey_window(self) -> bool:
@@ -108,12 +115,22 @@ MODES: dict[RenderMode, ModeEntry] = {
         capped=False,
     ),
     RenderMode.MIP: ModeEntry(
-        "Maximum intensity projection (MIP)", maximum_kernel, arguments.maximum_arguments, _GREY
+        "Maximum intensity projection (MIP)",
+        maximum_kernel,
+        arguments.maximum_arguments,
+        _GREY,
+        detail=Reduction.MAX,
     ),
     RenderMode.MINIP: ModeEntry(
-        "Minimum intensity projection", minimum_kernel, arguments.minimum_arguments, _GREY
+        "Minimum intensity projection",
+        minimum_kernel,
+        arguments.minimum_arguments,
+        _GREY,
+        detail=Reduction.MIN,
     ),
-    RenderMode.AVERAGE: ModeEntry("Average (X-ray)", mean_kernel, arguments.mean_arguments, _GREY),
+    RenderMode.AVERAGE: ModeEntry(
+        "Average (X-ray)", mean_kernel, arguments.mean_arguments, _GREY, detail=Reduction.MEAN
+    ),
     RenderMode.COMPOSITE: ModeEntry(
         "Compositing (1-D transfer function)",
         composite_kernel,
@@ -121,6 +138,7 @@ MODES: dict[RenderMode, ModeEntry] = {
         frozenset({"sampling", "tf1d", "shading"}),
         GradientUse.WHEN_SHADED,
         arguments.composite_start_blocks,
+        detail=Reduction.MEAN,
     ),
     RenderMode.TF2D: ModeEntry(
         "2-D transfer function (Levoy)",
@@ -137,6 +155,7 @@ MODES: dict[RenderMode, ModeEntry] = {
         frozenset({"sampling", "isosurface", "shading"}),
         GradientUse.ALWAYS,
         arguments.isosurface_start_blocks,
+        detail=Reduction.MEAN,
     ),
 }
 

@@ -1,0 +1,131 @@
+"""Coarser levels of detail of a volume in memory, for the frames shown while the user drags.
+
+About this technique: level L holds one voxel per block of ``2**L`` × ``2**L`` × ``2**L`` voxels
+(the last voxel of an axis repeated where its length is not a multiple): their mean, or their
+maximum (MIP) or minimum (MinIP), so that a thin bright vessel stays as bright while the view
+turns. A k × k block frame casts one ray per k pixels, so voxels up to k pixels wide on screen
+lose nothing it would show: :func:`interactive_level` picks the coarsest level whose voxels are
+no wider than that (at most :data:`MAX_LEVEL`), and such a frame reads 8 or 64 times fewer
+voxels, which fit the caches a full-resolution volume seen along its slowest axis does not.
+
+A level is a :class:`~volvis.model.Volume` that keeps the fine volume's spacing, so every
+per-voxel quantity of the settings (the step in voxels, the opacity per voxel step that the
+baked tables correct) means what it means at full resolution: the frame looks the same, only
+coarser. Its geometry comes from the fine frame's rays, moved into its index space
+(:func:`at_level`); where a coarse voxel sits is where its block's centre is. Levels are built
+on first use and kept as long as the volume lives (``derived``). Full frames always read the
+full resolution.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+
+import numpy as np
+
+from volvis.model.settings import RenderSettings
+from volvis.model.volume import Volume
+from volvis.render.derived import derived, kernel_data
+
+#: Coarsest level used: blocks of 4 × 4 × 4 voxels.
+MAX_LEVEL = 2
+#: A level is used only while every axis keeps at least this many voxels.
+MIN_LEVEL_VOXELS = 8
+
+
+class Reduction(enum.Enum):
+    """How a level's voxel summarises its block."""
+
+    MEAN = "mean"
+    MAX = "max"
+    MIN = "min"
+
+
+def interactive_level(volume: Volume, settings: RenderSettings, k: int) -> int:
+    """The level of a frame of k × k blocks: the largest L ≤ :data:`MAX_LEVEL` whose voxels
+    (``2**L`` times the median spacing: a CT's thick slices do not hold back its fine rows and
+    columns) are at most k pixels wide at the volume's centre, and that keeps every axis at
+    least :data:`MIN_LEVEL_VOXELS` long; 0 for a full frame."""
+    if k <= 1:
+        return 0
+    camera, image = settings.camera, settings.image
+    pixel_world = volume.diagonal / (camera.zoom * min(image.width, image.height))
+    voxels_per_block = k * pixel_world / float(np.median(volume.spacing))
+    level = min(MAX_LEVEL, max(0, math.floor(math.log2(voxels_per_block))))
+    while level > 0 and min(volume.data.shape) < MIN_LEVEL_VOXELS << level:
+        level -= 1
+    return level
+
+
+def detail_label(level: int, shape_zyx: tuple[int, ...]) -> str:
+    """What a frame at level ``level`` of a volume of ``shape_zyx`` reads, for a status line
+    (``"level 2: 128×128×34 voxels"``); empty at full resolution."""
+    if level == 0:
+        return ""
+    size = 1 << level
+    x, y, z = (-(-n // size) for n in shape_zyx[::-1])
+    return f"level {level}: {x}×{y}×{z} voxels"
+
+
+def level_volume(volume: Volume, level: int, reduction: Reduction) -> Volume:
+    """Level ``level`` of ``volume`` (itself at 0), built from the level below on first use."""
+    if level == 0:
+        return volume
+    finer = level_volume(volume, level - 1, reduction)
+    return derived(volume, f"level{level}-{reduction.value}", lambda: _halved(finer, reduction))
+
+
+def _halved(volume: Volume, reduction: Reduction) -> Volume:
+    """``volume`` at half the resolution along every axis, with the same spacing (see the
+    module notes)."""
+    data = kernel_data(volume)
+    odd = [(0, n % 2) for n in data.shape]
+    if any(pad for _, pad in odd):
+        data = np.pad(data, odd, mode="edge")
+    views = [data[z::2, y::2, x::2] for z in (0, 1) for y in (0, 1) for x in (0, 1)]
+    if reduction is Reduction.MAX:
+        out = np.maximum.reduce(views)
+    elif reduction is Reduction.MIN:
+        out = np.minimum.reduce(views)
+    else:
+        out = _mean(views, data.dtype)
+    return Volume(data=out, spacing=volume.spacing, origin=volume.origin, name=volume.name)
+
+
+def _mean(views: list[np.ndarray], dtype: np.dtype) -> np.ndarray:
+    """The mean of eight equally shaped arrays in ``dtype`` (integers rounded half up)."""
+    if np.issubdtype(dtype, np.integer):
+        total = np.zeros(views[0].shape, dtype=np.int64)
+        for view in views:
+            total += view
+        return ((total + 4) // 8).astype(dtype)
+    total = np.zeros(views[0].shape, dtype=np.float64)
+    for view in views:
+        total += view
+    return (total / 8.0).astype(dtype)
+
+
+def at_level(rays: np.ndarray, level: int) -> np.ndarray:
+    """The rays of a fine frame (a ``RAYS`` array) in the index space of level ``level``.
+
+    A fine index ``i`` is ``f·j + (f − 1)/2`` at level index ``j`` (``f = 2**level``: a coarse
+    voxel sits at its block's centre), so index-space scales divide by ``f``, positions map by
+    ``j = (i − (f − 1)/2) / f`` and a plane row ``(a, b, c, d)`` becomes
+    ``(f·a, f·b, f·c, d + (f − 1)/2 · (a + b + c))``; world quantities stay. The fine box
+    reaches ``(f − 1)/(2f)`` of a voxel beyond the level's grid, where samples repeat its edge
+    voxels (the start maps' edge blocks reach as far: ``ray_starts``).
+    """
+    factor = float(1 << level)
+    shift = (factor - 1.0) / 2.0
+    out = rays.copy()
+    ray = out[0]
+    for axis in "xyz":
+        ray["inverse_spacing"][axis] /= factor
+        for name in ("centre_index", "box_lower", "box_upper"):
+            ray[name][axis] = (ray[name][axis] - shift) / factor
+    planes = ray["planes"]
+    planes[:, 3] += shift * planes[:, :3].sum(axis=1)
+    planes[:, :3] *= factor
+    out.flags.writeable = False
+    return out
