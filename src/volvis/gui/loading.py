@@ -20,6 +20,7 @@ from volvis.io.sources import Source, open_source
 from volvis.model.scene import Scene, VolumeReference
 from volvis.model.settings import RenderSettings
 from volvis.model.volume import Volume
+from volvis.render.warmup import compile_loading_elsewhere, loading_cached
 
 #: Suffixes that open as scenes rather than volumes (a PNG written by volvis carries its scene).
 SCENE_SUFFIXES = (".json", ".png")
@@ -57,6 +58,9 @@ def is_scene_path(path: str | os.PathLike[str]) -> bool:
 
 
 def _prepare(volume: Volume, task: Task) -> VolumeStats:
+    if not loading_cached(volume.data.dtype):
+        task.progress(None, f"Compiling the analysis passes for {volume.data.dtype} (first use)")
+        compile_loading_elsewhere(volume.data.dtype)
     task.progress(None, "Computing the digest")
     _ = volume.sha256
     stats = compute_stats(volume, lambda fraction: task.progress(fraction, "Computing gradients"))

@@ -10,7 +10,9 @@ Two warm-ups at once (a background one and a second install) take turns on a loc
 
 :func:`compile_elsewhere` compiles one kernel the same way for a front end: in a process of its
 own, so the front end's threads keep the interpreter (a compile in a thread of the app froze its
-window for a second at a time).
+window for a second at a time). :func:`compile_loading_elsewhere` does the same for the Numba
+passes that loading a volume runs (``volvis.model.gradient``: a compile of them in the app's
+loading thread held its window up to 140 ms at a time).
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from volvis.model import gradient
 from volvis.model.settings import Clip, CutPlane, ImageSettings, RenderMode, RenderSettings
 from volvis.model.shading import Shading
 from volvis.model.volume import Volume
@@ -181,7 +184,69 @@ def _warm_up(
         compiled = _render_modes(modes, dtype)
         if workers == 1 and report is not None:
             report(compiled, (index + 1) / len(cases))
+    for dtype in types:
+        _compile_loading(dtype)
     return sum(len(modes) for modes, _dtype in cases)
+
+
+#: Niceness added to a front end's compile processes, so the front end's own threads (its UI)
+#: get the cores first while they compile.
+COMPILE_NICENESS = 10
+
+
+def _niced(target: Callable[..., object], *args: object) -> None:
+    """Process entry point: lower this process's priority by :data:`COMPILE_NICENESS`, then
+    run ``target(*args)``."""
+    os.nice(COMPILE_NICENESS)
+    target(*args)
+
+
+def _start_niced(target: Callable[..., object], *args: object):
+    """A started compile process running ``target(*args)`` at lower priority (:func:`_niced`)."""
+    context = multiprocessing.get_context("spawn")
+    process = context.Process(
+        target=_niced, args=(target, *args), name="volvis-compile", daemon=True
+    )
+    process.start()
+    return process
+
+
+#: The Numba passes loading a volume runs (its gradient volume, largest gradient magnitude and
+#: strided magnitudes for the first transfer functions), compiled per voxel type.
+LOADING_PASSES = (
+    gradient._gradient_slab,
+    gradient._largest_magnitudes,
+    gradient._strided_magnitudes,
+)
+
+
+def _compile_loading(dtype: str) -> None:
+    """Run :data:`LOADING_PASSES` on a tiny volume of ``dtype`` (compiling what is not cached)."""
+    volume = _tiny_volume(dtype)
+    gradient.max_gradient_magnitude(volume.data)
+    gradient.strided_magnitudes(volume.data, 2)
+    volume.gradient()
+
+
+def loading_cached(dtype: np.dtype | str) -> bool:
+    """Whether :data:`LOADING_PASSES` are loaded or in the on-disk cache for voxels of
+    ``dtype`` (the first argument of each is the voxel array)."""
+    name = str(np.dtype(dtype))
+    return all(
+        any(str(signature[0].dtype) == name for signature in dispatcher.signatures)
+        or any(str(key[0][0].dtype) == name for key in dispatcher._cache._cache_file._load_index())
+        for dispatcher in LOADING_PASSES
+    )
+
+
+def compile_loading_elsewhere(dtype: np.dtype | str) -> bool:
+    """Make :data:`LOADING_PASSES` cached on disk for ``dtype`` without compiling in this
+    process (in a process of its own, waited for); returns whether they are now cached."""
+    if loading_cached(dtype):
+        return True
+    process = _start_niced(_compile_loading, str(np.dtype(dtype)))
+    process.join()
+    return process.exitcode == 0
 
 
 _compiling: dict[tuple[tuple[RenderMode, ...], str], multiprocessing.process.BaseProcess] = {}
@@ -193,11 +258,7 @@ def _compile_process(modes: tuple[RenderMode, ...], dtype: str):
     with _compiling_lock:
         process = _compiling.get((modes, dtype))
         if process is None or not process.is_alive():
-            context = multiprocessing.get_context("spawn")
-            process = context.Process(
-                target=_render_modes, args=(modes, dtype), name="volvis-compile", daemon=True
-            )
-            process.start()
+            process = _start_niced(_render_modes, modes, dtype)
             _compiling[(modes, dtype)] = process
         return process
 
