@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from volvis.analysis.downsample import Reduction
 from volvis.model import (
     Camera,
     ControlPoint,
@@ -19,7 +20,7 @@ from volvis.model.camera import Projection
 from volvis.model.settings import ClipPlane
 from volvis.render import render
 from volvis.render.engine import frame_level
-from volvis.render.levels import MAX_LEVEL, Reduction, interactive_level, level_volume
+from volvis.render.levels import MAX_LEVEL, interactive_level, level_volume
 
 REDUCE = {Reduction.MEAN: np.mean, Reduction.MAX: np.max, Reduction.MIN: np.min}
 

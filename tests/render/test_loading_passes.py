@@ -1,4 +1,5 @@
-"""Loading a volume compiles its Numba passes in another process (``warmup.compile_loading_elsewhere``)."""
+"""Loading a volume compiles its Numba passes in another process
+(``warmup.compile_loading_elsewhere``)."""
 
 from __future__ import annotations
 

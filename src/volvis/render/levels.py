@@ -2,11 +2,12 @@
 
 About this technique: level L holds one voxel per block of ``2**L`` × ``2**L`` × ``2**L`` voxels
 (the last voxel of an axis repeated where its length is not a multiple): their mean, or their
-maximum (MIP) or minimum (MinIP), so that a thin bright vessel stays as bright while the view
-turns. A k × k block frame casts one ray per k pixels, so voxels up to k pixels wide on screen
-lose nothing it would show: :func:`interactive_level` picks the coarsest level whose voxels are
-no wider than that (at most :data:`MAX_LEVEL`), and such a frame reads 8 or 64 times fewer
-voxels, which fit the caches a full-resolution volume seen along its slowest axis does not.
+maximum (MIP) or minimum (MinIP), halved L times (``volvis.analysis.downsample``), so that a
+thin bright vessel stays as bright while the view turns. A k × k block frame casts one ray per k
+pixels, so voxels up to k pixels wide on screen lose nothing it would show:
+:func:`interactive_level` picks the coarsest level whose voxels are no wider than that (at most
+:data:`MAX_LEVEL`), and such a frame reads 8 or 64 times fewer voxels, which fit the caches a
+full-resolution volume seen along its slowest axis does not.
 
 A level is a :class:`~volvis.model.Volume` that keeps the fine volume's spacing, so every
 per-voxel quantity of the settings (the step in voxels, the opacity per voxel step that the
@@ -19,11 +20,11 @@ full resolution.
 
 from __future__ import annotations
 
-import enum
 import math
 
 import numpy as np
 
+from volvis.analysis.downsample import Reduction, halve
 from volvis.model.settings import RenderSettings
 from volvis.model.volume import Volume
 from volvis.render.derived import derived, kernel_data
@@ -32,14 +33,6 @@ from volvis.render.derived import derived, kernel_data
 MAX_LEVEL = 2
 #: A level is used only while every axis keeps at least this many voxels.
 MIN_LEVEL_VOXELS = 8
-
-
-class Reduction(enum.Enum):
-    """How a level's voxel summarises its block."""
-
-    MEAN = "mean"
-    MAX = "max"
-    MIN = "min"
 
 
 def interactive_level(volume: Volume, settings: RenderSettings, k: int) -> int:
@@ -79,31 +72,8 @@ def level_volume(volume: Volume, level: int, reduction: Reduction) -> Volume:
 def _halved(volume: Volume, reduction: Reduction) -> Volume:
     """``volume`` at half the resolution along every axis, with the same spacing (see the
     module notes)."""
-    data = kernel_data(volume)
-    odd = [(0, n % 2) for n in data.shape]
-    if any(pad for _, pad in odd):
-        data = np.pad(data, odd, mode="edge")
-    views = [data[z::2, y::2, x::2] for z in (0, 1) for y in (0, 1) for x in (0, 1)]
-    if reduction is Reduction.MAX:
-        out = np.maximum.reduce(views)
-    elif reduction is Reduction.MIN:
-        out = np.minimum.reduce(views)
-    else:
-        out = _mean(views, data.dtype)
-    return Volume(data=out, spacing=volume.spacing, origin=volume.origin, name=volume.name)
-
-
-def _mean(views: list[np.ndarray], dtype: np.dtype) -> np.ndarray:
-    """The mean of eight equally shaped arrays in ``dtype`` (integers rounded half up)."""
-    if np.issubdtype(dtype, np.integer):
-        total = np.zeros(views[0].shape, dtype=np.int64)
-        for view in views:
-            total += view
-        return ((total + 4) // 8).astype(dtype)
-    total = np.zeros(views[0].shape, dtype=np.float64)
-    for view in views:
-        total += view
-    return (total / 8.0).astype(dtype)
+    data = halve(kernel_data(volume), reduction)
+    return Volume(data=data, spacing=volume.spacing, origin=volume.origin, name=volume.name)
 
 
 def at_level(rays: np.ndarray, level: int) -> np.ndarray:

@@ -13,6 +13,7 @@ from enum import StrEnum
 
 import numpy as np
 
+from volvis.analysis.downsample import Reduction
 from volvis.model.settings import RenderMode, RenderSettings
 from volvis.model.volume import Volume
 from volvis.render import arguments
@@ -22,7 +23,6 @@ from volvis.render.kernels.composite import composite_kernel
 from volvis.render.kernels.isosurface import isosurface_kernel
 from volvis.render.kernels.projection import maximum_kernel, mean_kernel, minimum_kernel
 from volvis.render.kernels.slicer import slice_kernel
-from volvis.render.levels import Reduction
 
 
 class GradientUse(StrEnum):
