@@ -15,7 +15,7 @@ from pathlib import Path
 from pydantic import ValidationError
 
 from volvis import __version__
-from volvis.cli import animate, explore, gui, info, presets, render, scenes, warmup
+from volvis.cli import animate, convert, explore, gui, info, presets, render, scenes, warmup
 from volvis.cli.arguments import HelpFormatter
 from volvis.cli.errors import CliError, Terminated, printable, warn
 from volvis.io.errors import VolumeReadError
@@ -26,7 +26,7 @@ from volvis.model.scene import SceneFormatError
 from volvis.model.settings import FrameTooCostly
 
 #: Subcommand modules, in the order ``--help`` lists them.
-COMMANDS = (gui, info, render, scenes, animate, explore, presets, warmup)
+COMMANDS = (gui, info, convert, render, scenes, animate, explore, presets, warmup)
 
 EPILOG = """\
 examples:

@@ -1,0 +1,74 @@
+"""``volvis convert``: a volume to an OME-Zarr pyramid that volvis (and NGFF readers) open."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import zarr
+from tests.cli.conftest import blob
+
+from volvis.analysis.downsample import halve
+from volvis.io import omezarr_write, read_volume
+from volvis.io.omezarr_write import pyramid_shapes, write_omezarr
+from volvis.model import Volume
+
+
+def test_a_converted_volume_reads_back_level_by_level(volvis, npy_volume, tmp_path):
+    store = tmp_path / "blob.ome.zarr"
+    result = volvis("convert", npy_volume, store, "--chunk", "8")
+    assert result.code == 0, result.err
+    assert "3 levels (22×18×14, 11×9×7, 6×5×4), uint8" in result.out
+    data = blob()
+    finest = read_volume(store, level=0)
+    np.testing.assert_array_equal(finest.data, data)
+    assert finest.sha256 == Volume(data).sha256
+    np.testing.assert_array_equal(read_volume(store, level=1).data, halve(data))
+    np.testing.assert_array_equal(read_volume(store, level=2).data, halve(halve(data)))
+    info = volvis("info", store)
+    assert info.code == 0 and "level 2" in info.out and "6×5×4" in info.out
+
+
+def test_each_level_covers_the_same_space_in_the_volume_s_unit(tmp_path):
+    volume = Volume(
+        blob(), spacing=(0.5, 0.75, 2.0), origin=(1.0, -2.0, 3.0), metadata={"spacing_unit": "mm"}
+    )
+    store = write_omezarr(volume, tmp_path / "ct.ome.zarr", chunk=8)
+    coarse = read_volume(store, level=1)
+    assert coarse.spacing == pytest.approx((1.0, 1.5, 4.0))
+    assert coarse.origin == pytest.approx((1.25, -1.625, 4.0))  # a block's centre
+    assert coarse.length_unit == "mm" and read_volume(store, level=0).origin == (1.0, -2.0, 3.0)
+    group = zarr.open_group(store, mode="r")
+    assert group["0"].chunks == (8, 8, 8) and group.attrs["ome"]["version"] == "0.5"
+
+
+def test_the_pyramid_halves_until_a_level_fits_one_chunk():
+    assert pyramid_shapes((134, 512, 512), 64) == [
+        (134, 512, 512),
+        (67, 256, 256),
+        (34, 128, 128),
+        (17, 64, 64),
+    ]
+    assert pyramid_shapes((10, 10, 10), 64) == [(10, 10, 10)]
+
+
+def test_an_existing_store_is_never_replaced(volvis, npy_volume, tmp_path):
+    store = tmp_path / "taken.ome.zarr"
+    store.mkdir()
+    (store / "keep.txt").write_text("mine")
+    result = volvis("convert", npy_volume, store)
+    assert result.code == 2
+    assert (
+        result.err.strip()
+        == f"volvis: error: {store}: already exists; choose another name or remove it first"
+    )
+    assert (store / "keep.txt").read_text() == "mine"
+
+
+def test_an_interrupted_conversion_leaves_no_store(monkeypatch, tmp_path):
+    def interrupted(_data):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(omezarr_write, "halve", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        write_omezarr(Volume(blob()), tmp_path / "cut.ome.zarr", chunk=8)
+    assert list(tmp_path.iterdir()) == [], "neither the store nor its partial folder"
