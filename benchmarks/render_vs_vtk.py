@@ -13,7 +13,15 @@ only for a run. After a full run the results section of ``benchmarks/README.md``
 ``results:begin`` and ``results:end`` marker comments) is rewritten from the JSON;
 ``--update-readme`` does only that, from the JSON already there, without VTK.
 
-Run ``python benchmarks/render_vs_vtk.py [--frames N] [--size PX] [--datasets pig8 demo]
+Two kinds of transfer function are measured: a *surface* one (transparent, then opaque within a
+short range of values: rays stop early, most of the volume is skipped) and the *semi-transparent*
+one a user meets first, the automatic TF of ``volvis.analysis.auto_tf`` placed on each volume's
+histogram (a band per material, opacities 0.04–0.5: most rays run through the whole volume). The
+volumes are pig8 and the demo (uint8), the stent CT and the DICOM torso (int16), the teapot
+(uint16) and a 512³ uint16 volume (the demo at 256³ scaled to 16 bits and doubled along every
+axis). "Msamples/s/core" divides volvis's samples per second by its Numba threads.
+
+Run ``python benchmarks/render_vs_vtk.py [--frames N] [--size PX] [--datasets pig8 demo ...]
 [--quick | --update-readme]`` (``pip install -e '.[bench]'`` first).
 """
 
@@ -38,7 +46,16 @@ import imageio.v3 as iio
 import numba
 import numpy as np
 
+from volvis.analysis.auto_tf import auto_tf1d
+from volvis.analysis.histograms import joint_histogram
+from volvis.analysis.materials import (
+    border_value,
+    material_histogram,
+    split_background,
+    volume_materials,
+)
 from volvis.data import demo_volume
+from volvis.interaction.views import first_view
 from volvis.io import read_volume
 from volvis.model import (
     Camera,
@@ -89,6 +106,8 @@ class Dataset:
     tf1d: TransferFunction1D
     tf2d: TransferFunction2D
     camera: Camera
+    semi_tf1d: TransferFunction1D
+    """The semi-transparent TF (the volume's automatic TF, see the module notes)."""
 
 
 def surface_tf(low: float, high: float, value_max: float) -> TransferFunction1D:
@@ -135,6 +154,7 @@ def pig8_dataset() -> Dataset:
         tf1d=surface_tf(50.0, 120.0, volume.value_range[1]),
         tf2d=surface_widget(volume, intensity=110.0),
         camera=upright.rotated((1.0, 0.0, 0.0), -20.0).rotated((0.0, 1.0, 0.0), 30.0),
+        semi_tf1d=auto_tf1d(volume),
     )
 
 
@@ -147,10 +167,50 @@ def demo_dataset() -> Dataset:
         tf1d=surface_tf(70.0, 120.0, volume.value_range[1]),
         tf2d=surface_widget(volume, intensity=115.0),
         camera=Camera().rotated((1.0, 0.0, 0.0), -20.0).rotated((0.0, 1.0, 0.0), 30.0),
+        semi_tf1d=auto_tf1d(volume),
     )
 
 
-DATASETS: dict[str, Callable[[], Dataset]] = {"pig8": pig8_dataset, "demo": demo_dataset}
+def scan_dataset(name: str, volume: Volume) -> Dataset:
+    """A scan seen as the app first shows it (``first_view``), its surface TF on the boundary of
+    its main material (the most voxels: the teapot's body, a CT's soft tissue) and its automatic
+    TF as the semi-transparent one."""
+    joint = joint_histogram(volume)
+    _background, materials = split_background(
+        volume_materials(volume, joint), material_histogram(joint), border_value(volume)
+    )
+    low, high = volume.value_range
+    main = max(materials, key=lambda material: material.voxels) if materials else None
+    start = main.low if main is not None else low + 0.5 * (high - low)
+    end = main.value if main is not None else high
+    return Dataset(
+        name=name,
+        volume=volume,
+        tf1d=surface_tf(start, max(end, start + 1e-3 * (high - low)), high),
+        tf2d=surface_widget(volume, intensity=start),
+        camera=Camera(rotation=first_view(volume, joint)),
+        semi_tf1d=auto_tf1d(volume, joint),
+    )
+
+
+def large_volume() -> Volume:
+    """512³ uint16: the demo at 256³, its values times 256, each voxel doubled along every axis."""
+    small = demo_volume(256).data.astype(np.uint16) * np.uint16(256)
+    data = small.repeat(2, axis=0).repeat(2, axis=1).repeat(2, axis=2)
+    return Volume(data, name="demo 512³ uint16")
+
+
+DATA = REPO_ROOT.parent / "shared" / "data"
+DATASETS: dict[str, Callable[[], Dataset]] = {
+    "pig8": pig8_dataset,
+    "demo": demo_dataset,
+    "stent": lambda: scan_dataset("stent", read_volume(DATA / "stent_imageio" / "stent.npz")),
+    "dicom": lambda: scan_dataset("dicom", read_volume(DATA / "pancreas_ct_dicom")),
+    "teapot": lambda: scan_dataset(
+        "teapot", read_volume(DATA / "teapot_scivis" / "BostonTeapot.nhdr")
+    ),
+    "large": lambda: scan_dataset("large", large_volume()),
+}
 
 
 @dataclass(frozen=True)
@@ -161,12 +221,16 @@ class Mode:
     mode: RenderMode
     shaded: bool
     with_vtk: bool
+    semi: bool = False
+    """Whether it draws the semi-transparent TF (else the surface one)."""
 
 
 MODES = (
     Mode("mip", RenderMode.MIP, shaded=False, with_vtk=True),
     Mode("composite", RenderMode.COMPOSITE, shaded=False, with_vtk=True),
     Mode("composite+shading", RenderMode.COMPOSITE, shaded=True, with_vtk=True),
+    Mode("semi composite", RenderMode.COMPOSITE, shaded=False, with_vtk=True, semi=True),
+    Mode("semi composite+shading", RenderMode.COMPOSITE, shaded=True, with_vtk=True, semi=True),
     Mode("tf2d+shading", RenderMode.TF2D, shaded=True, with_vtk=False),
 )
 
@@ -178,7 +242,7 @@ def settings_for(dataset: Dataset, mode: Mode, size_px: int) -> RenderSettings:
         camera=dataset.camera,
         image=ImageSettings(width=size_px, height=size_px),
         sampling=Sampling(step_voxels=1.0),
-        tf1d=dataset.tf1d,
+        tf1d=dataset.semi_tf1d if mode.semi else dataset.tf1d,
         tf2d=dataset.tf2d,
         shading=Shading(enabled=mode.shaded),
     )
@@ -226,7 +290,13 @@ def run_mode(dataset: Dataset, vtk: VtkRayCaster, mode: Mode, size_px: int, fram
     base = settings_for(dataset, mode, size_px)
     if mode.with_vtk:
         vtk.configure(base)
-    record: dict = {"dataset": dataset.name, "mode": mode.name, "volvis_s": [], "samples": []}
+    record: dict = {
+        "dataset": dataset.name,
+        "mode": mode.name,
+        "volvis_threads": numba.get_num_threads(),
+        "volvis_s": [],
+        "samples": [],
+    }
     if mode.with_vtk:
         record |= {"vtk_s": [], "psnr_db": [], "psnr_ray_cast_db": [], "differing": []}
     for frame in range(-1, frames):
@@ -407,8 +477,8 @@ def table(records: list[dict]) -> str:
     """The per-mode results as a Markdown table."""
     lines = [
         "| data | mode | volvis s | VTK s | VTK / volvis | volvis Msamples/s "
-        "| PSNR dB | PSNR ray-cast dB | px > 8/255 |",
-        "|---|---|---:|---:|---:|---:|---:|---:|---:|",
+        "| Msamples/s/core | PSNR dB | PSNR ray-cast dB | px > 8/255 |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in records:
         cells = [r["dataset"], r["mode"], f"{r['volvis_median_s']:.3f}"]
@@ -417,6 +487,8 @@ def table(records: list[dict]) -> str:
         else:
             cells += ["–", "–"]
         cells.append(f"{r['volvis_samples_per_s'] / 1e6:.1f}")
+        threads = r.get("volvis_threads")
+        cells.append(f"{r['volvis_samples_per_s'] / 1e6 / threads:.1f}" if threads else "–")
         if "vtk_median_s" in r:
             cells += [
                 f"{r['psnr_median_db']:.1f}",
@@ -510,7 +582,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     )
     parser.add_argument("--size", type=int, default=512, help="image width = height in pixels")
     parser.add_argument(
-        "--datasets", nargs="+", choices=sorted(DATASETS), default=["pig8", "demo"], help="volumes"
+        "--datasets", nargs="+", choices=list(DATASETS), default=list(DATASETS), help="volumes"
     )
     parser.add_argument(
         "--quick",

@@ -46,8 +46,9 @@ def test_the_section_holds_the_run_the_table_and_the_extra_lines(bench, recorded
     words = " ".join(section.split())
     assert section.startswith(f"{report['machine']['date']}: 7 timed frames per mode at 512²")
     assert "Numba 0.68.1 (2 threads), VTK 9.7.2 (mapper 2 threads, vtkEGLRenderWindow)" in words
-    assert "| pig8 | mip | 0.039 | 0.089 | 2.28× | 139.6 | 44.5 | 50.0 | 0.9 % |" in section
-    assert "| demo | tf2d+shading | 0.015 | – | – | 40.3 | – | – | – |" in section
+    # the recorded run predates the per-core column: it shows "–" there
+    assert "| pig8 | mip | 0.039 | 0.089 | 2.28× | 139.6 | – | 44.5 | 50.0 | 0.9 % |" in section
+    assert "| demo | tf2d+shading | 0.015 | – | – | 40.3 | – | – | – | – |" in section
     assert "- gradient volume of pig8: 0.117 s warm" in section
     assert "- first render in a new process" in section
     assert max(len(line) for line in section.splitlines() if not line.startswith("|")) <= 100
@@ -69,4 +70,4 @@ def test_the_committed_readme_shows_the_committed_results(bench, report):
     assert bench.with_results(readme, report) == readme, (
         "run `python benchmarks/render_vs_vtk.py --update-readme`"
     )
-    assert len(readme.splitlines()) < 150
+    assert len(readme.splitlines()) < 200  # six volumes × six modes in the first table
