@@ -8,6 +8,7 @@ import sys
 
 from volvis.cli.arguments import add_command
 from volvis.cli.errors import CliError
+from volvis.cli.sources import add_memory_budget, memory_budget
 
 GUI_EXAMPLES = """\
 examples:
@@ -33,6 +34,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "path", nargs="?", metavar="PATH", help="volume file or DICOM folder to open"
     )
     parser.add_argument("--scene", metavar="FILE", help="scene JSON to open")
+    add_memory_budget(parser)
     parser.set_defaults(handler=run_gui)
 
 
@@ -56,4 +58,5 @@ def run_gui(args: argparse.Namespace) -> int:
         if error.name is None or not error.name.startswith(_GUI_MODULES):
             raise
         raise CliError("the desktop app needs PySide6 (pip install 'volvis[gui]')") from None
-    return int(gui_main(args.path, args.scene) or 0)
+    with memory_budget(args):  # the app's loading threads start in this context
+        return int(gui_main(args.path, args.scene) or 0)

@@ -109,14 +109,7 @@ def add_reader_options(parser: argparse.ArgumentParser) -> None:
     group.add_argument(
         "--channel", type=non_negative_int, metavar="C", help="OME-Zarr: the channel, from 0"
     )
-    group.add_argument(
-        "--memory-budget",
-        type=memory_size,
-        metavar="SIZE",
-        help="memory for volume data, e.g. 4GiB, 512MB, 2e9 or 25%% (of the physical memory); "
-        f"default ${MEMORY_BUDGET_ENV}, else {MEMORY_BUDGET_FRACTION * 100:g}%% of the physical "
-        "memory; picks the OME-Zarr level",
-    )
+    add_memory_budget(group)
     group.add_argument(
         "--allow-outside-folder",
         action="store_true",
@@ -149,6 +142,18 @@ READER_OPTIONS = (
     "time",
     "channel",
 )
+
+
+def add_memory_budget(parser: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
+    """The ``--memory-budget SIZE`` option (see :func:`memory_budget`)."""
+    parser.add_argument(
+        "--memory-budget",
+        type=memory_size,
+        metavar="SIZE",
+        help="memory for volume data, e.g. 4GiB, 512MB, 2e9 or 25%% (of the physical memory); "
+        f"default ${MEMORY_BUDGET_ENV}, else {MEMORY_BUDGET_FRACTION * 100:g}%% of the physical "
+        "memory; picks the OME-Zarr level",
+    )
 
 
 @contextlib.contextmanager

@@ -9,6 +9,7 @@ window keeps one runner for opening and one for exporting, so neither cancels th
 
 from __future__ import annotations
 
+import contextvars
 import threading
 from collections.abc import Callable
 from typing import Any
@@ -87,8 +88,9 @@ class TaskRunner(QObject):
         task = Task(self._serial, self._progress.emit)
         self._task = task
         self._callbacks = (on_done, on_error)
+        context = contextvars.copy_context()  # e.g. the memory budget `volvis gui` was given
         thread = threading.Thread(
-            target=self._work, args=(task, job), name=f"volvis-{label}", daemon=True
+            target=context.run, args=(self._work, task, job), name=f"volvis-{label}", daemon=True
         )
         self._threads = [t for t in self._threads if t.is_alive()] + [thread]
         self.started.emit(label)
