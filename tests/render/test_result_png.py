@@ -63,3 +63,13 @@ def test_a_given_reference_names_the_volume_and_the_result_keeps_no_volume_alive
     assert dataclasses.replace(result, reference=named).scene().volume == named
     del volume
     assert result.volume() is None and result.scene() is None
+
+
+def test_a_frame_of_a_pyramid_pins_the_level_the_budget_chose(tmp_path):
+    from volvis.io.omezarr_write import write_omezarr
+
+    data = (np.arange(40**3) % 200).astype(np.uint8).reshape(40, 40, 40)
+    store = write_omezarr(volvis.Volume(data), tmp_path / "p.ome.zarr")
+    volume = volvis.read_volume(store)  # no level given: the reader chooses (level 0 fits)
+    scene = render(volume, SETTINGS).scene()
+    assert scene.volume.options == {"level": 0}

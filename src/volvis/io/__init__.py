@@ -78,7 +78,8 @@ def read_volume(
     try:
         fmt = _choose(where, format)
         registry.check_options(where, fmt, options)
-        volume = finish(where, fmt.read(where, guard, **options), fmt.name, options)
+        given = {**options, **({"format": format} if format is not None else {})}
+        volume = finish(where, fmt.read(where, guard, **options), fmt.name, given)
     except VolumeReadError:
         raise
     except Exception as exc:

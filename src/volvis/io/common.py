@@ -39,6 +39,10 @@ class Decoded:
     spacing: Sequence[float] = (1.0, 1.0, 1.0)
     origin: Sequence[float] = (0.0, 0.0, 0.0)
     metadata: dict[str, Any] = field(default_factory=dict)
+    chosen_options: dict[str, Any] = field(default_factory=dict)
+    """Reader options that pin what the reader chose by itself (the OME-Zarr level the memory
+    budget picked): recorded with the options given, so a scene opens the same voxels on any
+    machine."""
 
 
 def report(progress: Progress, fraction: float) -> None:
@@ -372,7 +376,8 @@ def finish(
     path: Path, decoded: Decoded, format_name: str, options: Mapping[str, Any] | None = None
 ) -> Volume:
     """Validate a reader's result and build the :class:`~volvis.model.Volume`, with the file
-    and the reader ``options`` it was read with in its metadata (so a scene can name it)."""
+    and the reader ``options`` it was read with (and those the reader chose:
+    ``Decoded.chosen_options``) in its metadata, so a scene can name it."""
     data = _storable(path, decoded.data)
     if data.ndim != 3:
         raise VolumeReadError(path, f"the data has shape {data.shape}, not 3-D")
@@ -381,8 +386,9 @@ def finish(
     if len(spacing) != 3 or not all(math.isfinite(s) and s > 0 for s in spacing):
         raise VolumeReadError(path, f"voxel spacing {spacing} is not three positive numbers")
     metadata = {**decoded.metadata, "format": format_name, SOURCE_PATH: str(path)}
-    if options:
-        metadata[READER_OPTIONS] = dict(options)
+    recorded = {**(options or {}), **decoded.chosen_options}
+    if recorded:
+        metadata[READER_OPTIONS] = recorded
     try:
         return Volume(
             data=data,

@@ -136,6 +136,7 @@ def read_omezarr(
         spacing=[s * f for s, f in zip(spacing, factors, strict=True)],
         origin=[o * f for o, f in zip(origin, factors, strict=True)],
         metadata=_metadata(axes, levels, chosen, reason, picks, zarr_format, unit),
+        chosen_options={"level": chosen},
     )
 
 

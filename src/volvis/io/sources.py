@@ -14,9 +14,8 @@ from typing import Any
 from volvis.data import demo_volume, make_phantom
 from volvis.io import VolumeReadError, read_volume
 from volvis.io.common import Progress
-from volvis.io.omezarr import LEVEL_KEY
 from volvis.model.scene import VolumeReference
-from volvis.model.volume import Volume
+from volvis.model.volume import READER_OPTIONS, Volume
 
 #: The keyword of :func:`~volvis.io.read_volume` that is not a reader option.
 _OUTSIDE_KEY = "allow_outside_folder"
@@ -91,11 +90,5 @@ def open_source(
     volume = read_volume(
         path, progress=progress, allow_outside_folder=allow_outside_folder, **options
     )
-    return Source(volume, {"path": path, "options": {**options, **_chosen_options(volume)}})
-
-
-def _chosen_options(volume: Volume) -> dict[str, Any]:
-    """The options that pin what the reader chose by itself (the OME-Zarr level the memory
-    budget picked), so that a scene opens the same voxels on any machine."""
-    level = volume.metadata.get(LEVEL_KEY)
-    return {} if level is None else {"level": level}
+    # the options given and those the reader chose (read_volume records both)
+    return Source(volume, {"path": path, "options": dict(volume.metadata.get(READER_OPTIONS, {}))})
