@@ -3,7 +3,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/install.sh --test
-python3 -m ruff check src tests benchmarks
+python3 -m ruff check src tests benchmarks examples
 lint-imports
 export QT_QPA_PLATFORM=offscreen
 set +e
