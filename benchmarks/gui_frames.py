@@ -51,6 +51,7 @@ from render_vs_vtk import machine_info, with_section
 from volvis.gui.main_window import MainWindow
 from volvis.model import ControlPoint, RenderMode, RenderSettings, TransferFunction1D
 from volvis.render import kernel_ready
+from volvis.render.warmup import ready_compiler_in_background
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 DATA = REPO_ROOT.parent / "shared" / "data"
@@ -308,6 +309,7 @@ def compile_probe() -> dict:
     """In this process (started with an empty Numba cache): open pig8 and wait for its first
     full frame while the ticker runs; the largest lateness and how long it took."""
     QApplication.instance() or QApplication([])
+    ready_compiler_in_background().join()  # as volvis.gui.app.main does before its window shows
     window = make_window()
     frames, ticker = Frames(window), Ticker()
     seconds = open_volume(window, frames, DATASETS["pig8"])

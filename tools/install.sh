@@ -20,7 +20,7 @@ fi
 
 extras="gui"
 [ "${1:-}" = "--test" ] && extras="gui,test"
-python3 -m pip install --quiet --disable-pip-version-check -e ".[${extras}]"
+python3 -m pip install --quiet --disable-pip-version-check --no-compile -e ".[${extras}]"
 # Compile the render kernels once (cached on disk) so frames do not wait for them. The tests use
 # every kernel: compile them all now. For the app, compile in the background (the app's first
 # technique first, about half a minute): the app opens at once, shows a preview of the volume

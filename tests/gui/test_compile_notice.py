@@ -71,7 +71,8 @@ def test_a_new_volume_shows_a_labelled_preview_while_its_kernel_compiles(qtbot, 
     doc.open(doc.volume.__class__(doc.volume.data.copy(), name="another"), doc.reference, mip)
     qtbot.waitUntil(lambda: bool(shown))
     assert shown[0].shape == (mip.image.height, mip.image.width, 4)
-    assert window.mode_label.text().startswith("Preview: maximum along z")
+    assert window.mode_label.text().startswith("Preview in NumPy at 1/")
+    assert MODES[RenderMode.MIP].label in window.mode_label.text()
     render.release.set()
     qtbot.waitUntil(lambda: window.mode_label.text() == MODES[RenderMode.MIP].label)
 

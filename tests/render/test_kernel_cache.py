@@ -10,9 +10,16 @@ import pytest
 from volvis.render import kernel_cache
 
 
+@pytest.fixture
+def private_cache(monkeypatch, tmp_path):
+    """The remembered kernel hash of these test packages goes to a folder of the test's."""
+    monkeypatch.setattr(numba.core.config, "CACHE_DIR", str(tmp_path / "numba-cache"))
+
+
 def _package(tmp_path):
     """A package with a kernel, a helper it inlines, a module that imports the kernel, and one
     that nothing compiled reads."""
+    tmp_path.mkdir(exist_ok=True)
     (tmp_path / "kernels").mkdir()
     (tmp_path / "kernels" / "march.py").write_text(
         "import numba\nfrom pkg.sampling import helper\n@numba.njit\ndef march():\n    pass\n"
@@ -36,6 +43,7 @@ def test_the_kernel_sources_are_the_compiled_modules_and_what_they_import(tmp_pa
     assert found == {package / "kernels" / "march.py", package / "sampling.py"}
 
 
+@pytest.mark.usefixtures("private_cache")
 def test_the_kernel_hash_follows_the_kernel_sources_by_content(tmp_path):
     package = _package(tmp_path)
     source_before, kernel_before = _hashes(package)
@@ -45,6 +53,7 @@ def test_the_kernel_hash_follows_the_kernel_sources_by_content(tmp_path):
     assert _hashes(package) == (source_before, kernel_before)  # content, not time
 
 
+@pytest.mark.usefixtures("private_cache")
 def test_editing_a_module_no_kernel_reads_keeps_the_kernel_cache(tmp_path):
     package = _package(tmp_path)
     source_before, kernel_before = _hashes(package)
@@ -53,6 +62,21 @@ def test_editing_a_module_no_kernel_reads_keeps_the_kernel_cache(tmp_path):
     source_after, kernel_after = _hashes(package)
     assert kernel_after == kernel_before
     assert source_after != source_before  # the build stamp still tells the versions apart
+
+
+@pytest.mark.usefixtures("private_cache")
+def test_the_kernel_hash_is_remembered_until_a_source_changes(tmp_path, monkeypatch):
+    package = _package(tmp_path / "pkg")
+    first = kernel_cache.kernel_hash.__wrapped__(package, "pkg")
+    assert (kernel_cache.cache_base() / "kernel-hash.txt").is_file()
+    found = []
+    sources = kernel_cache.kernel_sources
+    monkeypatch.setattr(
+        kernel_cache, "kernel_sources", lambda *args: found.append(args) or sources(*args)
+    )
+    assert kernel_cache.kernel_hash.__wrapped__(package, "pkg") == first and not found
+    (package / "sampling.py").write_text("helper = 2\n")
+    assert kernel_cache.kernel_hash.__wrapped__(package, "pkg") != first and found
 
 
 def test_numba_cache_dir_is_honoured(monkeypatch, tmp_path):

@@ -55,7 +55,7 @@ from volvis.model.volume import Volume
 from volvis.render.budget import TARGET_FRAME_MS
 from volvis.render.frame_queue import FrameRequest
 from volvis.render.levels import detail_label
-from volvis.render.preview import preview_axis, preview_image
+from volvis.render.preview import preview_image, preview_label
 from volvis.render.registry import MODES
 from volvis.render.warmup import compile_elsewhere
 
@@ -745,8 +745,7 @@ class MainWindow(QMainWindow):
         if request.volume is not self.document.volume or self._frame_volume is request.volume:
             return
         self.view.show_frame(rgba, False)
-        axis = "xyz"[preview_axis(request.settings)]
-        self.mode_label.setText(f"Preview: maximum along {axis} (not the chosen technique)")
+        self.mode_label.setText(preview_label(request.settings))
 
     def _on_render_progress(self, request: FrameRequest, fraction: float) -> None:
         if fraction < 1.0:

@@ -17,9 +17,11 @@ Numba's own cache folder is set, else ``$XDG_CACHE_HOME/volvis/kernels`` (``~/.c
 from __future__ import annotations
 
 import ast
+import contextlib
 import functools
 import hashlib
 import os
+import re
 import shutil
 from collections.abc import Iterable
 from pathlib import Path
@@ -87,8 +89,25 @@ def kernel_sources(package: Path = _PACKAGE, name: str = "volvis.render") -> set
 
 @functools.cache
 def kernel_hash(package: Path = _PACKAGE, name: str = "volvis.render") -> str:
-    """Digest of :func:`kernel_sources` (the kernel cache's key)."""
-    return _digest(package, kernel_sources(package, name))
+    """Digest of :func:`kernel_sources` (the kernel cache's key).
+
+    Finding the kernel sources parses every module (about 0.3 s), so the answer is remembered
+    in ``<base>/kernel-hash.txt`` beside the digest of every source it was found from, and
+    found afresh when any of them changed.
+    """
+    key = f"{name} {package} {_digest(package, package.rglob('*.py'))}"
+    memo = cache_base() / "kernel-hash.txt"
+    with contextlib.suppress(OSError, UnicodeDecodeError):
+        remembered, _, value = memo.read_text(encoding="utf-8").partition("\n")
+        if remembered == key and re.fullmatch("[0-9a-f]{16}", value):
+            return value
+    value = _digest(package, kernel_sources(package, name))
+    with contextlib.suppress(OSError):  # a read-only cache folder: found again next time
+        memo.parent.mkdir(parents=True, exist_ok=True)
+        partial = memo.with_name(f".{memo.name}.{os.getpid()}")
+        partial.write_text(f"{key}\n{value}", encoding="utf-8")
+        os.replace(partial, memo)
+    return value
 
 
 def cache_base() -> Path:

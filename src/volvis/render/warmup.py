@@ -27,6 +27,7 @@ from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from volvis.model import gradient
@@ -194,18 +195,18 @@ def _warm_up(
 COMPILE_NICENESS = 10
 
 
-def _niced(target: Callable[..., object], *args: object) -> None:
-    """Process entry point: lower this process's priority by :data:`COMPILE_NICENESS`, then
-    run ``target(*args)``."""
-    os.nice(COMPILE_NICENESS)
+def _niced(niceness: int, target: Callable[..., object], *args: object) -> None:
+    """Process entry point: lower this process's priority by ``niceness``, then run
+    ``target(*args)``."""
+    os.nice(niceness)
     target(*args)
 
 
-def _start_niced(target: Callable[..., object], *args: object):
+def _start_niced(target: Callable[..., object], *args: object, niceness: int = COMPILE_NICENESS):
     """A started compile process running ``target(*args)`` at lower priority (:func:`_niced`)."""
     context = multiprocessing.get_context("spawn")
     process = context.Process(
-        target=_niced, args=(target, *args), name="volvis-compile", daemon=True
+        target=_niced, args=(niceness, target, *args), name="volvis-compile", daemon=True
     )
     process.start()
     return process
@@ -239,18 +240,60 @@ def loading_cached(dtype: np.dtype | str) -> bool:
     )
 
 
-def compile_loading_elsewhere(dtype: np.dtype | str) -> bool:
-    """Make :data:`LOADING_PASSES` cached on disk for ``dtype`` without compiling in this
-    process (in a process of its own, waited for); returns whether they are now cached."""
-    if loading_cached(dtype):
-        return True
-    process = _start_niced(_compile_loading, str(np.dtype(dtype)))
-    process.join()
-    return process.exitcode == 0
+def _nothing() -> None:
+    """The function :func:`ready_compiler` compiles."""
+
+
+def ready_compiler() -> None:
+    """Compile a function that does nothing, so that Numba loads its CPU target now.
+
+    The first compile or cache load of a process imports Numba's typing registries (and SciPy's
+    BLAS where SciPy is installed): about half a second of holding the interpreter, in pieces
+    of up to 110 ms. A front end does it in a thread while it starts, so no later kernel load
+    stalls its window.
+    """
+    numba.njit("void()")(_nothing)
+
+
+def ready_compiler_in_background() -> threading.Thread:
+    """:func:`ready_compiler` in a daemon thread, started; join it before the window shows."""
+    thread = threading.Thread(target=ready_compiler, name="volvis-ready-compiler", daemon=True)
+    thread.start()
+    return thread
 
 
 _compiling: dict[tuple[tuple[RenderMode, ...], str], multiprocessing.process.BaseProcess] = {}
 _compiling_lock = threading.Lock()
+_loading: dict[str, multiprocessing.process.BaseProcess] = {}
+
+
+def start_loading_compile(dtype: np.dtype | str) -> multiprocessing.process.BaseProcess | None:
+    """Start compiling :data:`LOADING_PASSES` for ``dtype`` in a process of its own, unless
+    they are cached or compiling already; returns that process (None when cached).
+
+    A front end calls it as early as it knows the voxel type (the app: for the demo, before
+    its window is built). The process runs at normal priority: a person waits for it, while
+    ``volvis warmup`` and the kernel compiles run niced.
+    """
+    name = str(np.dtype(dtype))
+    with _compiling_lock:
+        if loading_cached(name):
+            return None
+        process = _loading.get(name)
+        if process is None or (not process.is_alive() and process.exitcode != 0):
+            process = _start_niced(_compile_loading, name, niceness=0)
+            _loading[name] = process
+        return process
+
+
+def compile_loading_elsewhere(dtype: np.dtype | str) -> bool:
+    """Make :data:`LOADING_PASSES` cached on disk for ``dtype`` without compiling in this
+    process (:func:`start_loading_compile`, waited for); returns whether they are now cached."""
+    process = start_loading_compile(dtype)
+    if process is None:
+        return True
+    process.join()
+    return process.exitcode == 0
 
 
 def _compile_process(modes: tuple[RenderMode, ...], dtype: str):
