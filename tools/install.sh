@@ -20,7 +20,12 @@ fi
 
 extras="gui"
 [ "${1:-}" = "--test" ] && extras="gui,test"
-python3 -m pip install --quiet --disable-pip-version-check --no-compile -e ".[${extras}]"
+# For the app, pip skips byte-compiling (a third of its time): the first launch compiles what it
+# imports, and the rest is compiled in the background below. The tests start many processes and
+# get it all compiled now.
+no_compile="--no-compile"
+[ "${1:-}" = "--test" ] && no_compile=""
+python3 -m pip install --quiet --disable-pip-version-check $no_compile -e ".[${extras}]"
 # Compile the render kernels once (cached on disk) so frames do not wait for them. The tests use
 # every kernel: compile them all now. For the app, compile in the background (the app's first
 # technique first, about half a minute): the app opens at once, shows a preview of the volume
@@ -31,5 +36,7 @@ else
   log="${XDG_CACHE_HOME:-$HOME/.cache}/volvis/warmup.log"
   mkdir -p "$(dirname "$log")"
   nohup nice volvis warmup >"$log" 2>&1 &
+  site=$(python3 -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')
+  nohup nice python3 -m compileall -q -j 0 "$site" >/dev/null 2>&1 &
   echo "volvis: the render kernels compile in the background for about a minute (log: $log)"
 fi

@@ -180,10 +180,10 @@ def test_scene_of_a_file_without_one(volvis, tmp_path):
     assert result.code == 2 and "carries no volvis scene" in result.err and str(plain) in result.err
 
 
-def test_the_command_line_starts_without_the_renderer_or_qt():
+def test_the_command_line_starts_without_the_renderer_qt_or_zarr():
     code = (
         "import sys, volvis.cli.main; "
-        "print(sorted(m for m in ('volvis.render', 'PySide6') if m in sys.modules))"
+        "print(sorted(m for m in ('volvis.render', 'PySide6', 'zarr') if m in sys.modules))"
     )
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, check=True

@@ -73,3 +73,13 @@ def test_the_offset_slider_range_changes_only_with_the_depth_along_the_view(
     step = min(small_volume.spacing) / OFFSET_STEPS_PER_VOXEL
     depth = small_volume.depth_along(turned.basis()[2])
     assert len(ranges) == 1 and slider.maximum() * step == pytest.approx(depth / 2, abs=step)
+
+
+def test_the_jitter_box_turns_jittered_ray_starts_on_and_off_as_one_undo_step(panel, doc):
+    assert not panel.jitter_box.isChecked() and not doc.settings.sampling.jitter
+    panel.jitter_box.click()
+    assert doc.settings.sampling.jitter
+    doc.undo()
+    assert not doc.settings.sampling.jitter and not panel.jitter_box.isChecked()
+    doc.update(sampling=doc.settings.sampling.model_copy(update={"jitter": True}))
+    assert panel.jitter_box.isChecked()

@@ -34,6 +34,9 @@ class Rays:
         ``(P,)`` whether the ray meets the box at all.
     perspective
         Whether samples before the eye (``t < 0``) are skipped.
+    jitter
+        ``(P,)`` how far past ``t_in`` the first sample lies (``sampling.jitter``: the pixel's
+        hash fraction of a step; else 0).
     """
 
     origin: np.ndarray
@@ -42,6 +45,7 @@ class Rays:
     t_out: np.ndarray
     hit: np.ndarray
     perspective: bool
+    jitter: np.ndarray
 
 
 # --------------------------------------------------------------------------------------------
@@ -216,7 +220,19 @@ def make_rays(volume: Volume, settings: RenderSettings, rows, cols) -> Rays:
     origin, direction = _ray_starts(volume, settings, rows, cols)
     t_in, t_out, hit = clip_to_box(volume, settings, origin, direction)
     perspective = settings.camera.projection == Projection.PERSPECTIVE
-    return Rays(origin, direction, t_in, t_out, hit, perspective)
+    jitter = np.zeros(len(origin))
+    if settings.sampling.jitter:
+        row, col = np.meshgrid(rows, cols, indexing="ij")
+        jitter = _pixel_hash(row.ravel(), col.ravel()) * step_world(volume, settings)
+    return Rays(origin, direction, t_in, t_out, hit, perspective, jitter)
+
+
+def _pixel_hash(rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    """A fraction in [0, 1) per pixel: the integer hash the engine's jittered rays use."""
+    h = ((rows * 73856093) ^ (cols * 19349663)) & 0xFFFFFFFF
+    h = ((h ^ (h >> 13)) * 1274126177) & 0xFFFFFFFF
+    h ^= h >> 16
+    return (h & 0xFFFFFF) / 16777216.0
 
 
 def step_world(volume: Volume, settings: RenderSettings) -> float:
@@ -230,7 +246,7 @@ def march(rays: Rays, step: float):
     ``active`` marks rays whose k-th sample ``t = t_in + k·step`` lies on the ray inside the box
     (``t <= t_out + 1e-6·step``) and, in perspective, not behind the eye.
     """
-    t_in = np.where(rays.hit, rays.t_in, 0.0)
+    t_in = np.where(rays.hit, rays.t_in + rays.jitter, 0.0)
     k = 0
     while True:
         t = t_in + k * step

@@ -56,6 +56,7 @@ class Case:
 
 
 SHADED = Shading(enabled=True)
+JITTER_2 = Sampling(step_voxels=2.0, jitter=True)
 TWO_SIDED = Shading(enabled=True, two_sided=True, shininess=30.0)
 CASES = {
     "slicer": Case(RenderMode.SLICER, sections={"camera": TURNED}),
@@ -155,6 +156,27 @@ CASES = {
         RenderMode.MIP,
         sections={"camera": TURNED, "sampling": Sampling(interactive_factor=4)},
         interactive=True,
+    ),
+    "jitter-composite-shaded-step-2": Case(
+        RenderMode.COMPOSITE,
+        sections={"camera": TURNED, "shading": SHADED, "sampling": JITTER_2},
+    ),
+    "jitter-composite-glass-perspective-anisotropic": Case(
+        RenderMode.COMPOSITE,
+        spacing=ANISOTROPIC,
+        sections={"camera": PERSPECTIVE, "sampling": JITTER_2, "tf1d": "glass"},
+    ),
+    "jitter-tf2d-shaded": Case(
+        RenderMode.TF2D, sections={"camera": TURNED, "shading": SHADED, "sampling": JITTER_2}
+    ),
+    "jitter-isosurface-int16": Case(
+        RenderMode.ISOSURFACE, "int16", sections={"camera": TURNED, "sampling": JITTER_2}
+    ),
+    "jitter-mip-perspective": Case(
+        RenderMode.MIP, sections={"camera": PERSPECTIVE, "sampling": JITTER_2}
+    ),
+    "jitter-interactive-composite-k3": Case(
+        RenderMode.COMPOSITE, sections={"camera": TURNED, "sampling": JITTER_2}, interactive=True
     ),
 }
 

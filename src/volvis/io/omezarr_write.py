@@ -19,7 +19,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import zarr
 
 from volvis.analysis.downsample import halve
 from volvis.model.volume import Volume
@@ -97,6 +96,8 @@ def _write_levels(
     volume: Volume, folder: Path, chunk: int, progress: Callable[[float], None] | None
 ) -> None:
     """The pyramid's arrays and its multiscale metadata, into ``folder``."""
+    import zarr  # here: it takes 0.2 s to import, which every other command would pay
+
     shapes = pyramid_shapes(volume.data.shape, chunk)
     total = sum(int(np.prod(shape)) for shape in shapes)
     group = zarr.open_group(folder, mode="w-", zarr_format=3)

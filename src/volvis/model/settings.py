@@ -75,6 +75,11 @@ class Sampling(Frozen):
     interactive_factor: Annotated[int, Field(ge=1, le=16)] = Field(
         default=3, description="k: while interacting, every k-th pixel fills its k×k block"
     )
+    jitter: bool = Field(
+        default=False,
+        description="start each ray a fixed pseudo-random fraction of a step later (a hash of "
+        "its pixel): wood-grain rings at coarse steps become fine noise",
+    )
 
 
 class GreyWindow(Frozen):

@@ -40,6 +40,11 @@ def step_world(volume: Volume, settings: RenderSettings) -> float:
     return settings.sampling.step_voxels * min(volume.spacing)
 
 
+def jitter_world(volume: Volume, settings: RenderSettings) -> float:
+    """World distance of a whole ray-start jitter: the step with ``sampling.jitter``, else 0."""
+    return step_world(volume, settings) if settings.sampling.jitter else 0.0
+
+
 def value_blocks(volume: Volume, shift: int) -> tuple[np.ndarray, np.ndarray]:
     """Per-block (min, max) of the voxel values, blocks of ``2**shift`` cells, cached per
     volume."""

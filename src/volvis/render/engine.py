@@ -13,7 +13,7 @@ import numpy as np
 from volvis.model.scene import Scene, VolumeReference, png_with_scene
 from volvis.model.settings import CapStyle, ClipPlane, RenderSettings
 from volvis.model.volume import Volume
-from volvis.render.arguments import START_SHIFT, background_rgb, cap_arguments
+from volvis.render.arguments import START_SHIFT, background_rgb, cap_arguments, jitter_world
 from volvis.render.bands import FrameTooCostly, frame_bands
 from volvis.render.build import current_build
 from volvis.render.caps import capped_planes
@@ -265,7 +265,8 @@ def _cast(
     entry = MODES[settings.mode]
     height, width = image.shape[:2]
     data = kernel_data(volume)
-    rays = ray_parameters(volume, data.shape, settings.camera, width, height, settings.clip)
+    jitter = jitter_world(volume, settings)
+    rays = ray_parameters(volume, data.shape, settings.camera, width, height, settings.clip, jitter)
     if level:
         volume = level_volume(volume, level, entry.detail)
         data, rays = kernel_data(volume), at_level(rays, level)

@@ -28,11 +28,12 @@ import numpy as np
 from volvis.model.settings import RenderMode, RenderSettings
 from volvis.model.transfer import opacity_for_step
 from volvis.model.volume import Volume
-from volvis.render.arguments import step_world
+from volvis.render.arguments import jitter_world, step_world
 from volvis.render.cut import front_first, halves
 from volvis.render.derived import kernel_data, kernel_gradient
 from volvis.render.lut import bake_1d
 from volvis.render.rays import clip_rows, crop_corners, ray_parameters
+from volvis.render.sampling import pixel_jitter
 
 #: Accumulated opacity at which a compositing ray's sample counts as what the pixel shows.
 VISIBLE_OPACITY = 0.5
@@ -77,6 +78,8 @@ class _Ray:
     world_origin: np.ndarray
     world_direction: np.ndarray
     t_min: float
+    jitter: float
+    """How far the first sample moves past where the ray enters (``sampling.setup_ray``)."""
 
 
 def _ray(volume: Volume, settings: RenderSettings, row: int, column: int) -> _Ray:
@@ -104,7 +107,9 @@ def _ray(volume: Volume, settings: RenderSettings, row: int, column: int) -> _Ra
     )
     direction /= np.linalg.norm(direction)
     scale, centre = vector("inverse_spacing"), vector("centre_index")
-    return _Ray(origin * scale + centre, direction * scale, origin, direction, float(rays["t_min"]))
+    jitter = pixel_jitter.py_func(row, column) * jitter_world(volume, settings)
+    index_origin, index_direction = origin * scale + centre, direction * scale
+    return _Ray(index_origin, index_direction, origin, direction, float(rays["t_min"]), jitter)
 
 
 def _clip(
@@ -130,7 +135,7 @@ def _clip(
             t_in = max(t_in, -start / slope)
         else:
             t_out = min(t_out, -start / slope)
-    return t_in, t_out
+    return t_in + ray.jitter, t_out
 
 
 def trilinear(array: np.ndarray, index_xyz: np.ndarray) -> np.ndarray:

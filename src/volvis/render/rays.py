@@ -23,7 +23,9 @@ VEC3 = np.dtype([("x", "f8"), ("y", "f8"), ("z", "f8")])
 #: parameter sampled (−inf orthographic, 0 perspective: at the eye); ``box_lower`` and
 #: ``box_upper`` the index-space corners of the box rays are clipped to (the crop box, else
 #: the box of voxel centres, 0 .. n − 1); ``planes`` the first ``plane_count`` rows
-#: ``(a, b, c, d)`` of the clipping planes in index space (``clip_rows``). A NumPy record,
+#: ``(a, b, c, d)`` of the clipping planes in index space (``clip_rows``); ``jitter`` the world
+#: distance a ray's first sample moves by its pixel's ``sampling.pixel_jitter`` fraction (the
+#: step with ``Sampling.jitter``, else 0). A NumPy record,
 #: not a named tuple: Numba's parallel loops take arrays and flat tuples only.
 RAYS = np.dtype(
     [
@@ -41,6 +43,7 @@ RAYS = np.dtype(
         ("box_upper", VEC3),
         ("planes", "f8", (MAX_CLIP_PLANES, 4)),
         ("plane_count", "i8"),
+        ("jitter", "f8"),
     ]
 )
 
@@ -95,11 +98,13 @@ def ray_parameters(
     width: int,
     height: int,
     clip: Clip | None = None,
+    jitter_world: float = 0.0,
 ) -> np.ndarray:
     """The rays (a one-element ``RAYS`` array) of a ``width × height`` image seen by ``camera``.
 
     ``grid_shape_zyx`` is the shape of the array the kernels sample (see ``kernel_data``);
-    ``clip`` the crop box and clipping planes (None: the whole volume).
+    ``clip`` the crop box and clipping planes (None: the whole volume); ``jitter_world`` the
+    world distance of a whole jitter (the step when rays start jittered, else 0).
     """
     clip = clip or Clip()
     lower, upper = crop_corners(clip.box, grid_shape_zyx)
@@ -117,6 +122,7 @@ def ray_parameters(
         "box_upper": upper,
         "planes": clip_rows(clip.planes, volume),
         "plane_count": len(clip.planes),
+        "jitter": jitter_world,
     }
     if camera.projection is Projection.ORTHOGRAPHIC:
         pixel = diagonal / (camera.zoom * shorter)

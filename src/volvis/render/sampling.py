@@ -75,6 +75,16 @@ def ray_direction(row, col, rays):  # pragma: no cover - compiled
     return dx, dy, dz, ix, iy, iz, _slab_inverse(ix), _slab_inverse(iy), _slab_inverse(iz)
 
 
+@numba.njit(inline="always", cache=True)
+def pixel_jitter(row, col):  # pragma: no cover - compiled
+    """A fixed pseudo-random fraction in [0, 1) for pixel (row, column): an integer hash (the
+    same in compiled code, NumPy and Python; rows and columns below 2**16)."""
+    h = ((row * 73856093) ^ (col * 19349663)) & 0xFFFFFFFF
+    h = ((h ^ (h >> 13)) * 1274126177) & 0xFFFFFFFF
+    h ^= h >> 16
+    return (h & 0xFFFFFF) / 16777216.0
+
+
 @numba.njit(cache=True, fastmath=FASTMATH)
 def setup_ray(row, col, rays, parallel, direction):  # pragma: no cover - compiled
     """Index-space origin and direction of the pixel's ray and its [t_in, t_out] inside the box
@@ -82,7 +92,8 @@ def setup_ray(row, col, rays, parallel, direction):  # pragma: no cover - compil
     on the kept side of every clipping plane (``rays.planes``).
 
     When the rays are ``parallel`` (see ``parallel_rays``), ``direction`` is every ray's
-    ``ray_direction``, worked out once by the caller.
+    ``ray_direction``, worked out once by the caller. With ``rays.jitter``, t_in moves on by
+    the pixel's :func:`pixel_jitter` fraction of it.
     """
     if parallel:
         dx, dy, dz, ix, iy, iz, jx, jy, jz = direction
@@ -101,6 +112,8 @@ def setup_ray(row, col, rays, parallel, direction):  # pragma: no cover - compil
     t_in, t_out = _slab(oz, iz, jz, lower.z, upper.z, t_in, t_out)
     for plane in range(rays.plane_count):
         t_in, t_out = _half_space(ox, oy, oz, ix, iy, iz, rays.planes, plane, t_in, t_out)
+    if rays.jitter != 0.0:
+        t_in += pixel_jitter(row, col) * rays.jitter
     return ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz
 
 

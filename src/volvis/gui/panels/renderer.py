@@ -146,10 +146,17 @@ class RendererPanel(QWidget):
             "(off: k as set, the step unchanged)"
         )
         self.budget_field.valueChanged.connect(self.frame_budget_changed)
+        self.jitter_box = QCheckBox("Jittered ray starts")
+        self.jitter_box.setToolTip(
+            "Start each ray a fixed pseudo-random fraction of a step later: wood-grain rings "
+            "at coarse steps become fine noise (the same pixels on every render)"
+        )
+        self._bind(bind_check(doc, "sampling", "jitter", self.jitter_box))
         self._bind(bind_spin(doc, "sampling", "step_voxels", self.step_field))
         self._bind(bind_spin(doc, "sampling", "early_termination", self.termination_field))
         self._bind(bind_spin(doc, "sampling", "interactive_factor", self.factor_field))
         form.addRow("Step", self.step_field)
+        form.addRow("", self.jitter_box)
         form.addRow("Early termination", self.termination_field)
         form.addRow("Interactive factor k", self.factor_field)
         form.addRow("Idle delay", self.idle_field)
