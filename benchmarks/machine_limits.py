@@ -44,8 +44,9 @@ IMAGE_PX, SAMPLES_PER_RAY = 256, 256
 SEMI_COMPOSITE = "semi composite"
 
 
-@numba.njit(parallel=True, cache=True)
+@numba.njit(parallel=True, fastmath=True)
 def _parallel_sum(values):  # pragma: no cover - compiled
+    """The sum of ``values`` in chunks, one run per thread at a time (vectorised: fastmath)."""
     chunks = numba.get_num_threads() * 8
     size = values.size
     partial = np.zeros(chunks)
@@ -181,7 +182,7 @@ def section(report: dict) -> str:
         shape = "×".join(str(n) for n in loop["shape_zyx"][::-1])
         lines.append(
             f"- The bare compositing loop on {shape} {loop['dtype']} "
-            f"({loop['bytes'] / 2**20:.0f} MiB): {loop['msamples_per_s_per_core']:.0f} "
+            f"({loop['bytes'] / 2**20:.2f} MiB): {loop['msamples_per_s_per_core']:.0f} "
             f"Msamples/s/core ({1e3 / loop['msamples_per_s_per_core']:.1f} ns a sample)."
         )
     if report["volvis"]:

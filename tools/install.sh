@@ -35,8 +35,9 @@ if [ "${1:-}" = "--test" ]; then
 else
   log="${XDG_CACHE_HOME:-$HOME/.cache}/volvis/warmup.log"
   mkdir -p "$(dirname "$log")"
-  nohup nice volvis warmup >"$log" 2>&1 &
   site=$(python3 -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')
-  nohup nice python3 -m compileall -q -j 0 "$site" >/dev/null 2>&1 &
+  # The kernels first (the app's first real frame waits for them), then the byte-compiling.
+  nohup nice sh -c 'volvis warmup; python3 -m compileall -q -j 0 "$1" >/dev/null' sh "$site" \
+    >"$log" 2>&1 &
   echo "volvis: the render kernels compile in the background for about a minute (log: $log)"
 fi

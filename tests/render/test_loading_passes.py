@@ -1,5 +1,5 @@
 """Loading a volume compiles its Numba passes in another process, one per voxel type
-(``warmup.start_loading_compile``, ``compile_loading_elsewhere``)."""
+(``warmup.start_loading_compile``)."""
 
 from __future__ import annotations
 
@@ -14,8 +14,8 @@ SCRIPT = textwrap.dedent(
     assert not warmup.loading_cached("uint16"), "the cache starts empty"
     first = warmup.start_loading_compile("uint16")
     assert warmup.start_loading_compile("uint16") is first, "one process per voxel type"
-    assert warmup.compile_loading_elsewhere("uint16")
-    assert warmup.loading_cached("uint16")
+    first.join()
+    assert first.exitcode == 0 and warmup.loading_cached("uint16")
     assert warmup.start_loading_compile("uint16") is None
     assert not any(p.signatures for p in warmup.LOADING_PASSES), "nothing compiled here"
     print("ok")

@@ -34,9 +34,6 @@ _DEMO_SEED = 1994
 #: Peak memory of building the demo per voxel, float32 temporaries included (measured 20).
 _DEMO_WORK_BYTES_PER_VOXEL = 24
 
-#: The demo's voxel type (a front end can prepare for it before building the volume).
-DEMO_DTYPE = np.dtype(np.uint8)
-
 # Demo voxel values (uint8 grey levels), see demo_volume's docstring.
 _SHELL_VALUE = 120.0
 _GLAZE_VALUE = 145.0
@@ -305,7 +302,7 @@ def demo_volume(size: int = 160) -> Volume:
     values *= glaze
     _contents(frame, values)
     _add_noise(values, _DEMO_SEED)
-    data = np.empty(values.shape, dtype=DEMO_DTYPE)
+    data = np.empty(values.shape, dtype=np.uint8)
     np.rint(values, out=values)
     np.clip(values, 0.0, 255.0, out=values)
     data[...] = values[:, ::-1, :]  # built with y up; stored like a scan, first row on top

@@ -61,11 +61,8 @@ def main(path: str | None = None, scene: str | None = None) -> int:
     if problem is not None:
         print(problem, file=sys.stderr)
         return 2
-    from volvis.data.demo import DEMO_DTYPE
-    from volvis.render.warmup import ready_compiler_in_background, start_loading_compile
+    from volvis.render.warmup import ready_compiler_in_background
 
-    if scene is None and path is None:
-        start_loading_compile(DEMO_DTYPE)  # compiles, if need be, while the window is built
     compiler = ready_compiler_in_background()  # while Qt and the window's modules import
     try:
         from PySide6.QtWidgets import QApplication

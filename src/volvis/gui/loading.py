@@ -6,7 +6,9 @@ touches the document or a widget, so a failed or cancelled load leaves the sessi
 
 from __future__ import annotations
 
+import contextlib
 import os
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -17,10 +19,11 @@ from volvis.io.png import read_png_scene
 from volvis.io.references import open_reference
 from volvis.io.scenes import load_scene
 from volvis.io.sources import Source, open_source
+from volvis.model import gradient
 from volvis.model.scene import Scene, VolumeReference
 from volvis.model.settings import RenderSettings
 from volvis.model.volume import Volume
-from volvis.render.warmup import compile_loading_elsewhere, loading_cached
+from volvis.render.warmup import loading_cached, start_loading_compile
 
 #: Suffixes that open as scenes rather than volumes (a PNG written by volvis carries its scene).
 SCENE_SUFFIXES = (".json", ".png")
@@ -57,13 +60,26 @@ def is_scene_path(path: str | os.PathLike[str]) -> bool:
     return Path(path).suffix.lower() in SCENE_SUFFIXES
 
 
+@contextlib.contextmanager
+def _analysis_passes(volume: Volume) -> Iterator[None]:
+    """Within the block, the gradient passes run compiled where they are cached for the
+    volume's voxel type, else in NumPy (the same values) while another process compiles them
+    for the next volume of that type: a first volume does not wait for a compile."""
+    if loading_cached(volume.data.dtype):
+        yield
+        return
+    start_loading_compile(volume.data.dtype)
+    with gradient.uncompiled():
+        yield
+
+
 def _prepare(volume: Volume, task: Task) -> VolumeStats:
-    if not loading_cached(volume.data.dtype):
-        task.progress(None, f"Compiling the analysis passes for {volume.data.dtype} (first use)")
-        compile_loading_elsewhere(volume.data.dtype)
     task.progress(None, "Computing the digest")
     _ = volume.sha256
-    stats = compute_stats(volume, lambda fraction: task.progress(fraction, "Computing gradients"))
+    with _analysis_passes(volume):
+        stats = compute_stats(
+            volume, lambda fraction: task.progress(fraction, "Computing gradients")
+        )
     task.progress(1.0, "Ready")
     return stats
 
@@ -73,7 +89,9 @@ def _with_defaults(source: Source, task: Task) -> Loaded:
     volume = source.volume
     stats = _prepare(volume, task)
     task.progress(None, "Choosing the transfer function and view")
-    return Loaded(volume, source.reference, first_settings(volume), stats)
+    with _analysis_passes(volume):
+        settings = first_settings(volume)
+    return Loaded(volume, source.reference, settings, stats)
 
 
 def load_volume(

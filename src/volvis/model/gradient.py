@@ -9,18 +9,70 @@ The largest magnitude alone (the default 2-D widget's height) and the magnitudes
 voxel (the joint histogram's) are found in passes that store no more than they return
 (:func:`max_gradient_magnitude`, :func:`strided_magnitudes`), so the first settings of a volume
 do not allocate the gradient volume: only frames that read it do.
+
+The passes are compiled with Numba. Until they are compiled for a voxel type (a front end's
+first volume of that type compiles them in another process), :func:`uncompiled` makes them run
+in NumPy instead, a few times slower, with the same float64 differences, sum order and float32
+rounding, so the values are the same to the bit.
 """
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import itertools
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 
 import numba
 import numpy as np
 
 #: Number of z slabs computed per kernel call, so progress can be reported in between.
 _SLABS = 16
+#: Voxels the NumPy passes take at a time (bounds their float64 temporaries to about 0.3 GB).
+_NUMPY_VOXELS = 1 << 22
+#: Whether the passes run in NumPy in this context (:func:`uncompiled`).
+_IN_NUMPY: contextvars.ContextVar[bool] = contextvars.ContextVar("in_numpy", default=False)
+
+
+@contextlib.contextmanager
+def uncompiled() -> Iterator[None]:
+    """Within the block (in this thread or context), the passes run in NumPy, not compiled."""
+    token = _IN_NUMPY.set(True)
+    try:
+        yield
+    finally:
+        _IN_NUMPY.reset(token)
+
+
+def _numpy_differences(data: np.ndarray, indices: tuple[np.ndarray, ...]) -> tuple:
+    """``(gx, gy, gz)`` float64 at the voxels ``indices`` (z, y, x index arrays, an open grid),
+    as :func:`_voxel_gradient` finds them."""
+    parts = []
+    for axis in (2, 1, 0):
+        index, n = indices[axis], data.shape[axis]
+        low, high = np.maximum(index - 1, 0), np.minimum(index + 1, n - 1)
+        weight = np.where(high == low, 0.0, np.where(high - low == 2, 0.5, 1.0))
+        ends = [list(indices), list(indices)]
+        ends[0][axis], ends[1][axis] = high, low
+        shape = [1, 1, 1]
+        shape[axis] = len(index)
+        upper = data[np.ix_(*ends[0])].astype(np.float64)
+        lower = data[np.ix_(*ends[1])].astype(np.float64)
+        parts.append(weight.reshape(shape) * (upper - lower))
+    return tuple(parts)
+
+
+def _numpy_chunks(shape: tuple[int, ...], stride: int = 1) -> Iterator[tuple[np.ndarray, ...]]:
+    """Open-grid index arrays (z, y, x) of every ``stride``-th voxel, a run of z at a time."""
+    ys, xs = np.arange(0, shape[1], stride), np.arange(0, shape[2], stride)
+    zs = np.arange(0, shape[0], stride)
+    per_chunk = max(1, _NUMPY_VOXELS // max(1, len(ys) * len(xs)))
+    for start in range(0, len(zs), per_chunk):
+        yield zs[start : start + per_chunk], ys, xs
+
+
+def _magnitude(gx, gy, gz) -> np.ndarray:
+    return np.sqrt(gx * gx + gy * gy + gz * gz)
 
 
 @numba.njit(inline="always", cache=True)
@@ -88,16 +140,29 @@ def strided_magnitudes(data: np.ndarray, stride: int) -> np.ndarray:
     ``data[::stride, ::stride, ::stride]`` (the same float32 values), without storing the
     gradient volume."""
     out = np.empty(tuple(-(-n // stride) for n in data.shape), dtype=np.float32)
-    _strided_magnitudes(data, stride, out)
+    if not _IN_NUMPY.get():
+        _strided_magnitudes(data, stride, out)
+        return out
+    done = 0
+    for indices in _numpy_chunks(data.shape, stride):
+        out[done : done + len(indices[0])] = _magnitude(*_numpy_differences(data, indices))
+        done += len(indices[0])
     return out
 
 
 def max_gradient_magnitude(data: np.ndarray) -> float:
     """The largest ``|g|`` of :func:`compute_gradient`'s volume (the same float32 value),
     found without storing the gradient volume."""
+    if not data.size:
+        return 0.0
+    if _IN_NUMPY.get():
+        return max(
+            float(_magnitude(*_numpy_differences(data, indices)).astype(np.float32).max())
+            for indices in _numpy_chunks(data.shape)
+        )
     largest = np.zeros(data.shape[0], dtype=np.float32)
     _largest_magnitudes(data, largest)
-    return float(largest.max()) if len(largest) else 0.0
+    return float(largest.max())
 
 
 def compute_gradient(
@@ -119,6 +184,15 @@ def compute_gradient(
     """
     out = np.empty((*data.shape, 4), dtype=np.float32)
     nz = data.shape[0]
+    if _IN_NUMPY.get():
+        for zs, ys, xs in _numpy_chunks(data.shape):
+            gx, gy, gz = _numpy_differences(data, (zs, ys, xs))
+            slab = out[zs[0] : zs[-1] + 1]
+            slab[..., 0], slab[..., 1], slab[..., 2] = gx, gy, gz
+            slab[..., 3] = _magnitude(gx, gy, gz)
+            if progress is not None:
+                progress((zs[-1] + 1) / nz)
+        return out
     bounds = np.linspace(0, nz, min(_SLABS, nz) + 1).astype(int)
     for start, stop in itertools.pairwise(bounds):
         _gradient_slab(data, out, int(start), int(stop))

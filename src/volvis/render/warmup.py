@@ -10,9 +10,10 @@ Two warm-ups at once (a background one and a second install) take turns on a loc
 
 :func:`compile_elsewhere` compiles one kernel the same way for a front end: in a process of its
 own, so the front end's threads keep the interpreter (a compile in a thread of the app froze its
-window for a second at a time). :func:`compile_loading_elsewhere` does the same for the Numba
+window for a second at a time). :func:`start_loading_compile` does the same for the Numba
 passes that loading a volume runs (``volvis.model.gradient``: a compile of them in the app's
-loading thread held its window up to 140 ms at a time).
+loading thread held its window up to 140 ms at a time); until they are cached, the app runs
+them in NumPy.
 """
 
 from __future__ import annotations
@@ -195,18 +196,18 @@ def _warm_up(
 COMPILE_NICENESS = 10
 
 
-def _niced(niceness: int, target: Callable[..., object], *args: object) -> None:
-    """Process entry point: lower this process's priority by ``niceness``, then run
-    ``target(*args)``."""
-    os.nice(niceness)
+def _niced(target: Callable[..., object], *args: object) -> None:
+    """Process entry point: lower this process's priority by :data:`COMPILE_NICENESS`, then
+    run ``target(*args)``."""
+    os.nice(COMPILE_NICENESS)
     target(*args)
 
 
-def _start_niced(target: Callable[..., object], *args: object, niceness: int = COMPILE_NICENESS):
+def _start_niced(target: Callable[..., object], *args: object):
     """A started compile process running ``target(*args)`` at lower priority (:func:`_niced`)."""
     context = multiprocessing.get_context("spawn")
     process = context.Process(
-        target=_niced, args=(niceness, target, *args), name="volvis-compile", daemon=True
+        target=_niced, args=(target, *args), name="volvis-compile", daemon=True
     )
     process.start()
     return process
@@ -268,32 +269,18 @@ _loading: dict[str, multiprocessing.process.BaseProcess] = {}
 
 
 def start_loading_compile(dtype: np.dtype | str) -> multiprocessing.process.BaseProcess | None:
-    """Start compiling :data:`LOADING_PASSES` for ``dtype`` in a process of its own, unless
-    they are cached or compiling already; returns that process (None when cached).
-
-    A front end calls it as early as it knows the voxel type (the app: for the demo, before
-    its window is built). The process runs at normal priority: a person waits for it, while
-    ``volvis warmup`` and the kernel compiles run niced.
-    """
+    """Start compiling :data:`LOADING_PASSES` for ``dtype`` in a process of its own (niced,
+    as the kernels' compiles), unless they are cached or compiling already; returns that
+    process (None when cached)."""
     name = str(np.dtype(dtype))
     with _compiling_lock:
         if loading_cached(name):
             return None
         process = _loading.get(name)
         if process is None or (not process.is_alive() and process.exitcode != 0):
-            process = _start_niced(_compile_loading, name, niceness=0)
+            process = _start_niced(_compile_loading, name)
             _loading[name] = process
         return process
-
-
-def compile_loading_elsewhere(dtype: np.dtype | str) -> bool:
-    """Make :data:`LOADING_PASSES` cached on disk for ``dtype`` without compiling in this
-    process (:func:`start_loading_compile`, waited for); returns whether they are now cached."""
-    process = start_loading_compile(dtype)
-    if process is None:
-        return True
-    process.join()
-    return process.exitcode == 0
 
 
 def _compile_process(modes: tuple[RenderMode, ...], dtype: str):
