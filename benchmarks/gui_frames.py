@@ -48,6 +48,7 @@ from PySide6.QtGui import QMouseEvent
 from PySide6.QtWidgets import QApplication, QMessageBox
 from render_vs_vtk import machine_info, with_section
 
+from volvis.gui.app import freeze_start_up_objects
 from volvis.gui.main_window import MainWindow
 from volvis.model import ControlPoint, RenderMode, RenderSettings, TransferFunction1D
 from volvis.render import kernel_ready
@@ -271,6 +272,15 @@ def make_window() -> MainWindow:
     return window
 
 
+def start_as_the_app() -> MainWindow:
+    """:func:`make_window` as ``volvis.gui.app.main`` starts: Numba's CPU target loaded first,
+    the start-up objects left out of later garbage collections."""
+    ready_compiler_in_background().join()
+    window = make_window()
+    freeze_start_up_objects()
+    return window
+
+
 def open_volume(window: MainWindow, frames: Frames, path: Path) -> float:
     """Open ``path`` and wait for its full frame; returns the seconds that took."""
     started = time.perf_counter()
@@ -309,8 +319,7 @@ def compile_probe() -> dict:
     """In this process (started with an empty Numba cache): open pig8 and wait for its first
     full frame while the ticker runs; the largest lateness and how long it took."""
     QApplication.instance() or QApplication([])
-    ready_compiler_in_background().join()  # as volvis.gui.app.main does before its window shows
-    window = make_window()
+    window = start_as_the_app()
     frames, ticker = Frames(window), Ticker()
     seconds = open_volume(window, frames, DATASETS["pig8"])
     return {"seconds": seconds, "ui_late_ms": ticker.worst_ms}
@@ -437,7 +446,7 @@ def main(argv: list[str] | None = None) -> None:
         print(json.dumps(compile_probe()))
         return
     app = QApplication.instance() or QApplication([])
-    window = make_window()
+    window = start_as_the_app()
     frames, ticker = Frames(window), Ticker()
     machine = machine_info("")
     del machine["vtk"]

@@ -38,3 +38,18 @@ def test_main_without_a_display_returns_2_and_says_why(monkeypatch, capsys):
     monkeypatch.setattr(app.sys, "platform", "linux")
     assert app.main() == 2
     assert "volvis render" in capsys.readouterr().err
+
+
+def test_the_start_up_objects_are_left_out_of_later_collections():
+    import gc
+
+    gc.unfreeze()
+    try:
+        app.freeze_start_up_objects()
+        assert gc.get_freeze_count() > 0
+        made_later = [[]]
+        made_later[0].append(made_later)  # a cycle made afterwards is still collected
+        del made_later
+        assert gc.collect() > 0
+    finally:
+        gc.unfreeze()

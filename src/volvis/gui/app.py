@@ -7,6 +7,7 @@ PySide6 is missing and still print a helpful line.
 from __future__ import annotations
 
 import ctypes.util
+import gc
 import os
 import sys
 from collections.abc import Callable, Mapping
@@ -52,6 +53,17 @@ def display_problem(
     return None
 
 
+def freeze_start_up_objects() -> None:
+    """Collect, then leave the objects made while starting (Qt's and Numba's modules, the
+    window) out of the garbage collector's later passes (``gc.freeze``).
+
+    A full collection over them took 90–130 ms, holding the interpreter, and came during the
+    first drag; what the session makes afterwards is collected as usual.
+    """
+    gc.collect()
+    gc.freeze()
+
+
 def main(path: str | None = None, scene: str | None = None) -> int:
     """Open the window on ``scene``, else ``path``, else the built-in demo; run until it closes.
 
@@ -79,6 +91,7 @@ def main(path: str | None = None, scene: str | None = None) -> int:
     app.setOrganizationName("volvis")
     window = MainWindow()
     compiler.join()
+    freeze_start_up_objects()
     window.show()
     if scene is not None:
         window.open_scene(scene)
