@@ -272,3 +272,9 @@ def test_a_scene_finds_its_volume_beside_it_and_warns_when_it_changed(
         assert len(answers.warnings) == warnings
     assert "SHA-256" in answers.warnings[0][1]
     assert window.document.reference.sha256 == small_volume.sha256
+
+
+def test_the_frame_time_label_has_room_for_any_frame_time(window):
+    label = window.frame_label
+    label.setText("12345 ms")
+    assert label.minimumWidth() >= label.fontMetrics().horizontalAdvance("12345 ms") + 12

@@ -61,6 +61,8 @@ from volvis.render.warmup import compile_elsewhere
 
 #: Entries kept in File ▸ Open recent.
 RECENT_LIMIT = 10
+#: The widest frame time the status bar shows, and the padding and border of its labels (px).
+_WIDEST_FRAME_TIME, _LABEL_PADDING_PX = "99999 ms", 14
 #: Longest side of the image that follows the view, pixels.
 FIT_LIMIT_PX = 2048
 #: Scene files offered by the scene dialogs.
@@ -233,6 +235,9 @@ class MainWindow(QMainWindow):
         for label in (self.mode_label, self.frame_label, self.resolution_label, self.dims_label):
             label.setStyleSheet("padding: 0 6px; border-left: 1px solid palette(mid);")
             bar.addPermanentWidget(label)
+        # Room for any frame time, so the label neither clips nor jumps from frame to frame.
+        widest = self.frame_label.fontMetrics().horizontalAdvance(_WIDEST_FRAME_TIME)
+        self.frame_label.setMinimumWidth(widest + _LABEL_PADDING_PX)
 
     def _action(
         self,
