@@ -27,12 +27,14 @@ from volvis.cli.progress import progress_bar
 from volvis.cli.view import apply_assignments, chosen_preset, view_assignments, with_preset
 from volvis.data import PHANTOMS
 from volvis.document import first_settings
+from volvis.io.omezarr import SCREEN_PIXELS
 from volvis.io.references import open_reference
 from volvis.io.scenes import load_scene
 from volvis.io.sources import Source, open_source
 from volvis.model import RenderSettings, Volume
 from volvis.model.memory import MEMORY_BUDGET_BYTES, MEMORY_BUDGET_ENV, MEMORY_BUDGET_FRACTION
 from volvis.model.scene import Scene, VolumeReference
+from volvis.model.settings import ImageSettings
 
 
 def add_source_arguments(parser: argparse.ArgumentParser, *, required: bool = True) -> None:
@@ -100,8 +102,9 @@ def add_reader_options(parser: argparse.ArgumentParser) -> None:
         "--level",
         type=level_or_auto,
         metavar="N|auto",
-        help="OME-Zarr: the pyramid level to read, 0 the finest (default auto: the finest "
-        "that fits the memory budget)",
+        help="OME-Zarr: the pyramid level to read, 0 the finest (default auto: the coarsest "
+        "whose voxels are no larger than a pixel of the image, or coarser to fit the memory "
+        "budget)",
     )
     group.add_argument(
         "--time", type=non_negative_int, metavar="T", help="OME-Zarr: the time point, from 0"
@@ -158,12 +161,26 @@ def add_memory_budget(parser: argparse.ArgumentParser | argparse._ArgumentGroup)
 
 @contextlib.contextmanager
 def memory_budget(args: argparse.Namespace) -> Iterator[None]:
-    """While the body runs, reads take ``--memory-budget`` as the memory budget (when given)."""
+    """While the body runs, reads take ``--memory-budget`` as the memory budget (when given)
+    and, for a command that draws images, the image's shorter side times ``--zoom`` as the
+    pixels an automatic OME-Zarr level is chosen for (``omezarr.SCREEN_PIXELS``)."""
     token = MEMORY_BUDGET_BYTES.set(getattr(args, "memory_budget", None))
+    screen = SCREEN_PIXELS.set(_screen_pixels(args))
     try:
         yield
     finally:
+        SCREEN_PIXELS.reset(screen)
         MEMORY_BUDGET_BYTES.reset(token)
+
+
+def _screen_pixels(args: argparse.Namespace) -> float | None:
+    """The pixels across the volume's diagonal in the image a drawing command makes (its
+    ``--size`` or the default image, times ``--zoom``); None for other commands."""
+    if not hasattr(args, "size"):
+        return None
+    default = ImageSettings()
+    width, height = args.size or (default.width, default.height)
+    return min(width, height) * (getattr(args, "zoom", None) or 1.0)
 
 
 def reader_options(args: argparse.Namespace) -> dict[str, Any]:

@@ -34,6 +34,7 @@ import os
 import warnings
 import zlib
 from collections.abc import Callable, Iterator, Sequence
+from contextvars import ContextVar
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 from typing import Any
@@ -54,6 +55,11 @@ from volvis.io.common import (
 from volvis.io.errors import DataOutsideFolder, VolumeReadError, VolumeReadWarning
 from volvis.io.registry import Format
 from volvis.model.memory import MEMORY_BUDGET_ENV, SizeError, memory_budget_bytes
+
+#: The shorter side, in pixels, of the image a volume read in this context is drawn on whole
+#: (the command line sets it from the image size and zoom): the automatic level is then the
+#: coarsest whose voxels are no larger than a pixel (None: the finest within the budget).
+SCREEN_PIXELS: ContextVar[float | None] = ContextVar("screen_pixels", default=None)
 
 SUFFIXES = (".ome.zarr", ".zarr")
 #: Metadata keys: the level opened and every level (path, shape, spacing, type and bytes).
@@ -643,24 +649,59 @@ def _level_option(path: Path, value: Any, count: int) -> int | None:
     return level
 
 
+def _screen_level(levels: Sequence[_Level], axes: Sequence[_Axis]) -> int:
+    """The coarsest level whose voxels (their median spacing) are no larger than a pixel of
+    an image of :data:`SCREEN_PIXELS` on its shorter side showing the whole volume (its
+    diagonal); 0 when that is not set."""
+    pixels = SCREEN_PIXELS.get()
+    if not pixels:
+        return 0
+    finest = levels[0]
+    extent = np.asarray(finest.sizes_xyz(axes)) * np.asarray(finest.spacing_xyz(axes))
+    pixel = float(np.linalg.norm(extent)) / pixels
+    fine_enough = [
+        number
+        for number, level in enumerate(levels)
+        if float(np.median(level.spacing_xyz(axes))) <= pixel * (1.0 + 1e-9)
+    ]
+    return max(fine_enough, default=0)
+
+
 def _choose_level(
     path: Path, levels: Sequence[_Level], axes: Sequence[_Axis], asked: int | None
 ) -> tuple[int, str]:
-    """The level to open and why, in words: ``asked``, else the finest one whose voxels fit
-    the memory budget (the coarsest when none does), with a warning when it is not level 0."""
+    """The level to open and why, in words: ``asked``; else the coarsest one no finer than a
+    pixel of the image it is drawn on (:func:`_screen_level`, when :data:`SCREEN_PIXELS` is
+    set), or a coarser one if that does not fit the memory budget (:func:`_budget_level`)."""
     if asked is not None:
         return asked, f"level={asked} was asked for"
+    first = _screen_level(levels, axes)
+    chosen, reason = _budget_level(path, levels, axes, first)
+    if first and chosen == first:
+        reason = (
+            f"the coarsest level with voxels no larger than a pixel of a "
+            f"{SCREEN_PIXELS.get():g}-pixel image, {reason}"
+        )
+    return chosen, reason
+
+
+def _budget_level(
+    path: Path, levels: Sequence[_Level], axes: Sequence[_Axis], first: int
+) -> tuple[int, str]:
+    """Level ``first`` if it fits the memory budget, else the finest coarser one that does
+    (the coarsest when none does), with a warning when it is not ``first``."""
     try:
         budget = memory_budget_bytes()
     except SizeError as error:
         raise VolumeReadError(path, str(error)) from None
     if budget is None:
-        return 0, "the finest level (this platform does not tell its memory)"
+        unknown = "this platform does not tell its memory"
+        return first, unknown if first else f"the finest level ({unknown})"
     sizes = [level.nbytes(axes) for level in levels]
-    fitting = [number for number, size in enumerate(sizes) if size <= budget]
+    fitting = [number for number in range(first, len(levels)) if sizes[number] <= budget]
     within = f"the memory budget of {format_bytes(budget)}"
-    if fitting and fitting[0] == 0:
-        return 0, f"the finest level, within {within}"
+    if fitting and fitting[0] == first:
+        return first, f"within {within}" if first else f"the finest level, within {within}"
     chosen = fitting[0] if fitting else len(levels) - 1
 
     def shown(number: int) -> str:
@@ -677,7 +718,7 @@ def _choose_level(
         f"{path}: opening {shown(chosen)}, {detail} (--memory-budget SIZE or "
         f"{MEMORY_BUDGET_ENV} sets the budget, --level N picks a level)",
         VolumeReadWarning,
-        stacklevel=3,
+        stacklevel=4,
     )
     return chosen, reason
 
