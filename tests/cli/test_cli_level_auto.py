@@ -34,6 +34,7 @@ def test_the_automatic_level_follows_the_pixel_size(volvis, store, tmp_path, opt
     result = volvis("render", store, *options, "-o", out)
     assert result.code == 0, result.err
     assert read_png_scene(out).volume.options["level"] == level
+    assert f"OME-Zarr level {level} of 3 (" in result.out  # the user is told
 
 
 def test_the_default_image_reads_the_finest_level_of_a_small_store(volvis, store, tmp_path):

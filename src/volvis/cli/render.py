@@ -10,6 +10,7 @@ from volvis.cli.arguments import add_command, check_output
 from volvis.cli.progress import render_frame
 from volvis.cli.sources import (
     add_scene_source_arguments,
+    level_note,
     load_reference,
     require_recordable_path,
     scene_and_volume,
@@ -97,7 +98,8 @@ def run_render(args: argparse.Namespace) -> int:
     result = render_frame(source.volume, settings)
     scene = Scene(volume=source.reference, settings=settings, build=current_build())
     write_png(args.output, result.rgba8(), scene)
-    print(f"wrote {args.output} ({_describe(settings)}, {result.elapsed_s:.2f} s)")
+    described = f"{_describe(settings)}{level_note(source)}, {result.elapsed_s:.2f} s"
+    print(f"wrote {args.output} ({described})")
     return 0
 
 

@@ -27,7 +27,8 @@ from volvis.cli.progress import progress_bar
 from volvis.cli.view import apply_assignments, chosen_preset, view_assignments, with_preset
 from volvis.data import PHANTOMS
 from volvis.document import first_settings
-from volvis.io.omezarr import SCREEN_PIXELS
+from volvis.io.common import format_dims
+from volvis.io.omezarr import LEVEL_KEY, LEVELS_KEY, SCREEN_PIXELS
 from volvis.io.references import open_reference
 from volvis.io.scenes import load_scene
 from volvis.io.sources import Source, open_source
@@ -224,6 +225,16 @@ def load_source(args: argparse.Namespace) -> Source:
         return open_source(
             args.path, options=options, progress=update, allow_outside_folder=allow_outside
         )
+
+
+def level_note(source: Source) -> str:
+    """ ", OME-Zarr level L of N (dims)" for a volume read from a pyramid of several levels,
+    else ""."""
+    metadata = source.volume.metadata
+    levels, level = metadata.get(LEVELS_KEY), metadata.get(LEVEL_KEY)
+    if not isinstance(levels, list) or len(levels) < 2 or not isinstance(level, int):
+        return ""
+    return f", OME-Zarr level {level} of {len(levels)} ({format_dims(source.volume.shape_xyz)})"
 
 
 def describe_source(source: Source) -> str:
