@@ -15,7 +15,7 @@ the loop: each semi-transparent compositing case's Msamples/s/core as a fraction
 a volume of its size class. The figures go to ``results/machine_limits.json`` and the section of
 ``benchmarks/README.md`` between the ``limits:begin`` and ``limits:end`` markers.
 
-Run ``python benchmarks/machine_limits.py [--repeats N]`` on a quiet machine.
+Run ``python benchmarks/machine_limits.py [--repeats N | --update-readme]`` on a quiet machine.
 """
 
 from __future__ import annotations
@@ -59,7 +59,7 @@ def _parallel_sum(values):  # pragma: no cover - compiled
 
 
 @numba.njit(parallel=True, fastmath=True, cache=True)
-def _composite_loop(data, table, scale, origin, right, up, direction, step, samples, image):
+def _composite_loop(data, table, origin, right, up, direction, step, samples, image):
     """Orthographic rays through ``data`` (z, y, x) starting on a plane: trilinear sample,
     table lookup, front-to-back over; no skipping, no early termination."""
     nz, ny, nx = data.shape
@@ -81,7 +81,7 @@ def _composite_loop(data, table, scale, origin, right, up, direction, step, samp
                 c10 = data[k + 1, j, i] * (1 - fx) + data[k + 1, j, i + 1] * fx
                 c11 = data[k + 1, j + 1, i] * (1 - fx) + data[k + 1, j + 1, i + 1] * fx
                 value = (c00 * (1 - fy) + c01 * fy) * (1 - fz) + (c10 * (1 - fy) + c11 * fy) * fz
-                entry = min(int(value * scale), table.shape[0] - 1)
+                entry = min(int(value), table.shape[0] - 1)
                 rest = 1.0 - a
                 r += rest * table[entry, 0]
                 g += rest * table[entry, 1]
@@ -128,7 +128,7 @@ def loop_rate(shape_zyx: tuple[int, int, int], dtype: str, repeats: int) -> dict
     origin = centre - 0.5 * side * (direction + right + up)
     step = math.sqrt(3.0) * side / SAMPLES_PER_RAY
     image = np.zeros((IMAGE_PX, IMAGE_PX, 3))
-    arguments = (data, table, 1.0, origin, right * pixel, up * pixel, direction, step)
+    arguments = (data, table, origin, right * pixel, up * pixel, direction, step)
     _composite_loop(*arguments, SAMPLES_PER_RAY, image)
     seconds = []
     for _ in range(repeats):
@@ -181,9 +181,9 @@ def section(report: dict) -> str:
     for loop in report["loops"]:
         shape = "×".join(str(n) for n in loop["shape_zyx"][::-1])
         lines.append(
-            f"- The bare compositing loop on {shape} {loop['dtype']} "
-            f"({loop['bytes'] / 2**20:.2f} MiB): {loop['msamples_per_s_per_core']:.0f} "
-            f"Msamples/s/core ({1e3 / loop['msamples_per_s_per_core']:.1f} ns a sample)."
+            f"- The bare loop on {shape} {loop['dtype']} ({loop['bytes'] / 2**20:.3g} MiB): "
+            f"{loop['msamples_per_s_per_core']:.0f} Msamples/s/core "
+            f"({1e3 / loop['msamples_per_s_per_core']:.1f} ns a sample)."
         )
     if report["volvis"]:
         cases = ", ".join(
@@ -192,8 +192,8 @@ def section(report: dict) -> str:
             for r in report["volvis"]
         )
         lines.append(
-            "- volvis's semi-transparent compositing (`render_vs_vtk.py`), Msamples/s/core "
-            f"(fraction of the loop in / out of the caches): {cases}."
+            "- volvis's semi-transparent compositing (`render_vs_vtk.py`), Msamples/s/core\n"
+            f"  (fraction of the loop in / out of the caches): {cases}."
         )
     return "\n".join(lines)
 
@@ -208,7 +208,14 @@ def write_readme(report: dict) -> None:
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=7, help="timed runs per figure")
+    parser.add_argument(
+        "--update-readme", action="store_true", help="rewrite the README section from the JSON"
+    )
     args = parser.parse_args(argv)
+    if args.update_readme:
+        report = json.loads((RESULTS / "machine_limits.json").read_text())
+        write_readme(report)
+        return report
     loops = [
         loop_rate((64, 64, 64), "uint8", args.repeats),
         loop_rate((512, 512, 512), "uint16", args.repeats),

@@ -225,12 +225,15 @@ class Mode:
     """Whether it draws the semi-transparent TF (else the surface one)."""
 
 
+#: How a semi-transparent mode's name begins (the table shows it beside its surface twin).
+SEMI = "semi "
+
 MODES = (
     Mode("mip", RenderMode.MIP, shaded=False, with_vtk=True),
     Mode("composite", RenderMode.COMPOSITE, shaded=False, with_vtk=True),
     Mode("composite+shading", RenderMode.COMPOSITE, shaded=True, with_vtk=True),
-    Mode("semi composite", RenderMode.COMPOSITE, shaded=False, with_vtk=True, semi=True),
-    Mode("semi composite+shading", RenderMode.COMPOSITE, shaded=True, with_vtk=True, semi=True),
+    Mode(f"{SEMI}composite", RenderMode.COMPOSITE, shaded=False, with_vtk=True, semi=True),
+    Mode(f"{SEMI}composite+shading", RenderMode.COMPOSITE, shaded=True, with_vtk=True, semi=True),
     Mode("tf2d+shading", RenderMode.TF2D, shaded=True, with_vtk=False),
 )
 
@@ -473,31 +476,37 @@ def machine_info(vtk_version: str) -> dict:
     }
 
 
+def _cells(r: dict) -> list[str]:
+    """The table's cells after data and mode for one record ("–" where there is no figure)."""
+    vtk = "vtk_median_s" in r
+    threads = r.get("volvis_threads")
+    rate = r["volvis_samples_per_s"] / 1e6
+    return [
+        f"{r['volvis_median_s']:.3f}",
+        f"{r['vtk_median_s']:.3f}" if vtk else "–",
+        f"{r['ratio_vtk_over_volvis']:.2f}×" if vtk else "–",
+        f"{rate:.1f}",
+        f"{rate / threads:.1f}" if threads else "–",
+        f"{r['psnr_median_db']:.1f}" if vtk else "–",
+        f"{r['psnr_ray_cast_median_db']:.1f}" if vtk else "–",
+        f"{100 * r['differing_median']:.1f} %" if vtk else "–",
+    ]
+
+
 def table(records: list[dict]) -> str:
-    """The per-mode results as a Markdown table."""
+    """The per-mode results as a Markdown table: a row per data set and mode, each cell
+    "surface TF / semi-transparent TF" where the mode was run with both."""
+    rows: dict[tuple[str, str], list[list[str]]] = {}
+    for r in records:
+        rows.setdefault((r["dataset"], r["mode"].removeprefix(SEMI)), []).append(_cells(r))
     lines = [
         "| data | mode | volvis s | VTK s | VTK / volvis | volvis Msamples/s "
         "| Msamples/s/core | PSNR dB | PSNR ray-cast dB | px > 8/255 |",
         "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
-    for r in records:
-        cells = [r["dataset"], r["mode"], f"{r['volvis_median_s']:.3f}"]
-        if "vtk_median_s" in r:
-            cells += [f"{r['vtk_median_s']:.3f}", f"{r['ratio_vtk_over_volvis']:.2f}×"]
-        else:
-            cells += ["–", "–"]
-        cells.append(f"{r['volvis_samples_per_s'] / 1e6:.1f}")
-        threads = r.get("volvis_threads")
-        cells.append(f"{r['volvis_samples_per_s'] / 1e6 / threads:.1f}" if threads else "–")
-        if "vtk_median_s" in r:
-            cells += [
-                f"{r['psnr_median_db']:.1f}",
-                f"{r['psnr_ray_cast_median_db']:.1f}",
-                f"{100 * r['differing_median']:.1f} %",
-            ]
-        else:
-            cells += ["–", "–", "–"]
-        lines.append("| " + " | ".join(cells) + " |")
+    for (dataset, mode), cases in rows.items():
+        cells = [" / ".join(column) for column in zip(*cases, strict=True)]
+        lines.append(f"| {dataset} | {mode} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 

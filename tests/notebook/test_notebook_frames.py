@@ -3,8 +3,10 @@ full frame after the idle pause (the desktop app's policy, without Qt)."""
 
 from __future__ import annotations
 
+import contextlib
 import threading
 import time
+from collections.abc import Iterator
 
 import numpy as np
 import pytest
@@ -123,6 +125,17 @@ def test_the_idle_timer_fires_once_after_the_last_start():
     assert len(fired) == 1
 
 
+@contextlib.contextmanager
+def scheduling(document: Document, worker: FrameWorker, **options) -> Iterator[FrameScheduler]:
+    """A scheduler of ``document``'s frames on ``worker``, both stopped afterwards."""
+    scheduler = FrameScheduler(document, worker, **options)
+    try:
+        yield scheduler
+    finally:
+        scheduler.close()
+        worker.shutdown()
+
+
 def open_document(settings: RenderSettings = SMALL) -> Document:
     data = volume()
     document = Document()
@@ -135,8 +148,7 @@ def test_drag_edits_render_interactive_frames_then_the_full_frame_after_the_paus
     worker = FrameWorker(renderer, ready_function=lambda _volume, _settings: True)
     delivered = Delivered(worker)
     document = open_document()
-    scheduler = FrameScheduler(document, worker, idle_delay_s=0.15, budget=FrameBudget(0))
-    try:
+    with scheduling(document, worker, idle_delay_s=0.15, budget=FrameBudget(0)) as scheduler:
         for zoom in (1.1, 1.2, 1.3):
             document.update(camera=Camera(zoom=zoom), coalesce="camera.drag")
             assert worker.wait_idle(2.0)
@@ -150,9 +162,6 @@ def test_drag_edits_render_interactive_frames_then_the_full_frame_after_the_paus
         assert not last_interactive and label == "full"
         assert last_settings == document.settings
         assert not scheduler.waiting_for_idle
-    finally:
-        scheduler.close()
-        worker.shutdown()
 
 
 def test_a_discrete_edit_renders_the_refinement_passes_at_once_ending_full():
@@ -160,16 +169,12 @@ def test_a_discrete_edit_renders_the_refinement_passes_at_once_ending_full():
     worker = FrameWorker(renderer, ready_function=lambda _volume, _settings: True)
     delivered = Delivered(worker)
     document = open_document()
-    scheduler = FrameScheduler(document, worker, idle_delay_s=10.0)
-    try:
+    with scheduling(document, worker, idle_delay_s=10.0) as scheduler:
         document.update(mode="mip")
         assert worker.wait_idle(2.0)
         assert delivered.frames[-1][1:] == (False, "full")
         assert delivered.frames[-1][0] == document.settings
         assert not scheduler.waiting_for_idle
-    finally:
-        scheduler.close()
-        worker.shutdown()
 
 
 def test_the_budget_plans_coarser_frames_for_slow_drags_and_learns_only_without_compiles():
@@ -178,8 +183,7 @@ def test_the_budget_plans_coarser_frames_for_slow_drags_and_learns_only_without_
     worker = FrameWorker(renderer, ready_function=lambda _volume, _settings: compiled["ready"])
     document = open_document(RenderSettings(image={"width": 64, "height": 64}))
     budget = FrameBudget(5)  # a 20 ms frame misses the 5 ms target
-    scheduler = FrameScheduler(document, worker, idle_delay_s=10.0, budget=budget)
-    try:
+    with scheduling(document, worker, idle_delay_s=10.0, budget=budget) as scheduler:
         scheduler.render_full()
         assert worker.wait_idle(2.0)
         assert np.isnan(budget.predict_ms(document.settings, 1))  # a compile teaches nothing
@@ -191,6 +195,3 @@ def test_the_budget_plans_coarser_frames_for_slow_drags_and_learns_only_without_
         assert worker.wait_idle(2.0)
         settings, interactive = renderer.calls[-1]
         assert interactive and settings.sampling.interactive_factor > 3
-    finally:
-        scheduler.close()
-        worker.shutdown()

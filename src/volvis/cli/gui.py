@@ -8,7 +8,7 @@ import sys
 
 from volvis.cli.arguments import add_command
 from volvis.cli.errors import CliError
-from volvis.cli.sources import add_memory_budget, memory_budget
+from volvis.cli.sources import add_memory_budget, read_context
 
 GUI_EXAMPLES = """\
 examples:
@@ -58,5 +58,5 @@ def run_gui(args: argparse.Namespace) -> int:
         if error.name is None or not error.name.startswith(_GUI_MODULES):
             raise
         raise CliError("the desktop app needs PySide6 (pip install 'volvis[gui]')") from None
-    with memory_budget(args):  # the app's loading threads start in this context
+    with read_context(args):  # the app's loading threads start in this context
         return int(gui_main(args.path, args.scene) or 0)

@@ -161,7 +161,7 @@ def add_memory_budget(parser: argparse.ArgumentParser | argparse._ArgumentGroup)
 
 
 @contextlib.contextmanager
-def memory_budget(args: argparse.Namespace) -> Iterator[None]:
+def read_context(args: argparse.Namespace) -> Iterator[None]:
     """While the body runs, reads take ``--memory-budget`` as the memory budget (when given)
     and, for a command that draws images, the image's shorter side times ``--zoom`` as the
     pixels an automatic OME-Zarr level is chosen for (``omezarr.SCREEN_PIXELS``)."""
@@ -221,7 +221,7 @@ def load_source(args: argparse.Namespace) -> Source:
             return open_source(phantom=args.phantom, options=params)
         except (TypeError, ValueError) as error:
             raise CliError(f"--phantom {args.phantom}: {error}") from None
-    with progress_bar(f"reading {Path(args.path).name}") as update, memory_budget(args):
+    with progress_bar(f"reading {Path(args.path).name}") as update, read_context(args):
         return open_source(
             args.path, options=options, progress=update, allow_outside_folder=allow_outside
         )
@@ -299,7 +299,7 @@ def scene_and_volume(args: argparse.Namespace) -> tuple[Source, RenderSettings]:
     if has_source(args):
         source = load_source(args)
     elif scene is not None:
-        with memory_budget(args):
+        with read_context(args):
             volume = load_reference(scene.volume, scene_path=str(args.scene), force=args.force)
         source = Source(volume, scene.volume.model_dump(exclude={"sha256"}))
     else:

@@ -74,12 +74,10 @@ def _analysis_passes(volume: Volume) -> Iterator[None]:
 
 
 def _prepare(volume: Volume, task: Task) -> VolumeStats:
+    """The digest and the statistics of ``volume`` (within :func:`_analysis_passes`)."""
     task.progress(None, "Computing the digest")
     _ = volume.sha256
-    with _analysis_passes(volume):
-        stats = compute_stats(
-            volume, lambda fraction: task.progress(fraction, "Computing gradients")
-        )
+    stats = compute_stats(volume, lambda fraction: task.progress(fraction, "Computing gradients"))
     task.progress(1.0, "Ready")
     return stats
 
@@ -87,9 +85,9 @@ def _prepare(volume: Volume, task: Task) -> VolumeStats:
 def _with_defaults(source: Source, task: Task) -> Loaded:
     """``source`` ready to show with the defaults for its volume."""
     volume = source.volume
-    stats = _prepare(volume, task)
-    task.progress(None, "Choosing the transfer function and view")
     with _analysis_passes(volume):
+        stats = _prepare(volume, task)
+        task.progress(None, "Choosing the transfer function and view")
         settings = first_settings(volume)
     return Loaded(volume, source.reference, settings, stats)
 
@@ -131,7 +129,8 @@ def load_scene_file(path: str | os.PathLike[str], task: Task) -> Loaded:
     task.progress(None, text)
     volume = open_reference(scene.volume, path, progress=lambda f: task.progress(f, text))
     task.check()
-    stats = _prepare(volume, task)
+    with _analysis_passes(volume):
+        stats = _prepare(volume, task)
     warning = None
     reference = scene.volume
     if volume.sha256 != reference.sha256:

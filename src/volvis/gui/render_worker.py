@@ -27,13 +27,15 @@ from volvis.render.frame_queue import (
     RenderFunction,
 )
 
+#: The :class:`FrameWorker` signals a :class:`RenderWorker` re-emits as Qt signals.
+_FORWARDED = ("frame_ready", "frame_failed", "progressed", "preparing", "preview_ready")
+
 
 class RenderWorker(QObject):
     """Renders requests one at a time on its own thread; results arrive as Qt signals.
 
-    Its signals ``frame_ready``, ``frame_failed``, ``progressed``, ``preparing`` and
-    ``preview_ready`` are those of :class:`~volvis.render.frame_queue.FrameWorker`, as Qt
-    signals.
+    Its signals (``_FORWARDED``) are those of :class:`~volvis.render.frame_queue.FrameWorker`,
+    as Qt signals.
 
     Parameters
     ----------
@@ -61,11 +63,8 @@ class RenderWorker(QObject):
         super().__init__(parent)
         self.core = FrameWorker(render_function, ready_function, prepare_function, preview_function)
         """The toolkit-free worker that renders (its signals come on the worker thread)."""
-        self.core.frame_ready.connect(self.frame_ready.emit)
-        self.core.frame_failed.connect(self.frame_failed.emit)
-        self.core.progressed.connect(self.progressed.emit)
-        self.core.preparing.connect(self.preparing.emit)
-        self.core.preview_ready.connect(self.preview_ready.emit)
+        for name in _FORWARDED:
+            getattr(self.core, name).connect(getattr(self, name).emit)
 
     @property
     def idle(self) -> bool:
