@@ -75,6 +75,20 @@ def test_the_offset_slider_range_changes_only_with_the_depth_along_the_view(
     assert len(ranges) == 1 and slider.maximum() * step == pytest.approx(depth / 2, abs=step)
 
 
+def test_the_pre_integration_box_sets_the_option_and_is_only_for_the_1d_tf(panel, doc):
+    assert not panel.pre_integration_box.isChecked() and panel.pre_integration_box.isEnabled()
+    panel.pre_integration_box.click()
+    assert doc.settings.sampling.pre_integrated
+    doc.update(mode=RenderMode.TF2D)
+    assert not panel.pre_integration_box.isEnabled()
+    doc.update(mode=RenderMode.COMPOSITE)
+    assert panel.pre_integration_box.isEnabled()
+    doc.undo()
+    doc.undo()
+    doc.undo()
+    assert not doc.settings.sampling.pre_integrated and not panel.pre_integration_box.isChecked()
+
+
 def test_the_jitter_box_turns_jittered_ray_starts_on_and_off_as_one_undo_step(panel, doc):
     assert not panel.jitter_box.isChecked() and not doc.settings.sampling.jitter
     panel.jitter_box.click()

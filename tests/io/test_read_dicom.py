@@ -101,6 +101,17 @@ def test_uneven_slice_distances_warn(tmp_path, files):
         read_volume(tmp_path / "ct")
 
 
+def test_an_instance_number_that_is_not_a_whole_number_is_refused(tmp_path, files):
+    written = files.dicom(tmp_path / "ct", _ct(files), positions=False)
+    raw = written[2].read_bytes()
+    tag = b"\x20\x00\x13\x00IS"  # (0020,0013) IS, explicit VR little endian
+    at = raw.index(tag) + len(tag)
+    length = int.from_bytes(raw[at : at + 2], "little")
+    written[2].write_bytes(raw[:at] + b"\x04\x00inf " + raw[at + 2 + length :])
+    with pytest.raises(VolumeReadError, match="InstanceNumber 'inf' is not a whole number"):
+        read_volume(tmp_path / "ct")
+
+
 def test_two_images_at_one_position_are_refused(tmp_path, files):
     stored = _ct(files, (2, 4, 6))
     files.dicom(tmp_path / "ct", stored, order=[0, 0])

@@ -374,14 +374,56 @@ def _slicer(volume: Volume, settings: RenderSettings, rays: Rays) -> np.ndarray:
     return np.where(inside[:, None], colour, background)
 
 
-def _sample_rgba(volume, settings, index, gradient_volume, light) -> np.ndarray:
-    """RGBA ``(P, 4)`` of samples through the mode's TF, shaded if enabled (not step-corrected)."""
+#: Pre-integration: an opacity of 1 has this extinction per voxel (docs/rendering.md).
+_MAX_EXTINCTION = 1000.0
+#: Midpoint-rule nodes over the values of one segment between two samples.
+_SEGMENT_NODES = 1024
+
+
+def _tf_entries(volume: Volume) -> np.ndarray:
+    """Values at which the 1-D TF is tabulated (docs/rendering.md): every integer value of
+    integer data (at most 65536 entries), else 4096 entries, over the volume's range."""
+    low, high = volume.value_range
+    if np.issubdtype(volume.data.dtype, np.integer):
+        size = int(min(max(high - low + 1, 2), 65536))
+    else:
+        size = 4096
+    return np.linspace(low, high if high > low else low + 1.0, size)
+
+
+def _segment_rgba(volume: Volume, settings: RenderSettings, front, back) -> np.ndarray:
+    """Pre-integrated RGBA ``(P, 4)`` of segments whose value runs linearly from ``front`` to
+    ``back``: the extinction ``τ = −ln(1 − a)`` (at most ``_MAX_EXTINCTION``) and ``c·τ`` are
+    tabulated and linear between entries; their means over the segment (midpoint rule) give
+    the opacity ``1 − exp(−d·τ̄)`` and the colour ``(c·τ)‾ / τ̄`` (step-corrected already)."""
+    entries = _tf_entries(volume)
+    rgba = settings.tf1d.evaluate(entries)
+    with np.errstate(divide="ignore"):
+        tau = np.minimum(-np.log(1.0 - rgba[:, 3]), _MAX_EXTINCTION)
+    nodes = (np.arange(_SEGMENT_NODES) + 0.5) / _SEGMENT_NODES
+    values = front[:, None] + nodes[None, :] * (back - front)[:, None]
+    mean_tau = np.interp(values, entries, tau).mean(axis=1)
+    out = np.zeros((len(front), 4))
+    for c in range(3):
+        mean_c_tau = np.interp(values, entries, rgba[:, c] * tau).mean(axis=1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out[:, c] = np.where(mean_tau > 0.0, mean_c_tau / mean_tau, 0.0)
+    out[:, 3] = 1.0 - np.exp(-settings.sampling.step_voxels * mean_tau)
+    return out
+
+
+def _sample_rgba(volume, settings, index, gradient_volume, light, front=None) -> np.ndarray:
+    """RGBA ``(P, 4)`` of samples through the mode's TF, shaded if enabled (not step-corrected),
+    or, given the ``front`` values, of the segments from them to the samples (pre-integrated,
+    step-corrected)."""
     value = trilinear(volume.data, index)
     gradient = None
     if settings.mode == RenderMode.TF2D or settings.shading.enabled:
         gradient = trilinear(gradient_volume, index)
     if settings.mode == RenderMode.TF2D:
         rgba = settings.tf2d.evaluate(value, gradient[:, 3])
+    elif front is not None:
+        rgba = _segment_rgba(volume, settings, front, value)
     else:
         rgba = settings.tf1d.evaluate(value)
     if settings.shading.enabled:
@@ -390,7 +432,9 @@ def _sample_rgba(volume, settings, index, gradient_volume, light) -> np.ndarray:
 
 
 def _composite(volume: Volume, settings: RenderSettings, rays: Rays) -> np.ndarray:
-    """Front-to-back over operator with opacity correction and early ray termination."""
+    """Front-to-back over operator with opacity correction and early ray termination; with
+    pre-integration (1-D TF), each sample after a ray's first adds the segment from the sample
+    before it (shaded by the gradient at its back end)."""
     count = len(rays.hit)
     colour = np.zeros((count, 3))
     opacity = np.zeros(count)
@@ -398,11 +442,18 @@ def _composite(volume: Volume, settings: RenderSettings, rays: Rays) -> np.ndarr
     step_voxels = settings.sampling.step_voxels
     threshold = settings.sampling.early_termination
     gradient_volume = reference_gradient(volume.data)
+    segments = settings.sampling.pre_integrated and settings.mode == RenderMode.COMPOSITE
+    before = np.zeros(count, dtype=bool)
+    front = np.zeros(count)
     for _k, t, active in march(rays, step_world(volume, settings)):
-        active = active & running
         index = sample_points(volume, rays, t)
-        rgba = _sample_rgba(volume, settings, index, gradient_volume, _light(rays))
-        alpha = np.where(active, 1.0 - (1.0 - rgba[:, 3]) ** step_voxels, 0.0)
+        if segments:
+            rgba = _sample_rgba(volume, settings, index, gradient_volume, _light(rays), front)
+            alpha = np.where(active & running & before, rgba[:, 3], 0.0)
+            front, before = trilinear(volume.data, index), active
+        else:
+            rgba = _sample_rgba(volume, settings, index, gradient_volume, _light(rays))
+            alpha = np.where(active & running, 1.0 - (1.0 - rgba[:, 3]) ** step_voxels, 0.0)
         colour += ((1.0 - opacity) * alpha)[:, None] * rgba[:, :3]
         opacity += (1.0 - opacity) * alpha
         if threshold < 1.0:

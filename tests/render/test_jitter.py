@@ -9,16 +9,13 @@ import numpy as np
 from tests.render.helpers import (
     TURNED,
     blob_volume,
-    constant_tf,
     engine_image,
     glass_tf,
     settings_for,
-    voxel_settings,
 )
-from tests.render.test_probe import COLUMN, ROW, SHAPE, X, Y, noise
+from tests.render.test_probe import COLUMN, ROW, SHAPE, X, Y, probed_constant
 
 from volvis.model import RenderMode, Sampling
-from volvis.render.probe import probe
 from volvis.render.sampling import pixel_jitter
 
 
@@ -71,15 +68,7 @@ def _seen_from_afar(error: np.ndarray) -> float:
 
 
 def test_the_probe_shows_the_jittered_sample():
-    volume = noise()
-    settings = voxel_settings(
-        volume,
-        (SHAPE[2], SHAPE[1]),
-        mode=RenderMode.COMPOSITE,
-        tf1d=constant_tf(0.2),
-        sampling=Sampling(jitter=True),
-    )
-    result = probe(volume, settings, ROW, COLUMN)
+    result = probed_constant(Sampling(jitter=True))
     z = SHAPE[0] - 1 - 3 - pixel_jitter.py_func(ROW, COLUMN)  # the fourth sample, moved on
     assert 0.1 < pixel_jitter.py_func(ROW, COLUMN) < 0.9  # a case that tells them apart
     np.testing.assert_allclose(result.index_xyz, (X, Y, z), atol=1e-9)

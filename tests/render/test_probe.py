@@ -45,6 +45,19 @@ def probed(volume: Volume, mode: RenderMode, row: int = ROW, column: int = COLUM
     return probe(volume, settings, row, column)
 
 
+def probed_constant(sampling: Sampling):
+    """The probe of ``ROW, COLUMN`` on the noise under a constant TF of opacity 0.2."""
+    volume = noise()
+    settings = voxel_settings(
+        volume,
+        (SHAPE[2], SHAPE[1]),
+        mode=RenderMode.COMPOSITE,
+        tf1d=constant_tf(0.2),
+        sampling=sampling,
+    )
+    return probe(volume, settings, ROW, COLUMN)
+
+
 def assert_at_voxel(result, volume: Volume, z: int) -> None:
     assert result.index_xyz == pytest.approx((X, Y, z))
     assert result.position == pytest.approx((ORIGIN[0] + X, ORIGIN[1] + Y, ORIGIN[2] + z))

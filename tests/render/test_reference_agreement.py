@@ -57,6 +57,7 @@ class Case:
 
 SHADED = Shading(enabled=True)
 JITTER_2 = Sampling(step_voxels=2.0, jitter=True)
+PRE_2 = Sampling(step_voxels=2.0, pre_integrated=True)
 TWO_SIDED = Shading(enabled=True, two_sided=True, shininess=30.0)
 CASES = {
     "slicer": Case(RenderMode.SLICER, sections={"camera": TURNED}),
@@ -178,6 +179,50 @@ CASES = {
     "jitter-interactive-composite-k3": Case(
         RenderMode.COMPOSITE, sections={"camera": TURNED, "sampling": JITTER_2}, interactive=True
     ),
+    "pre-integrated-composite-step-2": Case(
+        RenderMode.COMPOSITE, sections={"camera": TURNED, "sampling": PRE_2}
+    ),
+    "pre-integrated-glass-shaded-no-termination-step-3": Case(
+        RenderMode.COMPOSITE,
+        sections={
+            "camera": TURNED,
+            "shading": SHADED,
+            "tf1d": "glass",
+            "sampling": Sampling(step_voxels=3.0, pre_integrated=True, early_termination=1.0),
+        },
+    ),
+    "pre-integrated-glass-perspective-anisotropic-int16": Case(
+        RenderMode.COMPOSITE,
+        "int16",
+        ANISOTROPIC,
+        sections={"camera": PERSPECTIVE, "sampling": PRE_2, "tf1d": "glass"},
+    ),
+    "pre-integrated-glass-float32-step-0.7-jitter": Case(
+        RenderMode.COMPOSITE,
+        "float32",
+        sections={
+            "camera": TURNED,
+            "tf1d": "glass",
+            "sampling": Sampling(step_voxels=0.7, pre_integrated=True, jitter=True),
+        },
+    ),
+    "pre-integrated-interactive-composite-shaded-k3": Case(
+        RenderMode.COMPOSITE,
+        sections={"camera": TURNED, "shading": SHADED, "sampling": PRE_2},
+        interactive=True,
+    ),
+    "pre-integrated-shaded-crop-box-and-plane-perspective": Case(
+        RenderMode.COMPOSITE,
+        sections={
+            "camera": PERSPECTIVE,
+            "shading": SHADED,
+            "sampling": Sampling(step_voxels=1.5, pre_integrated=True),
+            "clip": "cut",
+        },
+    ),
+    "pre-integrated-is-ignored-by-tf2d": Case(
+        RenderMode.TF2D, sections={"camera": TURNED, "sampling": PRE_2}
+    ),
 }
 
 
@@ -187,6 +232,7 @@ def resolve_sections(volume: Volume, sections: dict) -> dict:
         "glass": lambda: glass_tf(volume),
         "two": lambda: two_widgets(volume),
         "low": lambda: IsoSurface(value=float(np.mean(volume.value_range) * 0.6)),
+        "cut": lambda: CLIP,
     }
     return {
         key: named[value]() if isinstance(value, str) else value for key, value in sections.items()

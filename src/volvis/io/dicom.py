@@ -25,6 +25,7 @@ import struct
 import warnings
 import zlib
 from collections import Counter
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, BinaryIO
@@ -300,10 +301,20 @@ def _where(dataset: Any) -> str:
     """Instance number and position from a header, for messages."""
     parts = []
     if "InstanceNumber" in dataset:
-        parts.append(f"instance {dataset.InstanceNumber}")
+        parts.append(f"instance {_as_written(dataset, 'InstanceNumber')}")
     if "ImagePositionPatient" in dataset:
-        parts.append(f"position {dataset.ImagePositionPatient} mm")
+        parts.append(f"position [{_as_written(dataset, 'ImagePositionPatient')}] mm")
     return ", ".join(parts) or "no instance number or position"
+
+
+def _as_written(dataset: Any, keyword: str) -> str:
+    """A header element's value as the file writes it (no conversion, which may fail)."""
+    stored = dataset.get_item(keyword).value
+    if isinstance(stored, bytes):
+        stored = stored.decode("ascii", "replace").strip(" \0").split("\\")
+    if isinstance(stored, str) or not isinstance(stored, Iterable):
+        return str(stored)
+    return ", ".join(str(value).strip() for value in stored)
 
 
 def _pixel_problem(slice_: _Slice) -> str | None:
@@ -365,7 +376,7 @@ def _sort(folder: Path, slices: list[_Slice], allow_gaps: bool) -> tuple[float, 
         corner = _vector(slices[0].dataset.ImagePositionPatient)
         return spacing_z, [float(corner @ axis) for axis in axes]
     if all("InstanceNumber" in s.dataset for s in slices):
-        slices.sort(key=lambda s: int(s.dataset.InstanceNumber))
+        slices.sort(key=_instance_number)
     else:
         warnings.warn(
             f"{folder}: the slices have neither positions nor instance numbers; "
@@ -374,6 +385,17 @@ def _sort(folder: Path, slices: list[_Slice], allow_gaps: bool) -> tuple[float, 
             stacklevel=4,
         )
     return _stated_spacing(first), [0.0, 0.0, 0.0]
+
+
+def _instance_number(slice_: _Slice) -> int:
+    """The slice's InstanceNumber (a clear error where it is not a whole number)."""
+    try:
+        return int(slice_.dataset.InstanceNumber)
+    except (TypeError, ValueError, OverflowError) as exc:
+        written = _as_written(slice_.dataset, "InstanceNumber")
+        raise VolumeReadError(
+            slice_.path, f"InstanceNumber {written!r} is not a whole number"
+        ) from exc
 
 
 def _orientation(dataset: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:

@@ -80,6 +80,12 @@ class Sampling(Frozen):
         description="start each ray a fixed pseudo-random fraction of a step later (a hash of "
         "its pixel): wood-grain rings at coarse steps become fine noise",
     )
+    pre_integrated: bool = Field(
+        default=False,
+        description="compositing through the 1-D TF classifies each segment between two "
+        "samples, not each sample (pre-integration, Engel et al. 2001): coarse steps keep thin "
+        "features of the transfer function",
+    )
 
 
 class GreyWindow(Frozen):

@@ -31,7 +31,15 @@ from volvis.render.kernels.composite import CompositeParams
 from volvis.render.kernels.isosurface import IsosurfaceParams
 from volvis.render.kernels.projection import MeanParams, ProjectionParams
 from volvis.render.kernels.slicer import PLANE, SliceParams
-from volvis.render.lut import W_G_MAX, W_G_MIN, W_OPACITY, bake_1d, widget_rows
+from volvis.render.lut import (
+    W_G_MAX,
+    W_G_MIN,
+    W_OPACITY,
+    Table1D,
+    bake_1d,
+    bake_integrals,
+    widget_rows,
+)
 from volvis.render.rays import clip_rows, crop_corners, record
 
 
@@ -183,9 +191,15 @@ def _surface_leaps(empty: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return leaps, coarser(leaps)
 
 
+def pre_integrates(settings: RenderSettings, use_2d: bool) -> bool:
+    """Whether a compositing frame classifies segments (pre-integration: the 1-D TF only)."""
+    return settings.sampling.pre_integrated and not use_2d
+
+
 def _classification(volume: Volume, settings: RenderSettings, use_2d: bool) -> tuple:
     """Baked 1-D table, widget rows, their gradient-magnitude reach, and the leap and start maps
-    of the blocks the transfer function makes transparent."""
+    of the blocks the transfer function makes transparent (the same with pre-integration: τ is
+    zero exactly where the opacity is)."""
     step_voxels = settings.sampling.step_voxels
     table = bake_1d(settings.tf1d, volume, step_voxels)
     widgets = widget_rows(settings.tf2d)
@@ -207,18 +221,28 @@ def _composite_classification(volume: Volume, settings: RenderSettings, use_2d: 
     )
 
 
+def _integrals(volume: Volume, settings: RenderSettings, use_2d: bool, table: Table1D) -> Table1D:
+    """The pre-integration table of the frame's 1-D TF (it does not depend on the step), or
+    ``table`` again where the frame does not pre-integrate."""
+    if not pre_integrates(settings, use_2d):
+        return table
+    tf = settings.tf1d
+    return _latest(volume, "integrals", tf, lambda: bake_integrals(tf, volume))
+
+
 def _composite(use_2d: bool):
     def arguments(volume: Volume, settings: RenderSettings, gradient) -> CompositeParams:
         step_voxels = settings.sampling.step_voxels
         table, widgets, (g_low, g_high), leaps, _starts = _composite_classification(
             volume, settings, use_2d
         )
+        integrals = _integrals(volume, settings, use_2d, table)
         termination = settings.sampling.early_termination
         return CompositeParams(
             gradient, step_world(volume, settings), step_voxels, use_2d, table.rgba, table.low,
-            table.scale, widgets, g_low, g_high, settings.shading.enabled,
-            _shade(volume, settings), termination if termination < 1.0 else np.inf, leaps,
-            SURFACE_SHIFT,
+            table.scale, pre_integrates(settings, use_2d), integrals.rgba, widgets, g_low, g_high,
+            settings.shading.enabled, _shade(volume, settings),
+            termination if termination < 1.0 else np.inf, leaps, SURFACE_SHIFT,
         )  # fmt: skip
 
     return arguments
@@ -233,7 +257,7 @@ START_SHIFT = SURFACE_SHIFT + 1
 
 def _composite_starts(use_2d: bool):
     def start_blocks(volume: Volume, settings: RenderSettings) -> np.ndarray:
-        return _composite_classification(volume, settings, use_2d)[4]
+        return _composite_classification(volume, settings, use_2d)[-1]
 
     return start_blocks
 

@@ -9,7 +9,8 @@ Which sample a technique's pixel is "about":
   :data:`VISIBLE_OPACITY` (or the early-termination threshold, where that is lower) — the depth
   the eye reads as the surface; a ray that never gets there gives the sample that adds the
   most to the pixel (weight ``(1 − A)·a``). Samples are classified as the engine does: the
-  baked 1-D table or the triangle widgets, with the step's opacity correction.
+  baked 1-D table or the triangle widgets, with the step's opacity correction, or with
+  pre-integration each sample by the segment that ends there (the first by none).
 - isosurface: the refined hit (``t_prev + step·(iso − v_prev)/(v − v_prev)``).
 - MIP / MinIP: the (first) sample with the largest / smallest value.
 - average: the mean of the ray's samples (no single position).
@@ -31,7 +32,7 @@ from volvis.model.volume import Volume
 from volvis.render.arguments import jitter_world, step_world
 from volvis.render.cut import front_first, halves
 from volvis.render.derived import kernel_data, kernel_gradient
-from volvis.render.lut import bake_1d
+from volvis.render.lut import bake_1d, bake_integrals, segment_rgba
 from volvis.render.rays import clip_rows, crop_corners, ray_parameters
 from volvis.render.sampling import pixel_jitter
 
@@ -210,6 +211,10 @@ def _opacities(
             return None
         magnitudes = trilinear(kernel_gradient(volume)[..., 3], positions)
         return opacity_for_step(settings.tf2d.evaluate(values, magnitudes)[:, 3], step_voxels)
+    if settings.sampling.pre_integrated:
+        integrals = bake_integrals(settings.tf1d, volume)
+        segments = segment_rgba(integrals, values[:-1], values[1:], step_voxels)
+        return np.concatenate([[0.0], segments[:, 3]])
     table = bake_1d(settings.tf1d, volume, step_voxels)
     return np.interp(table.index_of(values), np.arange(len(table.rgba)), table.rgba[:, 3])
 

@@ -70,6 +70,9 @@ class ModeEntry:
         while the user drags (``levels.py``); None: always the full resolution (the slicer's
         one plane is cheap, and the 2-D TF classifies by the gradient per voxel, which a
         coarser level changes).
+    pre_integrable
+        Whether ``sampling.pre_integrated`` classifies its segments (compositing through the
+        1-D TF; its arguments builder reads the setting).
     """
 
     label: str
@@ -80,6 +83,7 @@ class ModeEntry:
     start_blocks: Callable[[Volume, RenderSettings], np.ndarray] | None = None
     capped: bool = True
     detail: Reduction | None = None
+    pre_integrable: bool = False
 
     @property
     def uses_grey_window(self) -> bool:
@@ -139,6 +143,7 @@ MODES: dict[RenderMode, ModeEntry] = {
         GradientUse.WHEN_SHADED,
         arguments.composite_start_blocks,
         detail=Reduction.MEAN,
+        pre_integrable=True,
     ),
     RenderMode.TF2D: ModeEntry(
         "2-D transfer function (Levoy)",

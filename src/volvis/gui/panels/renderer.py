@@ -152,11 +152,19 @@ class RendererPanel(QWidget):
             "at coarse steps become fine noise (the same pixels on every render)"
         )
         self._bind(bind_check(doc, "sampling", "jitter", self.jitter_box))
+        self.pre_integration_box = QCheckBox("Pre-integrated classification")
+        self.pre_integration_box.setToolTip(
+            "Compositing through the 1-D TF: classify each segment between two samples by the "
+            "TF's integral over the values it runs through (Engel et al. 2001), so a coarse step "
+            "keeps thin features of the TF (about 1.5× the time per sample)"
+        )
+        self._bind(bind_check(doc, "sampling", "pre_integrated", self.pre_integration_box))
         self._bind(bind_spin(doc, "sampling", "step_voxels", self.step_field))
         self._bind(bind_spin(doc, "sampling", "early_termination", self.termination_field))
         self._bind(bind_spin(doc, "sampling", "interactive_factor", self.factor_field))
         form.addRow("Step", self.step_field)
         form.addRow("", self.jitter_box)
+        form.addRow("", self.pre_integration_box)
         form.addRow("Early termination", self.termination_field)
         form.addRow("Interactive factor k", self.factor_field)
         form.addRow("Idle delay", self.idle_field)
@@ -285,6 +293,7 @@ class RendererPanel(QWidget):
         for section in SECTION_GROUPS:
             self.groups[section].setEnabled(section in sections)
         self.step_field.setEnabled("sampling" in sections)
+        self.pre_integration_box.setEnabled(any(MODES[part.mode].pre_integrable for part in parts))
 
     def _offset_moved(self, position: int) -> None:
         slicer = self._document.settings.slicer

@@ -2,7 +2,9 @@
 
 About this technique (specification §2.1.4, §2.2; docs/rendering.md): along each ray, from the eye
 away, every sample is classified to a colour c and opacity a — by the baked 1-D table
-(value → premultiplied, step-corrected RGBA) or by the triangle widgets in (value, |∇f|) space,
+(value → premultiplied, step-corrected RGBA), pre-integrated over the segment from the sample
+before (``lut.bake_integrals``: opacity ``1 − exp(−d·ΔT/Δx)``, colour ``ΔK/ΔT``; none for a
+ray's first sample) or by the triangle widgets in (value, |∇f|) space,
 ``α = αv·(1 − |fv − f| / (r·(|∇f| − g_base)))`` inside ``[g_min, g_max]``, combined as
 ``1 − Π(1 − α_i)`` with α-weighted colours and corrected for the step. Optionally Phong-shaded,
 it is laid under what is in front with the over operator ``C += (1 − A)·a·c; A += (1 − A)·a``;
@@ -43,12 +45,19 @@ from volvis.render.sampling import (
     prefetch_cell,
     reciprocals,
     sample_count,
+    trilinear,
     trilinear_cell,
     walk_start,
 )
 
 #: Samples beyond the next one whose voxels and gradients a shading or 2-D march prefetches.
 _PREFETCH_SAMPLES = 4
+
+#: ``1 − exp(−y)`` on ``y = i / _DEPTH_SCALE`` for a segment's optical depth y, linearly
+#: interpolated (error below 2e-6; a libm exp per sample cost pre-integration a third of its
+#: frame time); beyond the last entry a segment is opaque to 1e-7.
+_DEPTH_SCALE = 256.0
+_OPACITY_OF_DEPTH = -np.expm1(-np.arange(16 * 256 + 1) / _DEPTH_SCALE)
 
 
 class CompositeParams(NamedTuple):
@@ -66,6 +75,10 @@ class CompositeParams(NamedTuple):
     """Baked 1-D table: premultiplied, step-corrected RGBA (``lut.Table1D``)."""
     table_low: float
     table_scale: float
+    pre_integrated: bool
+    """Classify the segments between samples through ``integrals`` (else each sample)."""
+    integrals: np.ndarray
+    """Pre-integration table ``T, K_r, K_g, K_b`` on the 1-D table's entries (``lut.Table1D``)."""
     widgets: np.ndarray
     """Triangle widgets, one row each (columns ``lut.W_*``)."""
     g_low: float
@@ -96,6 +109,63 @@ def classify_1d(value, table, table_low, table_scale):  # pragma: no cover - com
         table[i, 2] + w * (table[i + 1, 2] - table[i, 2]),
         table[i, 3] + w * (table[i + 1, 3] - table[i, 3]),
     )
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def integrals_at(value, integrals, table_low, table_scale):  # pragma: no cover - compiled
+    """``(i, w, T, K_r, K_g, K_b)``: the table entry at or below ``value``, the fraction of its
+    cell and the integrals there (quadratic within the cell: τ and c·τ are linear)."""
+    last = integrals.shape[0] - 1
+    position = min(max((value - table_low) * table_scale, 0.0), float(last))
+    i = min(int(position), last - 1)
+    w = position - i
+    half = 0.5 * w
+    return (
+        i,
+        w,
+        integrals[i, 0] + w * (integrals[i, 4] + half * (integrals[i + 1, 4] - integrals[i, 4])),
+        integrals[i, 1] + w * (integrals[i, 5] + half * (integrals[i + 1, 5] - integrals[i, 5])),
+        integrals[i, 2] + w * (integrals[i, 6] + half * (integrals[i + 1, 6] - integrals[i, 6])),
+        integrals[i, 3] + w * (integrals[i, 7] + half * (integrals[i + 1, 7] - integrals[i, 7])),
+    )
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def opacity_of_depth(depth):  # pragma: no cover - compiled
+    """``1 − exp(−depth)`` from ``_OPACITY_OF_DEPTH`` (1 past its end)."""
+    position = depth * _DEPTH_SCALE
+    last = _OPACITY_OF_DEPTH.shape[0] - 1
+    if not position < last:
+        return 1.0
+    i = int(position)
+    w = position - i
+    return _OPACITY_OF_DEPTH[i] + w * (_OPACITY_OF_DEPTH[i + 1] - _OPACITY_OF_DEPTH[i])
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def classify_segment(front, back, integrals, step_voxels):  # pragma: no cover - compiled
+    """Premultiplied (r, g, b, a) of a segment ``step_voxels`` long between two samples
+    (``integrals_at`` of each): the means of τ and c·τ over the values between them, at the
+    midpoint within one entry's cell, else from the differences of T and K."""
+    i_f, w_f, t_f, r_f, g_f, b_f = front
+    i_b, w_b, t_b, r_b, g_b, b_b = back
+    if i_f == i_b:
+        mid = 0.5 * (w_f + w_b)
+        tau = integrals[i_b, 4] + mid * (integrals[i_b + 1, 4] - integrals[i_b, 4])
+        r = integrals[i_b, 5] + mid * (integrals[i_b + 1, 5] - integrals[i_b, 5])
+        g = integrals[i_b, 6] + mid * (integrals[i_b + 1, 6] - integrals[i_b, 6])
+        b = integrals[i_b, 7] + mid * (integrals[i_b + 1, 7] - integrals[i_b, 7])
+    else:
+        inverse = 1.0 / ((i_b + w_b) - (i_f + w_f))
+        tau = (t_b - t_f) * inverse
+        r = (r_b - r_f) * inverse
+        g = (g_b - g_f) * inverse
+        b = (b_b - b_f) * inverse
+    if not tau > 0.0:
+        return 0.0, 0.0, 0.0, 0.0
+    alpha = opacity_of_depth(step_voxels * tau)
+    scale = alpha / tau
+    return r * scale, g * scale, b * scale, alpha
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
@@ -161,12 +231,21 @@ def march_composite(
     use_2d, use_shading, shade = params.use_2d, params.use_shading, params.shade[0]
     reads_gradient = use_2d or use_shading
     termination = params.termination
+    pre_integrated, integrals = params.pre_integrated, params.integrals
+    table_low, table_scale = params.table_low, params.table_scale
+    front = integrals_at(0.0, integrals, table_low, table_scale)
+    front_k = -2
     while s < n and acc_a < termination:
         s, s_end, walk = next_segment(walk, ahead, s, n, ray, step, inv_step, (nx, ny, nz), shift)
-        taken += s_end - s
+        stop = s_end
+        if pre_integrated:
+            # Segments reach one sample past the block (into a skipped one) and none twice.
+            stop = min(s_end + 1, n) if s_end > s else s_end
+            s = max(s, front_k + 1)
+        taken += stop - s
         t = t_in + s * step
         x, y, z = ox + t * ix, oy + t * iy, oz + t * iz
-        for k in range(s, s_end):
+        for k in range(s, stop):
             x0, wx = inner_cell(x, nx)
             y0, wy = inner_cell(y, ny)
             z0, wz = inner_cell(z, nz)
@@ -181,9 +260,22 @@ def march_composite(
                     continue
                 value = trilinear_cell(grid, x0, y0, z0, wx, wy, wz)
                 r, g, b, a = classify_2d(value, magnitude, params.widgets, params.step_voxels)
+            elif pre_integrated:
+                back = integrals_at(
+                    trilinear_cell(grid, x0, y0, z0, wx, wy, wz), integrals, table_low, table_scale
+                )
+                if front_k != k - 1 and k > 0:
+                    t_front = t_in + (k - 1) * step
+                    value = trilinear(grid, ox + t_front * ix, oy + t_front * iy, oz + t_front * iz)
+                    front = integrals_at(value, integrals, table_low, table_scale)
+                r, g, b, a = classify_segment(front, back, integrals, params.step_voxels)
+                if k == 0:
+                    a = 0.0  # no segment ends at a ray's first sample
+                front = back
+                front_k = k
             else:
                 value = trilinear_cell(grid, x0, y0, z0, wx, wy, wz)
-                r, g, b, a = classify_1d(value, params.table, params.table_low, params.table_scale)
+                r, g, b, a = classify_1d(value, params.table, table_low, table_scale)
             if a <= 0.0:
                 continue
             if use_shading:
@@ -198,7 +290,7 @@ def march_composite(
             acc_b += weight * b
             acc_a += weight * a
             if acc_a >= termination:
-                taken -= s_end - 1 - k
+                taken -= stop - 1 - k
                 break
         s = s_end
     return acc_r, acc_g, acc_b, acc_a, taken, hint
