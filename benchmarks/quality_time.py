@@ -23,6 +23,7 @@ import datetime
 import json
 import os
 import statistics
+import textwrap
 from pathlib import Path
 
 import numba
@@ -136,7 +137,7 @@ def section(report: dict) -> str:
         f"per step; load average {report['load_average_start']:.2f} → "
         f"{report['load_average_end']:.2f}. Cells: point / pre-integrated / VTK."
     )
-    return f"{head}\n\n{table(report['records'])}"
+    return f"{textwrap.fill(head, width=100)}\n\n{table(report['records'])}"
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
