@@ -170,6 +170,24 @@ def glass_tf(volume: Volume) -> TransferFunction1D:
     )
 
 
+def thin_bands(volume) -> TransferFunction1D:
+    """Two narrow bands (4 % and 3 % of the range wide) of opacity 0.5 and 0.9: what a point
+    sample at a coarse step steps over."""
+    low, high = volume.value_range
+    span = high - low
+
+    def band(centre: float, width: float, alpha: float, rgb) -> tuple[ControlPoint, ...]:
+        r, g, b = rgb
+        return tuple(
+            ControlPoint(value=low + (centre + dx) * span, r=r, g=g, b=b, a=a)
+            for dx, a in ((-width / 2, 0.0), (0.0, alpha), (width / 2, 0.0))
+        )
+
+    return TransferFunction1D(
+        points=band(0.35, 0.04, 0.5, (0.2, 0.5, 1.0)) + band(0.75, 0.03, 0.9, (1.0, 0.6, 0.2))
+    )
+
+
 def two_widgets(volume: Volume) -> TransferFunction2D:
     """Two triangle widgets: a broad template-like one and a narrow one with a g_min cut."""
     low, high = volume.value_range

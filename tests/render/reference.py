@@ -292,6 +292,12 @@ def shade(
     light
         ``(P, 3)`` unit vectors towards the light (= the eye): ``L = H = V``.
     """
+    return np.clip(intensity(gradient, light, shading, volume)[:, None] * colour, 0.0, 1.0)
+
+
+def intensity(gradient, light, shading: Shading, volume: Volume) -> np.ndarray:
+    """Phong's intensity ``(P,)`` at samples with these gradients (see ``shade``); 1 where the
+    gradient is (near) zero."""
     g = gradient[:, :3] / np.asarray(volume.spacing, dtype=np.float64)
     magnitude = np.linalg.norm(g, axis=1)
     vmin, vmax = volume.value_range
@@ -301,10 +307,9 @@ def shade(
     n_dot_l = np.sum(normal * light, axis=1)
     d = np.abs(n_dot_l) if shading.two_sided else np.maximum(0.0, n_dot_l)
     d = np.where(lit, d, 0.0)
-    intensity = shading.ambient + shading.light_intensity * shading.diffuse * d
-    intensity = intensity + shading.specular * d**shading.shininess
-    shaded = np.clip(intensity[:, None] * colour, 0.0, 1.0)
-    return np.where(lit[:, None], shaded, colour)
+    phong = shading.ambient + shading.light_intensity * shading.diffuse * d
+    phong = phong + shading.specular * d**shading.shininess
+    return np.where(lit, phong, 1.0)
 
 
 def _light(rays: Rays) -> np.ndarray:
@@ -391,15 +396,21 @@ def _tf_entries(volume: Volume) -> np.ndarray:
     return np.linspace(low, high if high > low else low + 1.0, size)
 
 
+def _extinction_table(volume: Volume, settings: RenderSettings):
+    """The TF's entries, their RGBA and their extinction ``τ = −ln(1 − a)`` (at most
+    ``_MAX_EXTINCTION``)."""
+    entries = _tf_entries(volume)
+    rgba = settings.tf1d.evaluate(entries)
+    with np.errstate(divide="ignore"):
+        return entries, rgba, np.minimum(-np.log(1.0 - rgba[:, 3]), _MAX_EXTINCTION)
+
+
 def _segment_rgba(volume: Volume, settings: RenderSettings, front, back) -> np.ndarray:
     """Pre-integrated RGBA ``(P, 4)`` of segments whose value runs linearly from ``front`` to
     ``back``: the extinction ``τ = −ln(1 − a)`` (at most ``_MAX_EXTINCTION``) and ``c·τ`` are
     tabulated and linear between entries; their means over the segment (midpoint rule) give
     the opacity ``1 − exp(−d·τ̄)`` and the colour ``(c·τ)‾ / τ̄`` (step-corrected already)."""
-    entries = _tf_entries(volume)
-    rgba = settings.tf1d.evaluate(entries)
-    with np.errstate(divide="ignore"):
-        tau = np.minimum(-np.log(1.0 - rgba[:, 3]), _MAX_EXTINCTION)
+    entries, rgba, tau = _extinction_table(volume, settings)
     nodes = (np.arange(_SEGMENT_NODES) + 0.5) / _SEGMENT_NODES
     values = front[:, None] + nodes[None, :] * (back - front)[:, None]
     mean_tau = np.interp(values, entries, tau).mean(axis=1)
@@ -412,18 +423,14 @@ def _segment_rgba(volume: Volume, settings: RenderSettings, front, back) -> np.n
     return out
 
 
-def _sample_rgba(volume, settings, index, gradient_volume, light, front=None) -> np.ndarray:
-    """RGBA ``(P, 4)`` of samples through the mode's TF, shaded if enabled (not step-corrected),
-    or, given the ``front`` values, of the segments from them to the samples (pre-integrated,
-    step-corrected)."""
+def _sample_rgba(volume, settings, index, gradient_volume, light) -> np.ndarray:
+    """RGBA ``(P, 4)`` of samples through the mode's TF, shaded if enabled (not step-corrected)."""
     value = trilinear(volume.data, index)
     gradient = None
     if settings.mode == RenderMode.TF2D or settings.shading.enabled:
         gradient = trilinear(gradient_volume, index)
     if settings.mode == RenderMode.TF2D:
         rgba = settings.tf2d.evaluate(value, gradient[:, 3])
-    elif front is not None:
-        rgba = _segment_rgba(volume, settings, front, value)
     else:
         rgba = settings.tf1d.evaluate(value)
     if settings.shading.enabled:
@@ -431,10 +438,42 @@ def _sample_rgba(volume, settings, index, gradient_volume, light, front=None) ->
     return rgba
 
 
+@dataclass
+class _SegmentEnds:
+    """What pre-integration keeps of each ray's sample before: its value, whether it was on
+    the ray, its extinction τ and its Phong intensity."""
+
+    value: np.ndarray
+    taken: np.ndarray
+    tau: np.ndarray
+    lit: np.ndarray
+
+
+def _segment_step(volume, settings, index, gradient_volume, light, ends: _SegmentEnds):
+    """RGBA ``(P, 4)`` (step-corrected) of the segments from the samples before to these, and
+    the ends for the next step: colours shaded by the τ-weighted mean of the two ends'
+    intensities (their mean where both are clear)."""
+    value = trilinear(volume.data, index)
+    rgba = _segment_rgba(volume, settings, ends.value, value)
+    entries, _rgba, tau_entries = _extinction_table(volume, settings)
+    tau = np.interp(value, entries, tau_entries)
+    lit = np.ones(len(value))
+    if settings.shading.enabled:
+        gradient = trilinear(gradient_volume, index)
+        lit = intensity(gradient, light, settings.shading, volume)
+        total = ends.tau + tau
+        with np.errstate(divide="ignore", invalid="ignore"):
+            weighted = np.where(
+                total > 0.0, (ends.tau * ends.lit + tau * lit) / total, 0.5 * (ends.lit + lit)
+            )
+        rgba[:, :3] = np.clip(weighted[:, None] * rgba[:, :3], 0.0, 1.0)
+    return rgba, _SegmentEnds(value, ends.taken, tau, lit)
+
+
 def _composite(volume: Volume, settings: RenderSettings, rays: Rays) -> np.ndarray:
     """Front-to-back over operator with opacity correction and early ray termination; with
     pre-integration (1-D TF), each sample after a ray's first adds the segment from the sample
-    before it (shaded by the gradient at its back end)."""
+    before it."""
     count = len(rays.hit)
     colour = np.zeros((count, 3))
     opacity = np.zeros(count)
@@ -443,14 +482,14 @@ def _composite(volume: Volume, settings: RenderSettings, rays: Rays) -> np.ndarr
     threshold = settings.sampling.early_termination
     gradient_volume = reference_gradient(volume.data)
     segments = settings.sampling.pre_integrated and settings.mode == RenderMode.COMPOSITE
-    before = np.zeros(count, dtype=bool)
-    front = np.zeros(count)
+    zeros = np.zeros(count)
+    ends = _SegmentEnds(zeros, np.zeros(count, dtype=bool), zeros, np.ones(count))
     for _k, t, active in march(rays, step_world(volume, settings)):
         index = sample_points(volume, rays, t)
         if segments:
-            rgba = _sample_rgba(volume, settings, index, gradient_volume, _light(rays), front)
-            alpha = np.where(active & running & before, rgba[:, 3], 0.0)
-            front, before = trilinear(volume.data, index), active
+            rgba, ends = _segment_step(volume, settings, index, gradient_volume, _light(rays), ends)
+            alpha = np.where(active & running & ends.taken, rgba[:, 3], 0.0)
+            ends.taken = active
         else:
             rgba = _sample_rgba(volume, settings, index, gradient_volume, _light(rays))
             alpha = np.where(active & running, 1.0 - (1.0 - rgba[:, 3]) ** step_voxels, 0.0)

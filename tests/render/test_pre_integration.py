@@ -13,31 +13,14 @@ from tests.render.helpers import (
     blob_volume,
     engine_image,
     settings_for,
+    thin_bands,
 )
 from tests.render.reference import _segment_rgba
 from tests.render.test_probe import SHAPE, X, Y, probed_constant
 
-from volvis.model import ControlPoint, RenderMode, RenderSettings, Sampling, TransferFunction1D
+from volvis.model import RenderMode, RenderSettings, Sampling
 from volvis.render.kernels.composite import classify_segment, integrals_at
 from volvis.render.lut import bake_1d, bake_integrals, segment_rgba
-
-
-def thin_bands(volume) -> TransferFunction1D:
-    """Two narrow bands (4 % and 3 % of the range wide) of opacity 0.5 and 0.9: what a point
-    sample at a coarse step steps over."""
-    low, high = volume.value_range
-    span = high - low
-
-    def band(centre: float, width: float, alpha: float, rgb) -> tuple[ControlPoint, ...]:
-        r, g, b = rgb
-        return tuple(
-            ControlPoint(value=low + (centre + dx) * span, r=r, g=g, b=b, a=a)
-            for dx, a in ((-width / 2, 0.0), (0.0, alpha), (width / 2, 0.0))
-        )
-
-    return TransferFunction1D(
-        points=band(0.35, 0.04, 0.5, (0.2, 0.5, 1.0)) + band(0.75, 0.03, 0.9, (1.0, 0.6, 0.2))
-    )
 
 
 def test_a_segment_of_one_value_is_a_sample_of_the_1d_table():

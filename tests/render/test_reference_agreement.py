@@ -20,6 +20,7 @@ from tests.render.helpers import (
     glass_tf,
     random_volume,
     settings_for,
+    thin_bands,
     two_widgets,
 )
 from tests.render.reference import reference_render
@@ -220,6 +221,15 @@ CASES = {
             "clip": "cut",
         },
     ),
+    "pre-integrated-thin-bands-shaded-perspective-step-3": Case(
+        RenderMode.COMPOSITE,
+        sections={
+            "camera": PERSPECTIVE,
+            "shading": SHADED,
+            "tf1d": "bands",
+            "sampling": Sampling(step_voxels=3.0, pre_integrated=True),
+        },
+    ),
     "pre-integrated-is-ignored-by-tf2d": Case(
         RenderMode.TF2D, sections={"camera": TURNED, "sampling": PRE_2}
     ),
@@ -233,6 +243,7 @@ def resolve_sections(volume: Volume, sections: dict) -> dict:
         "two": lambda: two_widgets(volume),
         "low": lambda: IsoSurface(value=float(np.mean(volume.value_range) * 0.6)),
         "cut": lambda: CLIP,
+        "bands": lambda: thin_bands(volume),
     }
     return {
         key: named[value]() if isinstance(value, str) else value for key, value in sections.items()

@@ -47,6 +47,7 @@ from volvis.render.sampling import (
     sample_count,
     trilinear,
     trilinear_cell,
+    trilinear_gradient,
     walk_start,
 )
 
@@ -113,8 +114,8 @@ def classify_1d(value, table, table_low, table_scale):  # pragma: no cover - com
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def integrals_at(value, integrals, table_low, table_scale):  # pragma: no cover - compiled
-    """``(i, w, T, K_r, K_g, K_b)``: the table entry at or below ``value``, the fraction of its
-    cell and the integrals there (quadratic within the cell: τ and c·τ are linear)."""
+    """``(i, w, T, K_r, K_g, K_b, τ)``: the table entry at or below ``value``, the fraction of
+    its cell, the integrals there (quadratic within the cell: τ and c·τ are linear) and τ."""
     last = integrals.shape[0] - 1
     position = min(max((value - table_low) * table_scale, 0.0), float(last))
     i = min(int(position), last - 1)
@@ -127,6 +128,7 @@ def integrals_at(value, integrals, table_low, table_scale):  # pragma: no cover 
         integrals[i, 1] + w * (integrals[i, 5] + half * (integrals[i + 1, 5] - integrals[i, 5])),
         integrals[i, 2] + w * (integrals[i, 6] + half * (integrals[i + 1, 6] - integrals[i, 6])),
         integrals[i, 3] + w * (integrals[i, 7] + half * (integrals[i + 1, 7] - integrals[i, 7])),
+        integrals[i, 4] + w * (integrals[i + 1, 4] - integrals[i, 4]),
     )
 
 
@@ -147,8 +149,8 @@ def classify_segment(front, back, integrals, step_voxels):  # pragma: no cover -
     """Premultiplied (r, g, b, a) of a segment ``step_voxels`` long between two samples
     (``integrals_at`` of each): the means of τ and c·τ over the values between them, at the
     midpoint within one entry's cell, else from the differences of T and K."""
-    i_f, w_f, t_f, r_f, g_f, b_f = front
-    i_b, w_b, t_b, r_b, g_b, b_b = back
+    i_f, w_f, t_f, r_f, g_f, b_f, _tau_f = front
+    i_b, w_b, t_b, r_b, g_b, b_b, _tau_b = back
     if i_f == i_b:
         mid = 0.5 * (w_f + w_b)
         tau = integrals[i_b, 4] + mid * (integrals[i_b + 1, 4] - integrals[i_b, 4])
@@ -166,6 +168,17 @@ def classify_segment(front, back, integrals, step_voxels):  # pragma: no cover -
     alpha = opacity_of_depth(step_voxels * tau)
     scale = alpha / tau
     return r * scale, g * scale, b * scale, alpha
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def segment_intensity(front, lit_front, back, lit_back):  # pragma: no cover - compiled
+    """Phong intensity of a segment: its ends' intensities weighted by their extinction τ (the
+    last of ``integrals_at``), where its opacity comes from; the mean where both are clear."""
+    tau_f, tau_b = front[6], back[6]
+    total = tau_f + tau_b
+    if total > 0.0:
+        return (tau_f * lit_front + tau_b * lit_back) / total
+    return 0.5 * (lit_front + lit_back)
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
@@ -235,6 +248,7 @@ def march_composite(
     table_low, table_scale = params.table_low, params.table_scale
     front = integrals_at(0.0, integrals, table_low, table_scale)
     front_k = -2
+    lit_front = lit_back = intensity = 1.0
     while s < n and acc_a < termination:
         s, s_end, walk = next_segment(walk, ahead, s, n, ray, step, inv_step, (nx, ny, nz), shift)
         stop = s_end
@@ -264,23 +278,34 @@ def march_composite(
                 back = integrals_at(
                     trilinear_cell(grid, x0, y0, z0, wx, wy, wz), integrals, table_low, table_scale
                 )
+                if use_shading:
+                    gx, gy, gz = gradient_cell(grad, grid, x0, y0, z0, wx, wy, wz)
+                    lit_back = phong(gx, gy, gz, dx, dy, dz, shade)
                 if front_k != k - 1 and k > 0:
                     t_front = t_in + (k - 1) * step
-                    value = trilinear(grid, ox + t_front * ix, oy + t_front * iy, oz + t_front * iz)
-                    front = integrals_at(value, integrals, table_low, table_scale)
+                    fx, fy, fz = ox + t_front * ix, oy + t_front * iy, oz + t_front * iz
+                    front = integrals_at(
+                        trilinear(grid, fx, fy, fz), integrals, table_low, table_scale
+                    )
+                    if use_shading:
+                        hx, hy, hz, _magnitude = trilinear_gradient(grad, grid, fx, fy, fz)
+                        lit_front = phong(hx, hy, hz, dx, dy, dz, shade)
                 r, g, b, a = classify_segment(front, back, integrals, params.step_voxels)
                 if k == 0:
                     a = 0.0  # no segment ends at a ray's first sample
+                intensity = segment_intensity(front, lit_front, back, lit_back)
                 front = back
                 front_k = k
+                lit_front = lit_back
             else:
                 value = trilinear_cell(grid, x0, y0, z0, wx, wy, wz)
                 r, g, b, a = classify_1d(value, params.table, table_low, table_scale)
             if a <= 0.0:
                 continue
             if use_shading:
-                gx, gy, gz = gradient_cell(grad, grid, x0, y0, z0, wx, wy, wz)
-                intensity = phong(gx, gy, gz, dx, dy, dz, shade)
+                if not pre_integrated:
+                    gx, gy, gz = gradient_cell(grad, grid, x0, y0, z0, wx, wy, wz)
+                    intensity = phong(gx, gy, gz, dx, dy, dz, shade)
                 r = min(intensity * r, a)
                 g = min(intensity * g, a)
                 b = min(intensity * b, a)
