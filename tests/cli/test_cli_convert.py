@@ -72,3 +72,47 @@ def test_an_interrupted_conversion_leaves_no_store(monkeypatch, tmp_path):
     with pytest.raises(KeyboardInterrupt):
         write_omezarr(Volume(blob()), tmp_path / "cut.ome.zarr", chunk=8)
     assert list(tmp_path.iterdir()) == [], "neither the store nor its partial folder"
+
+
+def test_levels_written_chunk_by_chunk_equal_the_whole_volume_halved(tmp_path):
+    data = np.random.default_rng(4).integers(0, 4000, size=(37, 30, 23)).astype(np.uint16)
+    store = write_omezarr(Volume(data), tmp_path / "odd.ome.zarr", chunk=5)
+    group = zarr.open_group(store, mode="r")
+    level = data
+    for number in range(len(pyramid_shapes(data.shape, 5))):
+        np.testing.assert_array_equal(group[str(number)][...], level)
+        level = halve(level)
+
+
+def test_a_raw_file_larger_than_memory_streams_through_convert(volvis, monkeypatch, tmp_path):
+    from volvis.io import common
+
+    data = np.random.default_rng(5).integers(0, 4000, size=(50, 60, 64)).astype(np.uint16)
+    raw = tmp_path / "big_64x60x50_uint16.raw"
+    data.tofile(raw)
+    monkeypatch.setattr(common, "usable_memory_bytes", lambda: data.nbytes // 10)
+    refused = volvis("info", raw)
+    assert refused.code == 2
+    assert "`volvis convert` streams it into an OME-Zarr pyramid" in refused.err
+    result = volvis("convert", raw, tmp_path / "big.ome.zarr", "--chunk", "16")
+    assert result.code == 0, result.err
+    monkeypatch.undo()
+    np.testing.assert_array_equal(read_volume(tmp_path / "big.ome.zarr", level=0).data, data)
+
+
+def test_converting_a_mapped_file_takes_memory_for_chunks_not_for_the_volume(volvis, tmp_path):
+    import tracemalloc
+
+    for side in (24, 128):  # the first loads the codecs and zarr's machinery
+        raw = tmp_path / f"cube_{side}x{side}x{side}_uint16.raw"
+        data = np.random.default_rng(side).integers(0, 4000, (side,) * 3).astype(np.uint16)
+        data.tofile(raw)
+        tracemalloc.start()
+        try:
+            result = volvis("convert", raw, tmp_path / f"cube{side}.ome.zarr", "--chunk", "16")
+            peak = tracemalloc.get_traced_memory()[1]
+        finally:
+            tracemalloc.stop()
+        assert result.code == 0, result.err
+    # Measured: 0.4-0.6 MiB for this 4 MiB volume (a few 8 KiB chunks, zarr's buffers).
+    assert peak < data.nbytes / 4, f"{peak:,} bytes traced for {data.nbytes:,} of voxels"

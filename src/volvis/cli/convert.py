@@ -4,13 +4,14 @@ pyramid."""
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 
 from volvis.cli.arguments import add_command, positive_int
 from volvis.cli.errors import CliError
 from volvis.cli.progress import progress_bar
 from volvis.cli.sources import add_source_arguments, describe_source, load_source
-from volvis.io.common import format_bytes, format_dims
+from volvis.io.common import format_bytes, format_dims, mapped_reads
 from volvis.io.omezarr_write import CHUNK_VOXELS, StoreWriteError, pyramid_shapes, write_omezarr
 
 CONVERT_EXAMPLES = """\
@@ -30,9 +31,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="write a volume as an OME-Zarr pyramid (chunked, compressed, halved levels)",
         description=(
             "Read a volume and write it as a new OME-Zarr image (NGFF 0.5): level 0 the voxels, "
-            "each next level the one before halved (2×2×2 means) until it fits a chunk. The "
-            "store appears only when complete. The volume is read whole, so it must fit the "
-            "memory budget."
+            "each next level the one before halved (2×2×2 means) until it fits a chunk, chunk "
+            "by chunk. The store appears only when complete. Uncompressed raw, MetaImage and "
+            ".npy files are mapped from disk and streamed through, whatever their size; other "
+            "formats are read whole and must fit in memory."
         ),
         epilog=CONVERT_EXAMPLES,
     )
@@ -48,12 +50,23 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.set_defaults(handler=run_convert)
 
 
+def _stored_bytes(folder: Path) -> int:
+    """Bytes of the files under ``folder`` (one directory listed at a time: a store of a large
+    volume holds a file per chunk)."""
+    return sum(
+        os.stat(os.path.join(root, name)).st_size
+        for root, _dirs, files in os.walk(folder)
+        for name in files
+    )
+
+
 def run_convert(args: argparse.Namespace) -> int:
     """Write the store and say what it holds."""
     output = Path(args.output)
     if output.exists():
         raise CliError(f"{output}: already exists; choose another name or remove it first")
-    source = load_source(args)
+    with mapped_reads():
+        source = load_source(args)
     volume = source.volume
     try:
         with progress_bar(f"writing {output.name}") as update:
@@ -62,7 +75,7 @@ def run_convert(args: argparse.Namespace) -> int:
         raise CliError(str(error)) from None
     shapes = pyramid_shapes(volume.data.shape, args.chunk)
     levels = ", ".join(format_dims(shape[::-1]) for shape in shapes)
-    stored = sum(file.stat().st_size for file in output.rglob("*") if file.is_file())
+    stored = _stored_bytes(output)
     print(
         f"wrote {output} from {describe_source(source)}: {len(shapes)} levels ({levels}), "
         f"{volume.data.dtype}, {format_bytes(stored)} on disk"

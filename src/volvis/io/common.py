@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from contextvars import ContextVar
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -27,6 +28,10 @@ HEADER_LIMIT_BYTES = 2**20
 #: Whether a header may name a data file outside its own folder (see :func:`data_file`);
 #: set for one read by ``read_volume(..., allow_outside_folder=True)``.
 OUTSIDE_FOLDER_ALLOWED: ContextVar[bool] = ContextVar("outside_folder_allowed", default=False)
+#: Whether uncompressed voxels stored contiguously in a file (raw, MetaImage, AVS field, .npy)
+#: are mapped from the file instead of read into memory, so a volume larger than memory can be
+#: streamed through (``volvis convert``); set by :func:`mapped_reads`.
+MAPPED_READS: ContextVar[bool] = ContextVar("mapped_reads", default=False)
 
 _INT16 = np.iinfo(np.int16)
 
@@ -66,8 +71,22 @@ def format_dims(sizes: Sequence[int]) -> str:
     return "×".join(str(int(s)) for s in sizes)
 
 
-def check_memory(path: Path, shape: Sequence[int], dtype: np.dtype | str) -> int:
-    """Refuse, before allocating, an array that would not fit in the memory available now.
+@contextmanager
+def mapped_reads() -> Iterator[None]:
+    """Within the block, reads map uncompressed contiguous voxels from their file (see
+    :data:`MAPPED_READS`): nothing is allocated for them, and no memory check refuses them."""
+    token = MAPPED_READS.set(True)
+    try:
+        yield
+    finally:
+        MAPPED_READS.reset(token)
+
+
+def check_memory(
+    path: Path, shape: Sequence[int], dtype: np.dtype | str, *, mappable: bool = False
+) -> int:
+    """Refuse, before allocating, an array that would not fit in the memory available now
+    (unless the read is ``mappable`` within :func:`mapped_reads`: it allocates nothing).
 
     Returns
     -------
@@ -77,11 +96,18 @@ def check_memory(path: Path, shape: Sequence[int], dtype: np.dtype | str) -> int
     itemsize = np.dtype(dtype).itemsize
     needed = math.prod(int(s) for s in shape) * itemsize
     usable = usable_memory_bytes()
+    if mappable and MAPPED_READS.get():
+        return needed
     if usable is not None and needed > usable:
+        advice = (
+            "; `volvis convert` streams it into an OME-Zarr pyramid, which opens at any size"
+            if mappable
+            else ""
+        )
         raise VolumeReadError(
             path,
             f"dims {format_dims(shape)} of {np.dtype(dtype).name} need {format_bytes(needed)}, "
-            f"more than the {format_bytes(usable)} of memory free for it now",
+            f"more than the {format_bytes(usable)} of memory free for it now{advice}",
         )
     return needed
 
@@ -251,6 +277,8 @@ def read_block(
 ) -> np.ndarray:
     """Read the array of ``shape`` stored at byte ``start`` after checking the file holds it.
 
+    Within :func:`mapped_reads` the array is mapped from the file (read-only), not read.
+
     Parameters
     ----------
     exact
@@ -262,6 +290,9 @@ def read_block(
     if what is None:
         what = f"{format_dims(tuple(shape)[::-1])} {dtype.name}"
     check_data_size(path, file_size(path) - start, needed, what, exact=exact)
+    if MAPPED_READS.get():
+        report(progress, 1.0)
+        return np.memmap(path, dtype=dtype, mode="r", offset=start, shape=tuple(shape))
     with open(path, "rb") as stream:
         stream.seek(start)
         return read_into(path, stream, dtype, shape, progress)

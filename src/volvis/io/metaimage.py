@@ -63,9 +63,10 @@ def read_metaimage(path: Path, progress: Progress = None) -> Decoded:
     dtype = _dtype(path, fields)
     axes = grid_shape(path, dims)
     shape = shape_zyx(dims, axes)
-    check_memory(path, shape, dtype)
+    compressed = _bool(path, fields, "CompressedData", default=False)
+    check_memory(path, shape, dtype, mappable=not compressed)
     source, base = _source(path, fields, local_offset)
-    if _bool(path, fields, "CompressedData", default=False):
+    if compressed:
         voxel_bytes = math.prod(dims) * dtype.itemsize
         data = _inflate(path, fields, source, base, voxel_bytes, progress).view(dtype)
     else:

@@ -1,7 +1,11 @@
 """Writing a volume as an OME-Zarr image: a multiresolution pyramid (NGFF 0.5, Zarr v3).
 
 Level 0 holds the voxels, each next level the level before halved along every axis (the mean of
-2 × 2 × 2 blocks: ``volvis.analysis.downsample``), until the largest axis fits one chunk. Each
+2 × 2 × 2 blocks: ``volvis.analysis.downsample``), until the largest axis fits one chunk. The
+levels are written chunk by chunk, each from the one written before, so a volume mapped from its
+file (larger than memory) streams through in bounded memory. (Dask's ``from_array`` copied a
+mapped volume whole into its graph, 25 MiB traced for a 25 MiB file, and ``store`` kept about
+as much alive; this loop keeps a few chunks: 0.3 MiB.) Each
 level's ``scale`` is its spacing and its ``translation`` puts a coarse voxel at the centre of its
 block, so every level covers the same space. Chunks are compressed with Zarr's default codec
 (zstd). The store is written into a hidden sibling folder and renamed into place when complete:
@@ -11,10 +15,14 @@ replaced.
 
 from __future__ import annotations
 
+import itertools
 import os
 import shutil
 import uuid
-from collections.abc import Callable
+from collections import deque
+from collections.abc import Callable, Iterator
+from concurrent.futures import Future, ThreadPoolExecutor
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +33,8 @@ from volvis.model.volume import Volume
 
 #: Default edge of a chunk, voxels (64³ uint16 chunks are 512 KiB before compression).
 CHUNK_VOXELS = 64
+#: Threads that read, halve, compress and write chunks (zarr's codecs release the GIL).
+WRITE_THREADS = 2
 #: NGFF unit names of the spacing units the readers give (``Volume.length_unit``).
 NGFF_UNITS = {"mm": "millimeter", "µm": "micrometer", "nm": "nanometer", "cm": "centimeter"}
 
@@ -95,27 +105,73 @@ def write_omezarr(
 def _write_levels(
     volume: Volume, folder: Path, chunk: int, progress: Callable[[float], None] | None
 ) -> None:
-    """The pyramid's arrays and its multiscale metadata, into ``folder``."""
+    """The pyramid's arrays and its multiscale metadata, into ``folder``: level 0 from the
+    voxels, each next level halved from the one just written, one chunk at a time on a few
+    threads, so memory holds a few chunks whatever the volume's size (its voxels may be mapped
+    from their file: ``volvis.io.common.mapped_reads``)."""
     import zarr  # here: it takes 0.2 s to import, which every other command would pay
 
     shapes = pyramid_shapes(volume.data.shape, chunk)
     total = sum(int(np.prod(shape)) for shape in shapes)
     group = zarr.open_group(folder, mode="w-", zarr_format=3)
-    data, written = volume.data, 0
+    source: Any = volume.data
+    written = 0
     for number, shape in enumerate(shapes):
-        if number:
-            data = halve(data)
-        array = group.create_array(
-            str(number), shape=shape, dtype=data.dtype, chunks=tuple(min(chunk, n) for n in shape)
-        )
-        array[...] = data
-        written += data.size
-        if progress is not None:
-            progress(written / total)
+        chunks = tuple(min(chunk, n) for n in shape)
+        array = group.create_array(str(number), shape=shape, dtype=volume.data.dtype, chunks=chunks)
+        copy = partial(_copy_chunk if number == 0 else _halve_chunk, source, array)
+        for voxels in _on_threads(copy, _chunk_boxes(shape, chunks)):
+            written += voxels
+            if progress is not None:
+                progress(written / total)
+        source = array
     group.attrs["ome"] = {
         "version": "0.5",
         "multiscales": [_multiscale(volume, len(shapes))],
     }
+
+
+def _on_threads(task: Callable[[Any], int], items: Iterator[Any]) -> Iterator[int]:
+    """``task(item)`` for each item on ``WRITE_THREADS`` threads, results in order, with a few
+    tasks in flight at a time (not one future per chunk of a large volume); an interruption
+    (Ctrl+C) drops the tasks not yet begun."""
+    pool = ThreadPoolExecutor(max_workers=WRITE_THREADS)
+    pending: deque[Future[int]] = deque()
+    try:
+        for item in items:
+            pending.append(pool.submit(task, item))
+            if len(pending) >= 4 * WRITE_THREADS:
+                yield pending.popleft().result()
+        while pending:
+            yield pending.popleft().result()
+    finally:
+        pool.shutdown(cancel_futures=True)
+
+
+def _chunk_boxes(shape: tuple[int, ...], chunks: tuple[int, ...]) -> Iterator[tuple[slice, ...]]:
+    """The regions of the chunks of an array of ``shape``, in storage order."""
+    starts = [range(0, n, c) for n, c in zip(shape, chunks, strict=True)]
+    for corner in itertools.product(*starts):
+        yield tuple(slice(s, min(s + c, n)) for s, c, n in zip(corner, chunks, shape, strict=True))
+
+
+def _copy_chunk(source: Any, target: Any, box: tuple[slice, ...]) -> int:
+    """Level 0: the voxels of ``box`` copied; returns the voxels written."""
+    block = np.ascontiguousarray(source[box])
+    target[box] = block
+    return block.size
+
+
+def _halve_chunk(finer: Any, target: Any, box: tuple[slice, ...]) -> int:
+    """A coarser level's chunk ``box``: the finer level's block of twice its size halved
+    (``analysis.downsample.halve``; an odd last voxel is repeated as at the array's edge, so
+    the chunks together equal the whole level halved)."""
+    doubled = tuple(
+        slice(2 * s.start, min(2 * s.stop, n)) for s, n in zip(box, finer.shape, strict=True)
+    )
+    block = halve(np.asarray(finer[doubled]))
+    target[box] = block
+    return block.size
 
 
 def _multiscale(volume: Volume, levels: int) -> dict[str, Any]:

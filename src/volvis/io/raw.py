@@ -53,7 +53,7 @@ def read_raw(
     voxel_type = _dtype(path, dtype, byte_order)
     start = _offset(path, offset)
     grid = (sizes[2], sizes[1], sizes[0])
-    check_memory(path, grid, voxel_type)
+    check_memory(path, grid, voxel_type, mappable=True)
     data = read_block(path, start, voxel_type, grid, progress)
     return Decoded(
         data=data,

@@ -31,7 +31,7 @@ SUPPORTED_DTYPES = tuple(
 def _native_readonly(data: np.ndarray) -> np.ndarray:
     """Return ``data`` C-contiguous, native byte order, write-protected (no copy if it can)."""
     array = np.asarray(data)
-    if array.dtype.byteorder not in ("=", "|"):
+    if not array.dtype.isnative:
         array = array.astype(array.dtype.newbyteorder("="))
     array = np.ascontiguousarray(array)
     if array.flags.writeable:
