@@ -84,17 +84,35 @@ def test_levels_written_chunk_by_chunk_equal_the_whole_volume_halved(tmp_path):
         level = halve(level)
 
 
-def test_a_raw_file_larger_than_memory_streams_through_convert(volvis, monkeypatch, tmp_path):
+def _write_raw(path, data):
+    path = path.with_name(f"{path.stem}_64x60x50_uint16.raw")
+    data.tofile(path)
+    return path
+
+
+def _write_npy(path, data):
+    np.save(path.with_suffix(".npy"), data)
+    return path.with_suffix(".npy")
+
+
+def _write_tiff(path, data):
+    import tifffile
+
+    tifffile.imwrite(path.with_suffix(".tif"), data, photometric="minisblack")
+    return path.with_suffix(".tif")
+
+
+@pytest.mark.parametrize("write", [_write_raw, _write_npy, _write_tiff], ids=["raw", "npy", "tiff"])
+def test_a_file_larger_than_memory_streams_through_convert(volvis, monkeypatch, tmp_path, write):
     from volvis.io import common
 
     data = np.random.default_rng(5).integers(0, 4000, size=(50, 60, 64)).astype(np.uint16)
-    raw = tmp_path / "big_64x60x50_uint16.raw"
-    data.tofile(raw)
+    path = write(tmp_path / "big", data)
     monkeypatch.setattr(common, "usable_memory_bytes", lambda: data.nbytes // 10)
-    refused = volvis("info", raw)
+    refused = volvis("info", path)
     assert refused.code == 2
     assert "`volvis convert` streams it into an OME-Zarr pyramid" in refused.err
-    result = volvis("convert", raw, tmp_path / "big.ome.zarr", "--chunk", "16")
+    result = volvis("convert", path, tmp_path / "big.ome.zarr", "--chunk", "16")
     assert result.code == 0, result.err
     monkeypatch.undo()
     np.testing.assert_array_equal(read_volume(tmp_path / "big.ome.zarr", level=0).data, data)
@@ -116,3 +134,16 @@ def test_converting_a_mapped_file_takes_memory_for_chunks_not_for_the_volume(vol
         assert result.code == 0, result.err
     # Measured: 0.4-0.6 MiB for this 4 MiB volume (a few 8 KiB chunks, zarr's buffers).
     assert peak < data.nbytes / 4, f"{peak:,} bytes traced for {data.nbytes:,} of voxels"
+
+
+def test_a_big_endian_raw_file_is_not_mapped_and_so_must_fit_memory(volvis, monkeypatch, tmp_path):
+    from volvis.io import common
+
+    data = np.arange(50 * 60 * 64, dtype=">u2").reshape(50, 60, 64) % 4000
+    raw = tmp_path / "swapped.raw"
+    data.astype(">u2").tofile(raw)
+    monkeypatch.setattr(common, "usable_memory_bytes", lambda: data.nbytes // 10)
+    shape = ("--shape", "64", "60", "50", "--dtype", ">u2")
+    result = volvis("convert", raw, tmp_path / "swapped.ome.zarr", *shape)
+    assert result.code == 2  # swapping bytes would copy the whole volume: refused, not mapped
+    assert "more than the" in result.err and not (tmp_path / "swapped.ome.zarr").exists()

@@ -101,14 +101,24 @@ def test_uneven_slice_distances_warn(tmp_path, files):
         read_volume(tmp_path / "ct")
 
 
-def test_an_instance_number_that_is_not_a_whole_number_is_refused(tmp_path, files):
+#: (group, element) and VR of two integer-string elements, as explicit VR little endian writes them.
+@pytest.mark.parametrize(
+    ("keyword", "tag"),
+    [("InstanceNumber", b"\x20\x00\x13\x00IS"), ("NumberOfFrames", b"\x28\x00\x08\x00IS")],
+)
+def test_a_count_that_is_not_a_whole_number_is_refused(tmp_path, files, keyword, tag):
     written = files.dicom(tmp_path / "ct", _ct(files), positions=False)
+    if keyword == "NumberOfFrames":
+        import pydicom
+
+        dataset = pydicom.dcmread(written[2])
+        dataset.NumberOfFrames = 1
+        dataset.save_as(written[2])
     raw = written[2].read_bytes()
-    tag = b"\x20\x00\x13\x00IS"  # (0020,0013) IS, explicit VR little endian
     at = raw.index(tag) + len(tag)
     length = int.from_bytes(raw[at : at + 2], "little")
     written[2].write_bytes(raw[:at] + b"\x04\x00inf " + raw[at + 2 + length :])
-    with pytest.raises(VolumeReadError, match="InstanceNumber 'inf' is not a whole number"):
+    with pytest.raises(VolumeReadError, match=f"{keyword} 'inf' is not a whole number"):
         read_volume(tmp_path / "ct")
 
 

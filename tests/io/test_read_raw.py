@@ -20,6 +20,15 @@ def test_raw_with_explicit_options(tmp_path, files):
     assert volume.metadata["format"] == "raw"
 
 
+def test_a_dtype_that_names_its_byte_order_is_read_in_it(tmp_path, files):
+    data = files.ramp((4, 3, 5), "u2") * 100
+    path = tmp_path / "scan.raw"
+    path.write_bytes(data.astype(">u2").tobytes())
+    np.testing.assert_array_equal(read_volume(path, shape=(5, 3, 4), dtype=">u2").data, data)
+    swapped = read_volume(path, shape=(5, 3, 4), dtype=">u2", byte_order="little")
+    np.testing.assert_array_equal(swapped.data, data.byteswap())  # byte_order wins
+
+
 def test_raw_geometry_from_the_file_name(tmp_path, files):
     data = files.ramp((4, 3, 5), "f4")
     volume = read_volume(files.raw(tmp_path, data, "tooth"))

@@ -28,7 +28,8 @@ HEADER_LIMIT_BYTES = 2**20
 #: Whether a header may name a data file outside its own folder (see :func:`data_file`);
 #: set for one read by ``read_volume(..., allow_outside_folder=True)``.
 OUTSIDE_FOLDER_ALLOWED: ContextVar[bool] = ContextVar("outside_folder_allowed", default=False)
-#: Whether uncompressed voxels stored contiguously in a file (raw, MetaImage, AVS field, .npy)
+#: Whether uncompressed voxels stored contiguously in a file (raw, MetaImage, AVS field, .npy,
+#: TIFF)
 #: are mapped from the file instead of read into memory, so a volume larger than memory can be
 #: streamed through (``volvis convert``); set by :func:`mapped_reads`.
 MAPPED_READS: ContextVar[bool] = ContextVar("mapped_reads", default=False)
@@ -86,7 +87,8 @@ def check_memory(
     path: Path, shape: Sequence[int], dtype: np.dtype | str, *, mappable: bool = False
 ) -> int:
     """Refuse, before allocating, an array that would not fit in the memory available now
-    (unless the read is ``mappable`` within :func:`mapped_reads`: it allocates nothing).
+    (unless the read is ``mappable`` within :func:`mapped_reads`: uncompressed, contiguous and
+    in the machine's byte order, so that nothing is allocated for it).
 
     Returns
     -------
@@ -290,7 +292,7 @@ def read_block(
     if what is None:
         what = f"{format_dims(tuple(shape)[::-1])} {dtype.name}"
     check_data_size(path, file_size(path) - start, needed, what, exact=exact)
-    if MAPPED_READS.get():
+    if MAPPED_READS.get() and dtype.isnative:
         report(progress, 1.0)
         return np.memmap(path, dtype=dtype, mode="r", offset=start, shape=tuple(shape))
     with open(path, "rb") as stream:

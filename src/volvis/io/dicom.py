@@ -139,7 +139,7 @@ def _read_series(
     slices = _complete(folder, slices, broken, allow_gaps)
     first = slices[0].dataset
     _check_pixels(path, slices)
-    frames = int(first.get("NumberOfFrames", 1) or 1)
+    frames = _whole_number(slices[0].path, first, "NumberOfFrames", 1)
     if len(slices) == 1 and frames > 1:
         return _read_multiframe(slices[0], progress)
     spacing_z, origin = _sort(folder, slices, allow_gaps)
@@ -329,11 +329,11 @@ def _pixel_problem(slice_: _Slice) -> str | None:
         held = len(element.value or b"")
     else:  # left on disk: what the file holds of it
         held = min(declared, file_size(slice_.path) - element.value_tell)
-    needed = _pixel_bytes(dataset)
+    needed = _pixel_bytes(slice_.path, dataset)
     if held >= needed:
         return None
     rows, columns = int(dataset.Rows), int(dataset.Columns)
-    frames = int(dataset.get("NumberOfFrames", 1) or 1)
+    frames = _whole_number(slice_.path, dataset, "NumberOfFrames", 1)
     bits = int(dataset.get("BitsAllocated", 16))
     return (
         f"truncated ({slice_.where}): {columns}×{rows} pixels × {frames} frame(s) of {bits} "
@@ -341,14 +341,14 @@ def _pixel_problem(slice_: _Slice) -> str | None:
     )
 
 
-def _pixel_bytes(dataset: Any) -> int:
+def _pixel_bytes(path: Path, dataset: Any) -> int:
     """Bytes of native pixel data the header declares (Rows × Columns × samples × frames ×
     BitsAllocated)."""
     count = (
         int(dataset.Rows)
         * int(dataset.Columns)
         * int(dataset.get("SamplesPerPixel", 1) or 1)
-        * int(dataset.get("NumberOfFrames", 1) or 1)
+        * _whole_number(path, dataset, "NumberOfFrames", 1)
     )
     return math.ceil(count * int(dataset.get("BitsAllocated", 16)) / 8)
 
@@ -388,14 +388,18 @@ def _sort(folder: Path, slices: list[_Slice], allow_gaps: bool) -> tuple[float, 
 
 
 def _instance_number(slice_: _Slice) -> int:
-    """The slice's InstanceNumber (a clear error where it is not a whole number)."""
+    """The slice's InstanceNumber."""
+    return _whole_number(slice_.path, slice_.dataset, "InstanceNumber", 0)
+
+
+def _whole_number(path: Path, dataset: Any, keyword: str, default: int) -> int:
+    """An integer string (IS) element of the header, ``default`` where absent or empty; one
+    clear error where it is not a whole number (``inf``, ``1e400``, text)."""
     try:
-        return int(slice_.dataset.InstanceNumber)
+        return int(dataset.get(keyword, default) or default)
     except (TypeError, ValueError, OverflowError) as exc:
-        written = _as_written(slice_.dataset, "InstanceNumber")
-        raise VolumeReadError(
-            slice_.path, f"InstanceNumber {written!r} is not a whole number"
-        ) from exc
+        written = _as_written(dataset, keyword)
+        raise VolumeReadError(path, f"{keyword} {written!r} is not a whole number") from exc
 
 
 def _orientation(dataset: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
@@ -563,7 +567,8 @@ def _read_pixels(folder: Path, slices: list[_Slice], progress: Progress) -> np.n
 def _read_multiframe(slice_: _Slice, progress: Progress) -> Decoded:
     """One file holding all slices as frames, in stored order."""
     dataset = slice_.dataset
-    frames, rows, columns = int(dataset.NumberOfFrames), int(dataset.Rows), int(dataset.Columns)
+    frames = _whole_number(slice_.path, dataset, "NumberOfFrames", 1)
+    rows, columns = int(dataset.Rows), int(dataset.Columns)
     slope, intercept = _rescale(dataset)
     low, high = _stored_range(dataset)
     target = rescale_dtype(slope, intercept, low, high)

@@ -64,7 +64,7 @@ def read_metaimage(path: Path, progress: Progress = None) -> Decoded:
     axes = grid_shape(path, dims)
     shape = shape_zyx(dims, axes)
     compressed = _bool(path, fields, "CompressedData", default=False)
-    check_memory(path, shape, dtype, mappable=not compressed)
+    check_memory(path, shape, dtype, mappable=not compressed and dtype.isnative)
     source, base = _source(path, fields, local_offset)
     if compressed:
         voxel_bytes = math.prod(dims) * dtype.itemsize

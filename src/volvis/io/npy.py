@@ -120,7 +120,7 @@ def _header(path: Path, head: bytes) -> _NpyHeader:
         raise VolumeReadError(path, "the array holds Python objects; it is not unpickled")
     if any(int(s) < 0 for s in shape):
         raise VolumeReadError(path, f"bad .npy header: negative shape {shape}")
-    check_memory(path, shape, dtype, mappable=True)
+    check_memory(path, shape, dtype, mappable=dtype.isnative)
     return _NpyHeader(tuple(int(s) for s in shape), dtype, bool(fortran_order), stream.tell())
 
 

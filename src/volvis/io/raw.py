@@ -1,8 +1,8 @@
 """Headerless raw voxels, described by options or by a ``NAME_103x94x161_uint8.raw`` file name.
 
 Options: ``shape=(x, y, z)``, ``dtype="uint16"``, ``spacing=(x, y, z)``, ``offset=`` (bytes
-before the data), ``byte_order="little" | "big"`` (little by default). The file must hold exactly
-``offset + x*y*z*itemsize`` bytes.
+before the data), ``byte_order="little" | "big"`` (default: the dtype's own order where it names
+one, ``>u2``, else little). The file must hold exactly ``offset + x*y*z*itemsize`` bytes.
 """
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ def read_raw(
     dtype: Any = None,
     spacing: Any = None,
     offset: int = 0,
-    byte_order: str = "little",
+    byte_order: str | None = None,
 ) -> Decoded:
     """Read headerless voxels (x fastest) described by options or the file name."""
     named_shape, named_dtype = _from_name(path)
@@ -53,7 +53,7 @@ def read_raw(
     voxel_type = _dtype(path, dtype, byte_order)
     start = _offset(path, offset)
     grid = (sizes[2], sizes[1], sizes[0])
-    check_memory(path, grid, voxel_type, mappable=True)
+    check_memory(path, grid, voxel_type, mappable=voxel_type.isnative)
     data = read_block(path, start, voxel_type, grid, progress)
     return Decoded(
         data=data,
@@ -83,13 +83,17 @@ def _sizes(path: Path, shape: Any) -> tuple[int, int, int]:
     return sizes  # type: ignore[return-value]
 
 
-def _dtype(path: Path, dtype: Any, byte_order: str) -> np.dtype:
+def _dtype(path: Path, dtype: Any, byte_order: str | None) -> np.dtype:
+    """The voxel type in its stored byte order: ``byte_order``, else the type's own where it
+    names one (``>u2``), else little-endian."""
     try:
         voxel_type = np.dtype(dtype)
     except TypeError:
         raise VolumeReadError(path, f"dtype={dtype!r} is not a NumPy type name") from None
     if voxel_type.kind not in "iuf":
         raise VolumeReadError(path, f"dtype={dtype!r} is not an integer or float type")
+    if byte_order is None:
+        byte_order = "big" if voxel_type.byteorder == ">" else "little"
     order = _BYTE_ORDERS.get(str(byte_order).lower())
     if order is None:
         raise VolumeReadError(path, f"byte_order={byte_order!r} must be 'little' or 'big'")

@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from volvis.io.common import (
+    MAPPED_READS,
     Decoded,
     Progress,
     check_memory,
@@ -104,10 +105,15 @@ def _read_file(path: Path) -> tuple[np.ndarray, tuple[float, float, float]]:
     with _reading(path) as tif:
         series = tif.series[0]
         shape = _volume_shape(path, series.shape, series.axes)
-        check_memory(path, shape, series.dtype)
+        stored = np.dtype(series.dtype).newbyteorder(tif.byteorder)
+        mappable = series.dataoffset is not None and stored.isnative  # contiguous, uncompressed
+        check_memory(path, shape, series.dtype, mappable=mappable)
         _check_declared_size(path, series)
         _check_deflate_segments(path, tif, series)
-        data = series.asarray().reshape(shape)
+        if mappable and MAPPED_READS.get():
+            data = np.memmap(path, dtype=stored, mode="r", offset=series.dataoffset, shape=shape)
+        else:
+            data = series.asarray().reshape(shape)
         found_spacing = _imagej_spacing(tif)
     return data, found_spacing
 
