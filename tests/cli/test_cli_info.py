@@ -71,6 +71,18 @@ def test_reader_options_reach_a_raw_file(volvis, tmp_path):
     assert facts["max"] == 23
 
 
+def test_a_raw_file_s_header_and_byte_order_are_options(volvis, tmp_path):
+    data = (np.arange(4 * 3 * 2).reshape(2, 3, 4) * 100).astype(">u2")
+    path = tmp_path / "scanner.raw"
+    path.write_bytes(b"HEAD" + data.tobytes())
+    dims = ("--shape", "4", "3", "2", "--dtype", "uint16", "--offset", "4", "--json")
+    result = volvis("info", path, *dims, "--byte-order", "big")
+    assert result.code == 0, result.err
+    assert json.loads(result.out)["max"] == 2300
+    swapped = json.loads(volvis("info", path, *dims).out)  # little-endian by default
+    assert swapped["max"] != 2300
+
+
 def test_info_on_the_demo_and_a_phantom(volvis):
     result = volvis("info", "--phantom", "sphere", "--phantom-param", "n=12", "--json")
     assert result.code == 0, result.err

@@ -75,6 +75,18 @@ def add_reader_options(parser: argparse.ArgumentParser) -> None:
         "--dtype", metavar="TYPE", help="voxel type, e.g. uint8, int16, <u2, float32"
     )
     group.add_argument(
+        "--byte-order",
+        choices=("little", "big"),
+        help="raw: the order of a voxel's bytes (default: the one --dtype names, as in >u2, "
+        "else little)",
+    )
+    group.add_argument(
+        "--offset",
+        type=non_negative_int,
+        metavar="BYTES",
+        help="raw: bytes before the voxels (a header to skip)",
+    )
+    group.add_argument(
         "--spacing",
         nargs=3,
         type=finite_float,
@@ -136,6 +148,8 @@ def add_scene_source_arguments(parser: argparse.ArgumentParser, scene_help: str)
 READER_OPTIONS = (
     "shape",
     "dtype",
+    "byte_order",
+    "offset",
     "spacing",
     "format",
     "series",
