@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 import zarr
@@ -147,3 +149,31 @@ def test_a_big_endian_raw_file_is_not_mapped_and_so_must_fit_memory(volvis, monk
     result = volvis("convert", raw, tmp_path / "swapped.ome.zarr", *shape)
     assert result.code == 2  # swapping bytes would copy the whole volume: refused, not mapped
     assert "more than the" in result.err and not (tmp_path / "swapped.ome.zarr").exists()
+
+
+def _resident_file_bytes() -> int:
+    """The process's resident file-backed memory (Linux ``RssFile``)."""
+    with open("/proc/self/status") as status:
+        for line in status:
+            if line.startswith("RssFile:"):
+                return int(line.split()[1]) * 1024
+    pytest.skip("the platform does not report RssFile")
+
+
+@pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="needs Linux's /proc")
+def test_a_mapped_file_s_pages_are_let_go_once_read_and_written(tmp_path):
+    from volvis.io.common import mapped_reads
+
+    data = np.random.default_rng(6).integers(0, 4000, (256, 256, 256)).astype(np.uint16)
+    raw = tmp_path / "cube_256x256x256_uint16.raw"
+    data.tofile(raw)
+    del data
+    start = _resident_file_bytes()
+    with mapped_reads():
+        volume = read_volume(raw)  # its extremes are found slab by slab
+    read = _resident_file_bytes()
+    write_omezarr(volume, tmp_path / "cube.ome.zarr", chunk=32)
+    written = _resident_file_bytes()
+    size = volume.nbytes  # 32 MiB
+    assert read - start < size / 4, f"reading kept {(read - start) / 2**20:.0f} MiB resident"
+    assert written - read < size / 4, f"writing kept {(written - read) / 2**20:.0f} MiB resident"

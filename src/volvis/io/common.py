@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import mmap
 import warnings
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
@@ -81,6 +82,24 @@ def mapped_reads() -> Iterator[None]:
         yield
     finally:
         MAPPED_READS.reset(token)
+
+
+def release_pages(data: np.ndarray, z_stop: int | None = None) -> None:
+    """Let go of the pages of slices ``0 .. z_stop − 1`` (all: None) of voxels mapped from their
+    file (:func:`mapped_reads`; the file keeps them), so that a pass over a volume larger than
+    memory leaves the process's resident memory flat; nothing for other arrays."""
+    mapped: Any = data
+    while mapped is not None and not isinstance(mapped, np.memmap):
+        mapped = getattr(mapped, "base", None)
+    region = getattr(mapped, "_mmap", None)
+    if region is None or not hasattr(region, "madvise"):
+        return
+    start = mapped.offset % mmap.ALLOCATIONGRANULARITY  # where the voxels begin in the mapping
+    slices = len(data) if z_stop is None else z_stop
+    end = start + slices * (data.nbytes // max(len(data), 1))
+    length = end - end % mmap.PAGESIZE
+    if length > 0:
+        region.madvise(mmap.MADV_DONTNEED, 0, length)
 
 
 def check_memory(
@@ -392,7 +411,7 @@ def _storable(path: Path, data: np.ndarray) -> np.ndarray:
 
 def _check_values(path: Path, data: np.ndarray) -> None:
     """Refuse NaN or infinite values and constant volumes (nothing could be seen)."""
-    low, high = data.min(), data.max()
+    low, high = _extremes(data)
     if data.dtype.kind == "f" and not (np.isfinite(low) and np.isfinite(high)):
         raise VolumeReadError(
             path, "the data holds NaN or infinite values, which cannot be rendered"
@@ -403,6 +422,25 @@ def _check_values(path: Path, data: np.ndarray) -> None:
             path,
             f"every voxel has the same value ({value:g}): a constant volume shows nothing",
         )
+
+
+#: Slices of a mapped volume looked at at a time when its extremes are found.
+_SLAB_BYTES = 64 * 2**20
+
+
+def _extremes(data: np.ndarray) -> tuple[Any, Any]:
+    """The smallest and largest voxel; a mapped volume slab by slab, each slab's pages let go
+    after it (:func:`release_pages`)."""
+    if not MAPPED_READS.get() or data.ndim != 3 or data.size == 0:
+        return data.min(), data.max()
+    step = max(1, _SLAB_BYTES // max(data[0].nbytes, 1))
+    lows, highs = [], []
+    for start in range(0, len(data), step):
+        slab = data[start : start + step]
+        lows.append(slab.min())
+        highs.append(slab.max())
+        release_pages(data, start + len(slab))
+    return min(lows), max(highs)
 
 
 def finish(

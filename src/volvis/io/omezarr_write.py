@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from volvis.analysis.downsample import halve
+from volvis.io.common import release_pages
 from volvis.model.volume import Volume
 
 #: Default edge of a chunk, voxels (64³ uint16 chunks are 512 KiB before compression).
@@ -120,10 +121,13 @@ def _write_levels(
         chunks = tuple(min(chunk, n) for n in shape)
         array = group.create_array(str(number), shape=shape, dtype=volume.data.dtype, chunks=chunks)
         copy = partial(_copy_chunk if number == 0 else _halve_chunk, source, array)
-        for voxels in _on_threads(copy, _chunk_boxes(shape, chunks)):
-            written += voxels
-            if progress is not None:
-                progress(written / total)
+        slabs = itertools.groupby(_chunk_boxes(shape, chunks), key=lambda box: box[0].stop)
+        for z_stop, boxes in slabs:
+            for voxels in _on_threads(copy, boxes):
+                written += voxels
+                if progress is not None:
+                    progress(written / total)
+            release_pages(source, z_stop)
         source = array
     group.attrs["ome"] = {
         "version": "0.5",
