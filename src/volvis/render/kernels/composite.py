@@ -55,8 +55,9 @@ from volvis.render.sampling import (
 _PREFETCH_SAMPLES = 4
 
 #: ``1 − exp(−y)`` on ``y = i / _DEPTH_SCALE`` for a segment's optical depth y, linearly
-#: interpolated (error below 2e-6; a libm exp per sample cost pre-integration a third of its
-#: frame time); beyond the last entry a segment is opaque to 1e-7.
+#: interpolated (error below 2e-6; with libm's ``expm1`` per sample pre-integration cost 40–45 %
+#: more than point sampling, with the table 26–40 %); beyond the last entry a segment is opaque
+#: to 1e-7.
 _DEPTH_SCALE = 256.0
 _OPACITY_OF_DEPTH = -np.expm1(-np.arange(16 * 256 + 1) / _DEPTH_SCALE)
 
@@ -79,7 +80,8 @@ class CompositeParams(NamedTuple):
     pre_integrated: bool
     """Classify the segments between samples through ``integrals`` (else each sample)."""
     integrals: np.ndarray
-    """Pre-integration table ``T, K_r, K_g, K_b`` on the 1-D table's entries (``lut.Table1D``)."""
+    """Pre-integration table on the 1-D table's entries: ``T, K`` and ``τ, c·τ`` per entry
+    (``lut.bake_integrals``; the 1-D table again where unread)."""
     widgets: np.ndarray
     """Triangle widgets, one row each (columns ``lut.W_*``)."""
     g_low: float
