@@ -72,6 +72,11 @@ def test_every_control_change_keeps_the_settings_a_valid_snapshot(explorer):
     assert explorer.settings.shading.enabled == controls.shading.value
     controls.step.value = 0.5
     assert explorer.settings.sampling.step_voxels == pytest.approx(0.5)
+    controls.pre_integrated.value = True
+    assert explorer.settings.sampling.pre_integrated
+    assert explorer.settings.sampling.step_voxels == pytest.approx(0.5)
+    explorer.update(sampling={"pre_integrated": False})
+    assert not controls.pre_integrated.value
     controls.mode.value = "tf2d"
     controls.triangle_sliders["opacity"].value = 0.25
     assert explorer.settings.tf2d.widgets[0].opacity == pytest.approx(0.25)

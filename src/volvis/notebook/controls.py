@@ -76,6 +76,9 @@ class Controls(widgets.VBox):
             description="Step (vox)",
             readout_format=".3g",
         )
+        self.pre_integrated = widgets.Checkbox(
+            description="Pre-integrated (1-D TF: coarse steps keep thin bands)", indent=False
+        )
         self.preset = widgets.Dropdown(description="Preset")
         self.tf1d = TransferFunctionEditor(document)
         self.triangle = widgets.Dropdown(description="2-D widget")
@@ -99,6 +102,7 @@ class Controls(widgets.VBox):
             self.mode,
             self.shading,
             self.step,
+            self.pre_integrated,
             self.preset,
             widgets.HTML("<b>1-D TF</b> (drag points; double click adds or removes one)"),
             self.tf1d,
@@ -115,7 +119,10 @@ class Controls(widgets.VBox):
     def _connect(self) -> None:
         self._on_change(self.mode, lambda value: self._edit(mode=value))
         self._on_change(self.shading, self._set_shading)
-        self._on_change(self.step, self._set_step)
+        self._on_change(self.step, lambda value: self._set_sampling(STEP_KEY, step_voxels=value))
+        self._on_change(
+            self.pre_integrated, lambda value: self._set_sampling(None, pre_integrated=bool(value))
+        )
         self._on_change(self.preset, self._apply_preset)
         self._on_change(self.triangle, lambda _index: self.sync())
         for name, slider in self.triangle_sliders.items():
@@ -145,11 +152,9 @@ class Controls(widgets.VBox):
         shading = self._document.settings.shading.model_copy(update={"enabled": bool(enabled)})
         self._edit(shading=shading)
 
-    def _set_step(self, step_voxels: float) -> None:
+    def _set_sampling(self, coalesce: str | None, **fields: Any) -> None:
         sampling = self._document.settings.sampling
-        self._edit(
-            sampling={**sampling.model_dump(), "step_voxels": step_voxels}, coalesce=STEP_KEY
-        )
+        self._edit(sampling={**sampling.model_dump(), **fields}, coalesce=coalesce)
 
     def _apply_preset(self, name: str) -> None:
         if name == NO_PRESET:
@@ -188,6 +193,7 @@ class Controls(widgets.VBox):
             self.mode.value = settings.mode.value
             self.shading.value = settings.shading.enabled
             self.step.value = settings.sampling.step_voxels
+            self.pre_integrated.value = settings.sampling.pre_integrated
             self._sync_triangle(settings)
         finally:
             self._syncing = False
