@@ -77,7 +77,9 @@ class Controls(widgets.VBox):
             readout_format=".3g",
         )
         self.pre_integrated = widgets.Checkbox(
-            description="Pre-integrated (1-D TF: coarse steps keep thin bands)", indent=False
+            description="Pre-integrated (1-D TF)",
+            tooltip="classify each segment between two samples: coarse steps keep thin TF bands",
+            indent=False,
         )
         self.preset = widgets.Dropdown(description="Preset")
         self.tf1d = TransferFunctionEditor(document)
