@@ -13,6 +13,7 @@ from volvis.model import (
     ControlPoint,
     ImageSettings,
     Projection,
+    RenderMode,
     RenderSettings,
     Sampling,
     TransferFunction1D,
@@ -155,6 +156,16 @@ def engine_image(volume: Volume, settings: RenderSettings, interactive: bool = F
 
 REFERENCE = Renderer("reference", reference_render, exact_atol=1e-9, tf_atol=1e-9)
 ENGINE = Renderer("engine", engine_image, exact_atol=2e-6, tf_atol=ONE_LEVEL)
+
+
+def turned_composite(
+    volume: Volume, size: int, tf1d: TransferFunction1D, sampling: Sampling
+) -> np.ndarray:
+    """The engine's compositing frame of ``volume`` seen ``TURNED``, ``size`` pixels square."""
+    settings = settings_for(
+        volume, (size, size), mode=RenderMode.COMPOSITE, camera=TURNED, tf1d=tf1d, sampling=sampling
+    )
+    return engine_image(volume, settings)
 
 
 def glass_tf(volume: Volume) -> TransferFunction1D:

@@ -9,11 +9,19 @@ Clarity comes before speed: one small function per step of the pipeline.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 
-from volvis.model import Projection, RenderMode, RenderSettings, Shading, Volume
+from volvis.model import (
+    Projection,
+    RenderMode,
+    RenderSettings,
+    Shading,
+    TransferFunction1D,
+    Volume,
+)
 from volvis.model.settings import Clip, ClipPlane
 
 #: Relative slack on the last sample of a ray (``t <= t_out + 1e-6 * step``), docs/rendering.md.
@@ -396,11 +404,12 @@ def _tf_entries(volume: Volume) -> np.ndarray:
     return np.linspace(low, high if high > low else low + 1.0, size)
 
 
-def _extinction_table(volume: Volume, settings: RenderSettings):
+@functools.lru_cache(maxsize=4)
+def _extinction_table(volume: Volume, tf1d: TransferFunction1D):
     """The TF's entries, their RGBA and their extinction ``τ = −ln(1 − a)`` (at most
-    ``_MAX_EXTINCTION``)."""
+    ``_MAX_EXTINCTION``); made once per volume and TF, not at every step of the march."""
     entries = _tf_entries(volume)
-    rgba = settings.tf1d.evaluate(entries)
+    rgba = tf1d.evaluate(entries)
     with np.errstate(divide="ignore"):
         return entries, rgba, np.minimum(-np.log(1.0 - rgba[:, 3]), _MAX_EXTINCTION)
 
@@ -410,7 +419,7 @@ def _segment_rgba(volume: Volume, settings: RenderSettings, front, back) -> np.n
     ``back``: the extinction ``τ = −ln(1 − a)`` (at most ``_MAX_EXTINCTION``) and ``c·τ`` are
     tabulated and linear between entries; their means over the segment (midpoint rule) give
     the opacity ``1 − exp(−d·τ̄)`` and the colour ``(c·τ)‾ / τ̄`` (step-corrected already)."""
-    entries, rgba, tau = _extinction_table(volume, settings)
+    entries, rgba, tau = _extinction_table(volume, settings.tf1d)
     nodes = (np.arange(_SEGMENT_NODES) + 0.5) / _SEGMENT_NODES
     values = front[:, None] + nodes[None, :] * (back - front)[:, None]
     mean_tau = np.interp(values, entries, tau).mean(axis=1)
@@ -455,7 +464,7 @@ def _segment_step(volume, settings, index, gradient_volume, light, ends: _Segmen
     intensities (their mean where both are clear)."""
     value = trilinear(volume.data, index)
     rgba = _segment_rgba(volume, settings, ends.value, value)
-    entries, _rgba, tau_entries = _extinction_table(volume, settings)
+    entries, _rgba, tau_entries = _extinction_table(volume, settings.tf1d)
     tau = np.interp(value, entries, tau_entries)
     lit = np.ones(len(value))
     if settings.shading.enabled:

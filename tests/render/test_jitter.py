@@ -7,15 +7,13 @@ from __future__ import annotations
 
 import numpy as np
 from tests.render.helpers import (
-    TURNED,
     blob_volume,
-    engine_image,
     glass_tf,
-    settings_for,
+    turned_composite,
 )
 from tests.render.test_probe import COLUMN, ROW, SHAPE, X, Y, probed_constant
 
-from volvis.model import RenderMode, Sampling
+from volvis.model import Sampling
 from volvis.render.sampling import pixel_jitter
 
 
@@ -40,15 +38,8 @@ def test_the_pixel_hash_spreads_evenly_over_a_step_and_across_neighbours():
 
 
 def _glass_frame(volume, step_voxels: float, jitter: bool = False) -> np.ndarray:
-    settings = settings_for(
-        volume,
-        (96, 96),
-        mode=RenderMode.COMPOSITE,
-        camera=TURNED,
-        tf1d=glass_tf(volume),
-        sampling=Sampling(step_voxels=step_voxels, jitter=jitter, early_termination=1.0),
-    )
-    return engine_image(volume, settings)
+    sampling = Sampling(step_voxels=step_voxels, jitter=jitter, early_termination=1.0)
+    return turned_composite(volume, 96, glass_tf(volume), sampling)
 
 
 def test_jitter_turns_the_rings_of_a_coarse_step_into_fine_noise():

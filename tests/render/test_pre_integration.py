@@ -9,16 +9,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from tests.render.helpers import (
-    TURNED,
     blob_volume,
-    engine_image,
-    settings_for,
     thin_bands,
+    turned_composite,
 )
 from tests.render.reference import _segment_rgba
 from tests.render.test_probe import SHAPE, X, Y, probed_constant
 
-from volvis.model import RenderMode, RenderSettings, Sampling
+from volvis.model import RenderSettings, Sampling
 from volvis.render.kernels.composite import classify_segment, integrals_at
 from volvis.render.lut import bake_1d, bake_integrals, segment_rgba
 
@@ -75,15 +73,8 @@ def test_the_kernels_classify_segments_as_numpy_does():
 
 
 def _bands_frame(volume, step_voxels: float, pre_integrated: bool) -> np.ndarray:
-    settings = settings_for(
-        volume,
-        (64, 64),
-        mode=RenderMode.COMPOSITE,
-        camera=TURNED,
-        tf1d=thin_bands(volume),
-        sampling=Sampling(step_voxels=step_voxels, pre_integrated=pre_integrated),
-    )
-    return engine_image(volume, settings)
+    sampling = Sampling(step_voxels=step_voxels, pre_integrated=pre_integrated)
+    return turned_composite(volume, 64, thin_bands(volume), sampling)
 
 
 def _rms(a: np.ndarray, b: np.ndarray) -> float:

@@ -3,9 +3,7 @@
 Level 0 holds the voxels, each next level the level before halved along every axis (the mean of
 2 × 2 × 2 blocks: ``volvis.analysis.downsample``), until the largest axis fits one chunk. The
 levels are written chunk by chunk, each from the one written before, so a volume mapped from its
-file (larger than memory) streams through in bounded memory. (Dask's ``from_array`` copied a
-mapped volume whole into its graph, 25 MiB traced for a 25 MiB file, and ``store`` kept about
-as much alive; this loop keeps a few chunks: 0.3 MiB.) Each
+file (larger than memory) streams through in bounded memory. Each
 level's ``scale`` is its spacing and its ``translation`` puts a coarse voxel at the centre of its
 block, so every level covers the same space. Chunks are compressed with Zarr's default codec
 (zstd). The store is written into a hidden sibling folder and renamed into place when complete:

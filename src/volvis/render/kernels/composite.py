@@ -55,9 +55,8 @@ from volvis.render.sampling import (
 _PREFETCH_SAMPLES = 4
 
 #: ``1 − exp(−y)`` on ``y = i / _DEPTH_SCALE`` for a segment's optical depth y, linearly
-#: interpolated (error below 2e-6; with libm's ``expm1`` per sample pre-integration cost 40–45 %
-#: more than point sampling, with the table 26–40 %); beyond the last entry a segment is opaque
-#: to 1e-7.
+#: interpolated (error below 2e-6, and cheaper than libm's ``expm1`` per sample); beyond the last
+#: entry a segment is opaque to 1e-7.
 _DEPTH_SCALE = 256.0
 _OPACITY_OF_DEPTH = -np.expm1(-np.arange(16 * 256 + 1) / _DEPTH_SCALE)
 
