@@ -48,7 +48,9 @@ class ControlledRender:
         self.calls: list[tuple[object, bool]] = []
         self.cancelled: list[object] = []
 
-    def __call__(self, volume, settings, *, progress=None, cancel=None, interactive=False):
+    def __call__(
+        self, volume, settings, *, progress=None, cancel=None, interactive=False, cluster=None
+    ):
         self.calls.append((settings, interactive))
         self.started.set()
         while self.hold and not self.release.is_set():

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from volvis.cli.arguments import add_command, at_most, check_output
+from volvis.cli.cluster import add_cluster_arguments, cluster_client, where
 from volvis.cli.errors import sigterm_interrupts
 from volvis.cli.progress import ensure_gradient_for, progress_bar
 from volvis.cli.sources import add_scene_source_arguments, scene_and_volume
@@ -17,6 +18,7 @@ examples:
   volvis animate --demo --frames 72 -o spin.mp4
   volvis animate pig8.fld --scene pig.json --frames 36 --axis y -o pig.gif
   volvis animate --scene pig.json --axis x --fps 12 --size 320x320 -o tumble.gif
+  volvis animate pig8.fld --workers 2 -o pig.mp4     (each frame cast on two worker processes)
 
 Frame i shows the camera turned by i * 360 / N degrees about the world axis, so the movie loops.
 """
@@ -53,6 +55,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--fps", type=at_most(MAX_FPS), default=24, help="frames per second (default 24)"
     )
     add_view_arguments(parser)
+    add_cluster_arguments(parser)
     parser.add_argument(
         "-o", "--output", required=True, metavar="OUT.mp4|OUT.gif", help="movie to write"
     )
@@ -64,14 +67,18 @@ def run_animate(args: argparse.Namespace) -> int:
     file behind."""
     check_output(args.output, tuple(MOVIE_FORMATS))
     source, settings = scene_and_volume(args)
-    ensure_gradient_for(source.volume, settings)
-    with sigterm_interrupts(), progress_bar("frames") as update:
-        write_movie(
-            args.output,
-            source.volume,
-            turntable(settings, args.axis, args.frames),
-            args.fps,
-            progress=update,
-        )
-    print(f"wrote {args.output} ({args.frames} frames about {args.axis}, {args.fps} fps)")
+    with cluster_client(args) as client:
+        if client is None:
+            ensure_gradient_for(source.volume, settings)
+        with sigterm_interrupts(), progress_bar("frames") as update:
+            write_movie(
+                args.output,
+                source.volume,
+                turntable(settings, args.axis, args.frames),
+                args.fps,
+                progress=update,
+                cluster=client,
+            )
+        place = where(client)
+    print(f"wrote {args.output} ({args.frames} frames about {args.axis}, {args.fps} fps{place})")
     return 0

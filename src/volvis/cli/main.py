@@ -23,7 +23,7 @@ from volvis.io.png import PngError
 from volvis.io.presets import PresetError
 from volvis.io.scenes import SceneFileError, describe_validation_error
 from volvis.model.scene import SceneFormatError
-from volvis.model.settings import FrameTooCostly
+from volvis.model.settings import ClusterError, FrameTooCostly
 
 #: Subcommand modules, in the order ``--help`` lists them.
 COMMANDS = (gui, info, convert, render, scenes, animate, explore, presets, warmup)
@@ -53,6 +53,7 @@ USER_ERRORS = (
     PngError,
     PresetError,
     FrameTooCostly,
+    ClusterError,
     OSError,
 )
 

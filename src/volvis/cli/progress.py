@@ -9,7 +9,7 @@ from __future__ import annotations
 import contextlib
 import sys
 from collections.abc import Callable, Iterator
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from volvis.model import RenderSettings, Volume
 
@@ -55,10 +55,13 @@ def ensure_gradient_for(volume: Volume, settings: RenderSettings) -> None:
         ensure_gradient(volume)
 
 
-def render_frame(volume: Volume, settings: RenderSettings) -> RenderResult:
-    """Render one full frame with progress bars for the gradient (when needed) and the rows."""
+def render_frame(volume: Volume, settings: RenderSettings, cluster: Any = None) -> RenderResult:
+    """Render one full frame with progress bars for the gradient (when needed) and the rows
+    (on the Dask cluster of the ``distributed.Client`` ``cluster``, if given)."""
     from volvis.render import render
 
+    if cluster is not None:
+        return render(volume, settings, cluster=cluster)
     ensure_gradient_for(volume, settings)
     with progress_bar("rendering") as update:
         return render(volume, settings, progress=update)

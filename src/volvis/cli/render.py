@@ -7,6 +7,7 @@ import argparse
 import numpy as np
 
 from volvis.cli.arguments import add_command, check_output
+from volvis.cli.cluster import add_cluster_arguments, cluster_client, where
 from volvis.cli.progress import render_frame
 from volvis.cli.sources import (
     add_scene_source_arguments,
@@ -30,6 +31,8 @@ examples:
       --zoom 1.3 --set shading.enabled=true -o tooth.png      (the tooth upright, shaded)
   volvis render --demo --set 'tf1d.points=[{"value":60,"a":0},{"value":255,"a":0.8}]' -o tf.png
   volvis render ct-series/ --preset "CT: bone" --azimuth 90 -o bone.png   (`volvis presets list`)
+  volvis render pig8.fld --workers 2 -o pig.png      (two worker processes, a sub-volume each)
+  volvis render pig8.fld --scheduler tcp://10.0.0.5:8786 -o pig.png   (a Dask cluster)
 
 Every PNG carries its scene in a text chunk: `volvis scene OUT.png` prints it and
 `volvis rerender OUT.png -o AGAIN.png` renders it again and compares the pixels.
@@ -69,6 +72,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     add_scene_source_arguments(parser, "scene JSON to start from (see `volvis defaults`)")
     add_view_arguments(parser)
+    add_cluster_arguments(parser)
     parser.add_argument("-o", "--output", required=True, metavar="OUT.png", help="image to write")
     parser.set_defaults(handler=run_render)
 
@@ -95,10 +99,12 @@ def run_render(args: argparse.Namespace) -> int:
     check_output(args.output, (".png",))
     require_recordable_path(args)
     source, settings = scene_and_volume(args)
-    result = render_frame(source.volume, settings)
+    with cluster_client(args) as client:
+        result = render_frame(source.volume, settings, client)
+        place = where(client)
     scene = Scene(volume=source.reference, settings=settings, build=current_build())
     write_png(args.output, result.rgba8(), scene)
-    described = f"{_describe(settings)}{level_note(source)}, {result.elapsed_s:.2f} s"
+    described = f"{_describe(settings)}{level_note(source)}, {result.elapsed_s:.2f} s{place}"
     print(f"wrote {args.output} ({described})")
     return 0
 

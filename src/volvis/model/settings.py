@@ -34,6 +34,12 @@ class FrameTooCostly(ValueError):
     (``volvis.render.bands.MAX_FRAME_SAMPLES``); the message names the settings to change."""
 
 
+class ClusterError(RuntimeError):
+    """A frame could not be cast on a Dask cluster (``volvis.render.distributed``): the
+    scheduler did not answer, it has no workers, or they failed the frame; the message says
+    which."""
+
+
 class RenderMode(StrEnum):
     """The ray-casting techniques."""
 

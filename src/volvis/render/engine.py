@@ -6,6 +6,7 @@ import time
 import weakref
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numba
 import numpy as np
@@ -25,8 +26,8 @@ from volvis.render.kernels.rgba8 import fill_rgba8
 from volvis.render.kernels.slicer import slice_kernel
 from volvis.render.levels import MAX_LEVEL, at_level, interactive_level, level_volume
 from volvis.render.ray_starts import NO_STARTS, ray_starts
-from volvis.render.rays import ray_parameters
-from volvis.render.registry import MODES
+from volvis.render.rays import local_rays, ray_parameters
+from volvis.render.registry import MODES, Merge
 from volvis.render.sampling import Grid, grid_of
 
 __all__ = ["FrameTooCostly", "RenderCancelled", "RenderResult", "kernel_ready", "render"]
@@ -137,6 +138,7 @@ def render(
     cancel: Callable[[], bool] | None = None,
     interactive: bool = False,
     level: int | None = None,
+    cluster: Any = None,
 ) -> RenderResult:
     """Render ``volume`` with ``settings``.
 
@@ -159,6 +161,10 @@ def render(
         The level of detail to read (``volvis.render.levels``): 0 the full resolution; None
         (the default) the coarsest whose voxels are no wider on screen than the frame's blocks
         (:func:`frame_level`: 0 for a full frame).
+    cluster
+        A ``distributed.Client``: cast the frame on its Dask cluster, sort-last
+        (``volvis.render.distributed``; ``progress`` hears of the whole frame only, ``level``
+        does not apply).
 
     Returns
     -------
@@ -175,6 +181,13 @@ def render(
     ValueError
         ``level`` is not one the frame can read.
     """
+    if cluster is not None:
+        from volvis.render.distributed import render_on_cluster  # it builds on this module
+
+        frame = render_on_cluster(cluster, volume, settings, interactive=interactive, cancel=cancel)
+        if progress is not None:
+            progress(1.0)
+        return frame
     start = time.perf_counter()
     k = settings.sampling.interactive_factor if interactive else 1
     shape = (settings.image.height, settings.image.width)
@@ -225,9 +238,26 @@ def _cast_halves(
     progress: Callable[[float], None] | None,
     cancel: Callable[[], bool] | None,
 ) -> tuple[np.ndarray, int]:
+    """The RGB image and samples of a frame with a cutting plane (see :func:`lay_halves`)."""
+    height, width = settings.image.height, settings.image.width
+
+    def cast_half(half: RenderSettings, index: int, count: int) -> tuple[np.ndarray, int]:
+        rgba = np.empty((height, width, 4), dtype=np.float32)  # every pixel is cast
+        shared = None if progress is None else _share(progress, index, count)
+        return rgba, _cast(volume, half, k, rgba, shared, cancel)
+
+    return lay_halves(volume, settings, cast_half)
+
+
+def lay_halves(
+    volume: Volume,
+    settings: RenderSettings,
+    cast_half: Callable[[RenderSettings, int, int], tuple[np.ndarray, int]],
+) -> tuple[np.ndarray, int]:
     """The RGB image and samples of a frame with a cutting plane (``volvis.render.cut``): each
-    half cast into an RGBA layer and laid over what is behind it, the far half first (a hidden
-    front half costs nothing)."""
+    half cast by ``cast_half(half, index, count)`` into a premultiplied RGBA layer (with its
+    samples) and laid over what is behind it, the far half first (a hidden front half costs
+    nothing)."""
     height, width = settings.image.height, settings.image.width
     image = np.empty((height, width, 3), dtype=np.float32)
     image[...] = background_rgb(settings)
@@ -239,9 +269,8 @@ def _cast_halves(
     for index, (half, opacity) in enumerate(far_first):
         if half is None:
             continue
-        rgba = np.empty((height, width, 4), dtype=np.float32)  # every pixel is cast
-        shared = None if progress is None else _share(progress, index, len(far_first))
-        samples += _cast(volume, half, k, rgba, shared, cancel)
+        rgba, taken = cast_half(half, index, len(far_first))
+        samples += taken
         lay_over(rgba, image, opacity)
     return image, samples
 
@@ -261,22 +290,72 @@ def _cast(
     level: int = 0,
 ) -> int:
     """Cast the frame of ``settings`` at block size ``k`` and level of detail ``level`` into
-    ``image`` (RGB over the background, or premultiplied RGBA); returns the samples taken."""
-    entry = MODES[settings.mode]
+    ``image`` (RGB over the background, or premultiplied RGBA) and lay its caps; returns the
+    samples taken."""
     height, width = image.shape[:2]
     data = kernel_data(volume)
     jitter = jitter_world(volume, settings)
     rays = ray_parameters(volume, data.shape, settings.camera, width, height, settings.clip, jitter)
     if level:
-        volume = level_volume(volume, level, entry.detail)
-        data, rays = kernel_data(volume), at_level(rays, level)
-    grid = grid_of(data)
+        volume = level_volume(volume, level, MODES[settings.mode].detail)
+        rays = at_level(rays, level)
     bands = frame_bands(volume, settings, rays, k)
+    samples = _cast_rays(volume, settings, k, image, rays, bands, progress, cancel)
+    return samples + lay_frame_caps(volume, settings, image, rays, k)
+
+
+def lay_frame_caps(
+    volume: Volume, settings: RenderSettings, image: np.ndarray, rays: np.ndarray, k: int
+) -> int:
+    """Lay the caps a frame of ``settings`` with ``rays`` (block size ``k``) draws
+    (``capped_planes``) over ``image`` (RGB, or premultiplied RGBA); returns the samples
+    taken."""
+    caps = capped_planes(volume, settings, rays)
+    if not caps:
+        return 0
+    block_rows = -(-image.shape[0] // k)
+    background = background_rgb(settings)
+    frame = Frame(0, block_rows, numba.get_num_threads(), k, rays, NO_STARTS, background)
+    return _lay_caps(volume, settings, caps, frame, grid_of(kernel_data(volume)), image)
+
+
+def cast_part(volume: Volume, settings: RenderSettings, rays: np.ndarray) -> tuple[np.ndarray, int]:
+    """One part of a frame cast over a sub-volume (``rays.part_rays``), as a cluster's worker
+    casts it: the float32 ``(H, W, 4)`` partial image that the technique's ``ModeEntry.merge``
+    combines with the other parts' (premultiplied RGBA; for the average, the unclipped windowed
+    mean and the sample count) and the samples taken. ``volume`` is the sub-volume, with the
+    whole volume's value range (``volvis.render.distributed``); no caps are laid."""
+    height, width = settings.image.height, settings.image.width
+    image = np.empty((height, width, 4), dtype=np.float32)
+    samples = _cast_rays(volume, settings, 1, image, rays, [(0, height)], None, None)
+    return image, samples
+
+
+def _cast_rays(
+    volume: Volume,
+    settings: RenderSettings,
+    k: int,
+    image: np.ndarray,
+    rays: np.ndarray,
+    bands: list[tuple[int, int]],
+    progress: Callable[[float], None] | None,
+    cancel: Callable[[], bool] | None,
+) -> int:
+    """Cast ``rays`` over ``volume`` into ``image``, band of block rows by band; returns the
+    samples taken."""
+    entry = MODES[settings.mode]
+    height, width = image.shape[:2]
+    data = kernel_data(volume)
+    grid = grid_of(data)
     params = entry.arguments(volume, settings, entry.gradient_of(volume, settings))
+    is_part = rays[0]["part_step"] != 0.0
+    if is_part and entry.merge is Merge.MEAN:
+        params = params._replace(partial=True)
     starts = NO_STARTS
     if entry.start_blocks is not None:
         blocks = entry.start_blocks(volume, settings)
-        starts = ray_starts(blocks, START_SHIFT, data.shape, rays, k, width, height)
+        placed = local_rays(rays) if is_part else rays
+        starts = ray_starts(blocks, START_SHIFT, data.shape, placed, k, width, height)
     block_rows = -(-height // k)
     counts = np.zeros(block_rows, dtype=np.int64)
     threads = numba.get_num_threads()
@@ -288,11 +367,7 @@ def _cast(
         entry.kernel(image, counts, frame, grid, params)
         if progress is not None:
             progress(row_stop / block_rows)
-    caps = capped_planes(volume, settings, rays)
-    if not caps:
-        return int(counts.sum())
-    cap_frame = Frame(0, block_rows, threads, k, rays, NO_STARTS, background)
-    return int(counts.sum()) + _lay_caps(volume, settings, caps, cap_frame, grid, image)
+    return int(counts.sum())
 
 
 def _lay_caps(

@@ -25,7 +25,8 @@ VEC3 = np.dtype([("x", "f8"), ("y", "f8"), ("z", "f8")])
 #: the box of voxel centres, 0 .. n − 1); ``planes`` the first ``plane_count`` rows
 #: ``(a, b, c, d)`` of the clipping planes in index space (``clip_rows``); ``jitter`` the world
 #: distance a ray's first sample moves by its pixel's ``sampling.pixel_jitter`` fraction (the
-#: step with ``Sampling.jitter``, else 0). A NumPy record,
+#: step with ``Sampling.jitter``, else 0). The ``part_`` fields make the rays a part of a frame
+#: cast over a sub-volume (:func:`part_rays`; ``part_step`` 0 for a whole frame). A NumPy record,
 #: not a named tuple: Numba's parallel loops take arrays and flat tuples only.
 RAYS = np.dtype(
     [
@@ -44,6 +45,10 @@ RAYS = np.dtype(
         ("planes", "f8", (MAX_CLIP_PLANES, 4)),
         ("plane_count", "i8"),
         ("jitter", "f8"),
+        ("part_lower", VEC3),
+        ("part_upper", VEC3),
+        ("part_offset", VEC3),
+        ("part_step", "f8"),
     ]
 )
 
@@ -160,3 +165,40 @@ def from_normal_side(volume: Volume, rays: np.ndarray, plane: ClipPlane) -> bool
         eye = np.array(ray["origin"].tolist()) * scale + np.array(ray["centre_index"].tolist())
         return float(row[:3] @ eye + row[3]) < 0.0
     return float(row[:3] @ (np.array(ray["direction"].tolist()) * scale)) > 0.0
+
+
+def part_rays(
+    rays: np.ndarray,
+    lower_xyz: np.ndarray,
+    upper_xyz: np.ndarray,
+    offset_xyz: tuple[int, int, int],
+    step_world: float,
+) -> np.ndarray:
+    """``rays`` (a whole frame's, in the whole volume's index space) cast as one part of the
+    frame, over a sub-volume (docs/distributed.md, "Sort-last").
+
+    The part takes the samples of the whole frame's lattice (``step_world`` apart from each
+    ray's entry into the whole volume) that lie in the half-open index-space box
+    ``[lower_xyz, upper_xyz)`` (±inf on the whole volume's faces), so parts that tile the volume
+    take every sample once. Its voxels are the sub-volume whose voxel 0 is the whole volume's
+    voxel ``offset_xyz`` (the box with a border of ghost voxels).
+    """
+    out = rays.copy()
+    out[0]["part_lower"] = tuple(float(v) for v in lower_xyz)
+    out[0]["part_upper"] = tuple(float(v) for v in upper_xyz)
+    out[0]["part_offset"] = tuple(float(v) for v in offset_xyz)
+    out[0]["part_step"] = step_world
+    out.flags.writeable = False
+    return out
+
+
+def local_rays(rays: np.ndarray) -> np.ndarray:
+    """Rays of a part (:func:`part_rays`) in its sub-volume's index space (its box, the world
+    origin's index), for the passes that place the sub-volume's blocks (``ray_starts``)."""
+    out = rays.copy()
+    ray = out[0]
+    offset = np.array(ray["part_offset"].tolist())
+    for name in ("centre_index", "box_lower", "box_upper"):
+        ray[name] = tuple(np.array(ray[name].tolist()) - offset)
+    out.flags.writeable = False
+    return out

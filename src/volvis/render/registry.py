@@ -25,6 +25,20 @@ from volvis.render.kernels.projection import maximum_kernel, mean_kernel, minimu
 from volvis.render.kernels.slicer import slice_kernel
 
 
+class Merge(StrEnum):
+    """How the partial images of a frame's parts, cast over sub-volumes, make the frame
+    (sort-last compositing, ``volvis.render.distributed``)."""
+
+    OVER = "over"
+    """Premultiplied colour and opacity, laid front to back (the over operator)."""
+    MAX = "max"
+    """The greatest grey level of the parts whose rays met their sub-volume."""
+    MIN = "min"
+    """The least grey level of the parts whose rays met their sub-volume."""
+    MEAN = "mean"
+    """The parts' windowed means weighted by their sample counts, then clipped to [0, 1]."""
+
+
 class GradientUse(StrEnum):
     """When a technique reads the gradient volume (16 bytes a voxel, computed on first need)."""
 
@@ -73,6 +87,10 @@ class ModeEntry:
     pre_integrable
         Whether ``sampling.pre_integrated`` classifies its segments (compositing through the
         1-D TF; its arguments builder reads the setting).
+    merge
+        How the parts of a frame cast over sub-volumes combine (:class:`Merge`); None: the
+        technique is cast whole, on the machine that holds the volume (the slicer's one sample a
+        pixel).
     """
 
     label: str
@@ -84,6 +102,7 @@ class ModeEntry:
     capped: bool = True
     detail: Reduction | None = None
     pre_integrable: bool = False
+    merge: Merge | None = Merge.OVER
 
     @property
     def uses_grey_window(self) -> bool:
@@ -117,6 +136,7 @@ MODES: dict[RenderMode, ModeEntry] = {
         arguments.slice_arguments,
         frozenset({"window", "tf1d", "slicer"}),
         capped=False,
+        merge=None,
     ),
     RenderMode.MIP: ModeEntry(
         "Maximum intensity projection (MIP)",
@@ -124,6 +144,7 @@ MODES: dict[RenderMode, ModeEntry] = {
         arguments.maximum_arguments,
         _GREY,
         detail=Reduction.MAX,
+        merge=Merge.MAX,
     ),
     RenderMode.MINIP: ModeEntry(
         "Minimum intensity projection",
@@ -131,9 +152,15 @@ MODES: dict[RenderMode, ModeEntry] = {
         arguments.minimum_arguments,
         _GREY,
         detail=Reduction.MIN,
+        merge=Merge.MIN,
     ),
     RenderMode.AVERAGE: ModeEntry(
-        "Average (X-ray)", mean_kernel, arguments.mean_arguments, _GREY, detail=Reduction.MEAN
+        "Average (X-ray)",
+        mean_kernel,
+        arguments.mean_arguments,
+        _GREY,
+        detail=Reduction.MEAN,
+        merge=Merge.MEAN,
     ),
     RenderMode.COMPOSITE: ModeEntry(
         "Compositing (1-D transfer function)",

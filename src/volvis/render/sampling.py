@@ -117,6 +117,59 @@ def setup_ray(row, col, rays, parallel, direction):  # pragma: no cover - compil
     return ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz
 
 
+@numba.njit(cache=True, fastmath=FASTMATH)
+def own_part(ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, rays):  # pragma: no cover - compiled
+    """For the rays of a part of a frame (``rays.part_rays``): the ray set up by
+    :func:`setup_ray` (whole-volume index space) moved into the part's sub-volume, and the
+    ``t_out`` and ``t_first`` that make a march take exactly the part's samples of the whole
+    ray's lattice (no sample, ``t_out = −inf``, where it has none).
+
+    The samples are those from the first at or past the ray's entry into the part's half-open
+    box to the last before its exit; neighbouring parts work out their shared face's ray
+    parameter with the same operations, so each sample falls to one part. A march may still
+    read the sample before its first (a crossing, a segment): it lies in the ghost border.
+    """
+    step = rays.part_step
+    n = sample_count(t_in, t_out, step)
+    lower, upper = rays.part_lower, rays.part_upper
+    p_in, p_out = _part_slab(ox, ix, lower.x, upper.x, t_in, t_out)
+    p_in, p_out = _part_slab(oy, iy, lower.y, upper.y, p_in, p_out)
+    p_in, p_out = _part_slab(oz, iz, lower.z, upper.z, p_in, p_out)
+    offset = rays.part_offset
+    ox, oy, oz = ox - offset.x, oy - offset.y, oz - offset.z
+    begin = _samples_before(p_in, t_in, t_out, step, n)
+    end = _samples_before(p_out, t_in, t_out, step, n)
+    if not p_out >= p_in or end <= begin:
+        return ox, oy, oz, -math.inf, t_first
+    if begin > 0:
+        t_first = max(t_first, t_in + (begin + 0.5) * step)  # first_sample gives ``begin``
+    return ox, oy, oz, t_in + (end - 1) * step, t_first
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def _part_slab(origin, direction, lower, upper, t_in, t_out):  # pragma: no cover - compiled
+    """``[t_in, t_out]`` cut to the slab ``lower ≤ x < upper`` of one axis (a ray along the
+    slab's faces belongs to the slab it starts in)."""
+    if abs(direction) < EPSILON:
+        return (t_in, t_out) if lower <= origin < upper else (math.inf, -math.inf)
+    t0 = (lower - origin) / direction
+    t1 = (upper - origin) / direction
+    if t0 > t1:
+        t0, t1 = t1, t0
+    return max(t_in, t0), min(t_out, t1)
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def _samples_before(t, t_in, t_out, step, n):  # pragma: no cover - compiled
+    """How many of the ray's ``n`` samples ``t_in + k·step`` come before ray parameter ``t``
+    (all from the ray's end on)."""
+    if t <= t_in:
+        return 0
+    if t >= t_out:
+        return n
+    return min(int(math.ceil((t - t_in) / step)), n)
+
+
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def _half_space(ox, oy, oz, ix, iy, iz, planes, plane, t_in, t_out):  # pragma: no cover
     """``[t_in, t_out]`` cut to where the ray keeps ``a·x + b·y + c·z + d ≥ 0`` (row ``plane``

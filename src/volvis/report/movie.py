@@ -10,6 +10,7 @@ import contextlib
 import os
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -34,8 +35,10 @@ def write_movie(
     *,
     progress: Callable[[float], None] | None = None,
     cancel: Callable[[], bool] | None = None,
+    cluster: Any = None,
 ) -> None:
-    """Render each of ``frames`` and write them to ``path`` (``.mp4`` or ``.gif``) atomically.
+    """Render each of ``frames`` and write them to ``path`` (``.mp4`` or ``.gif``) atomically
+    (each frame cast on the Dask cluster of the ``distributed.Client`` ``cluster``, if given).
 
     Each frame goes to the encoder as soon as it is rendered, so memory holds one frame, not
     the movie. ``progress`` receives the fraction of the movie rendered; ``cancel`` is polled
@@ -54,6 +57,7 @@ def write_movie(
                 settings,
                 progress=lambda fraction, i=index: report((i + fraction) / len(frames)),
                 cancel=cancel,
+                cluster=cluster,
             ).rgba8()[..., :3]
             append(rgb)
         if cancel is not None and cancel():

@@ -24,6 +24,10 @@ techniques without one): no sample before it can be visible, and ``inf`` means n
 pixel is the background (RGB) at once, without setting up the ray or calling the march function
 (on pig8 that is 70 % of the composite rays, and the call alone cost a fifth of the frame).
 
+The rays of a part of a frame (``rays.part_rays``: a sub-volume's share of a frame cast on a
+cluster) take only their part's samples of each ray (``sampling.own_part``); a march starts at
+``t_first`` and ends at ``t_out`` as it is handed them.
+
 Rays of a row are cast left to right, and each march function is handed a ``hint`` (a float)
 that the march of the ray before returned (−inf for a row's first ray): neighbouring rays see
 nearly the same values, so a technique may use it to guess where to start (MIP does); the
@@ -38,7 +42,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from volvis.render.sampling import FASTMATH, parallel_rays, ray_direction, setup_ray
+from volvis.render.sampling import FASTMATH, own_part, parallel_rays, ray_direction, setup_ray
 
 
 class View(NamedTuple):
@@ -124,6 +128,10 @@ def cast_row(image, block_row, view, grid, march, params):  # pragma: no cover
             ox, oy, oz, ix, iy, iz, t_in, t_out, dx, dy, dz = setup_ray(
                 row, col, rays, parallel, direction
             )
+            if rays.part_step != 0.0:
+                ox, oy, oz, t_out, t_first = own_part(
+                    ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, rays
+                )
             r, g, b, a, samples, hint = march(
                 grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint
             )

@@ -19,6 +19,7 @@ from volvis.render.kernels.cast import cast_row, cast_slot, frame_slots
 from volvis.render.kernels.common import grey
 from volvis.render.sampling import (
     FASTMATH,
+    first_sample,
     inner_cell,
     leap,
     octant,
@@ -63,11 +64,17 @@ class MeanParams(NamedTuple):
     step: float
     window_low: float
     window_scale: float
+    partial: bool = False
+    """Return the unclipped ``(mean − low) / (high − low)`` and the sample count (as red and
+    green) of the ray's samples, for a part of a frame whose parts' means are merged."""
 
 
 @numba.njit(cache=True, fastmath=FASTMATH)
-def _extreme(grid, ox, oy, oz, ix, iy, iz, t_in, t_out, params, sign, hint):  # pragma: no cover
-    """Largest of ``sign * value`` along the ray, its sample count and the samples taken.
+def _extreme(
+    grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, params, sign, hint
+):  # pragma: no cover - compiled
+    """Largest of ``sign * value`` along the ray from the sample ``first_sample`` picks for
+    ``t_first``, its sample count and the samples taken.
 
     ``hint`` (the previous ray's result) gives a guess of the result, lowered by a margin; a
     first pass samples only the blocks whose bound exceeds the guess. If the largest value it
@@ -77,9 +84,10 @@ def _extreme(grid, ox, oy, oz, ix, iy, iz, t_in, t_out, params, sign, hint):  # 
     n = sample_count(t_in, t_out, params.step)
     if n == 0:
         return -math.inf, n, 0
+    first = first_sample(t_first, t_in, 1.0 / params.step)
     guess = sign * hint - params.guess_margin
     rx, ry, rz = reciprocals(ix, iy, iz)
-    ray = (ox, oy, oz, ix, iy, iz, rx, ry, rz, t_in, n)
+    ray = (ox, oy, oz, ix, iy, iz, rx, ry, rz, t_in, n, first)
     leaps = params.leaps[octant(ix, iy, iz)]
     best, taken = _extreme_pass(grid, ray, params, leaps, sign, -math.inf, guess)
     if best < guess:
@@ -96,13 +104,13 @@ def _extreme_pass(grid, ray, params, leaps, sign, best, floor):  # pragma: no co
     over); returns it and the samples taken."""
     step, blocks, shift = params.step, params.bounds, params.shift
     level_low, level_scale = params.level_low, params.level_scale
-    ox, oy, oz, ix, iy, iz, rx, ry, rz, t_in, n = ray
+    ox, oy, oz, ix, iy, iz, rx, ry, rz, t_in, n, s = ray
     nx, ny, nz = grid.nx, grid.ny, grid.nz
     inv_step = 1.0 / step
     levels = leaps.shape[0]
     taken = 0
-    walk = walk_start(ox, oy, oz, ix, iy, iz, rx, ry, rz, t_in, nx, ny, nz, shift)
-    s = 0
+    t_start = t_in + s * step
+    walk = walk_start(ox, oy, oz, ix, iy, iz, rx, ry, rz, t_start, nx, ny, nz, shift)
     bound = max(best, floor)
     level = min(int((bound - level_low) * level_scale), levels - 1)
     while s < n:
@@ -151,7 +159,7 @@ def _segment_extreme(grid, ray, step, s, s_end, sign, best):  # pragma: no cover
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def _segment_extreme_in(voxels, grid, ray, step, s, s_end, sign, best):  # pragma: no cover
     """``_segment_extreme`` reading ``voxels`` (see ``trilinear_in``)."""
-    ox, oy, oz, ix, iy, iz, _rx, _ry, _rz, t_in, _n = ray
+    ox, oy, oz, ix, iy, iz, _rx, _ry, _rz, t_in, _n, _first = ray
     nx, ny, nz = grid.nx, grid.ny, grid.nz
     t = t_in + s * step
     x, y, z = ox + t * ix, oy + t * iy, oz + t * iz
@@ -172,7 +180,9 @@ def march_maximum(
     grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint
 ):  # pragma: no cover
     """MIP of one ray; ``params`` is a :class:`ProjectionParams`."""
-    value, n, taken = _extreme(grid, ox, oy, oz, ix, iy, iz, t_in, t_out, params, 1.0, hint)
+    value, n, taken = _extreme(
+        grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, params, 1.0, hint
+    )
     return _grey_or_clear(value, n, taken, params, hint)
 
 
@@ -181,7 +191,9 @@ def march_minimum(
     grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint
 ):  # pragma: no cover
     """MinIP of one ray; ``params`` is a :class:`ProjectionParams` of negated values."""
-    value, n, taken = _extreme(grid, ox, oy, oz, ix, iy, iz, t_in, t_out, params, -1.0, hint)
+    value, n, taken = _extreme(
+        grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, params, -1.0, hint
+    )
     return _grey_or_clear(value, n, taken, params, hint)
 
 
@@ -199,15 +211,18 @@ def _grey_or_clear(value, n, taken, params, hint):  # pragma: no cover - compile
 def march_mean(
     grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint
 ):  # pragma: no cover
-    """Average of one ray; ``params`` is a :class:`MeanParams`."""
-    step, low, scale = params
+    """Average of one ray from the sample ``first_sample`` picks for ``t_first``; ``params``
+    is a :class:`MeanParams`."""
+    step, low, scale, partial = params
     nx, ny, nz = grid.nx, grid.ny, grid.nz
     n = sample_count(t_in, t_out, step)
-    if n == 0:
+    first = first_sample(t_first, t_in, 1.0 / step)
+    if n <= first:
         return 0.0, 0.0, 0.0, 0.0, 0, hint
     total = 0.0
-    x, y, z = ox + t_in * ix, oy + t_in * iy, oz + t_in * iz
-    for _ in range(n):
+    t = t_in + first * step
+    x, y, z = ox + t * ix, oy + t * iy, oz + t * iz
+    for _ in range(first, n):
         x0, a = inner_cell(x, nx)
         y0, b = inner_cell(y, ny)
         z0, c = inner_cell(z, nz)
@@ -215,8 +230,11 @@ def march_mean(
         x += ix * step
         y += iy * step
         z += iz * step
-    level = grey(total / n, low, scale)
-    return level, level, level, 1.0, n, hint
+    count = n - first
+    if partial:
+        return (total / count - low) * scale, float(count), 0.0, 1.0, count, hint
+    level = grey(total / count, low, scale)
+    return level, level, level, 1.0, count, hint
 
 
 @numba.njit(cache=True, fastmath=FASTMATH)

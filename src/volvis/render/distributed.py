@@ -1,0 +1,554 @@
+"""Frames cast on a Dask cluster: sort-last compositing of sub-volumes (docs/distributed.md).
+
+About this technique: the volume is cut by a k-d tree of axis-aligned planes on brick
+boundaries (:data:`BRICK_VOXELS`) into one part per worker; each part's voxels, with a border of
+ghost voxels wide enough for the samples, crossings and gradients a march reads next to the
+part's faces, are sent to its worker once and stay there for the frames that follow (data
+locality: the same worker casts the same part every frame). Each worker casts its part of the
+frame: the whole frame's rays and sample lattice, of which it takes the samples inside its
+half-open box (``rays.part_rays``), into a partial image; the client merges the partial images
+as the technique's ``ModeEntry.merge`` says: premultiplied colour and opacity laid front to
+back in the view's visibility order (the k-d tree's: at each plane, the side of the eye or the
+side the rays come from first), the greatest or least grey level, or the windowed means
+weighted by their sample counts. Frames with a cutting plane merge each half and lay one over
+the other; caps, the slicer and interactive frames are cast on the client, which holds the
+volume (one sample a pixel, or a few rays).
+
+Early ray termination happens per part: a ray that reaches the threshold inside a part stops
+there and the merge takes nothing behind it; a ray that reaches it only with the parts in front
+of it keeps the samples its part takes past that point, at most ``1 − early_termination`` of
+the pixel (docs/distributed.md).
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+import weakref
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numba
+import numpy as np
+
+from volvis.model.settings import ClusterError, RenderSettings
+from volvis.model.volume import Volume
+from volvis.render.arguments import background_rgb, jitter_world, step_world
+from volvis.render.bands import frame_bands
+from volvis.render.derived import kernel_data
+from volvis.render.engine import (
+    RenderCancelled,
+    RenderResult,
+    cast_part,
+    lay_frame_caps,
+    lay_halves,
+    render,
+)
+from volvis.render.kernels.layers import lay_over
+from volvis.render.rays import part_rays, ray_parameters
+from volvis.render.registry import MODES, Merge
+
+#: Parts are cut on multiples of this many voxels (the bricks of a chunked store).
+BRICK_VOXELS = 64
+#: Ghost voxels beyond a step's reach: the trilinear cell and the central differences of its
+#: corners' gradients.
+GHOST_MARGIN_VOXELS = 3
+#: Seconds a frame waits for its parts before it fails with :class:`ClusterError`.
+FRAME_TIMEOUT_S = 300.0
+#: Seconds between two looks at whether a frame's parts are done.
+_POLL_S = 0.002
+
+
+@dataclass(frozen=True)
+class Part:
+    """One sub-volume of a split.
+
+    Attributes
+    ----------
+    lower_xyz, upper_xyz
+        The half-open index-space box whose samples the part takes (±inf on the volume's
+        faces).
+    start_zyx, stop_zyx
+        The voxels sent to the worker: the box and its ghost border, cut to the volume.
+    """
+
+    lower_xyz: tuple[float, float, float]
+    upper_xyz: tuple[float, float, float]
+    start_zyx: tuple[int, int, int]
+    stop_zyx: tuple[int, int, int]
+
+    @property
+    def voxels(self) -> tuple[slice, slice, slice]:
+        """The slices of the whole volume's ``data`` sent to the part's worker."""
+        return tuple(slice(a, b) for a, b in zip(self.start_zyx, self.stop_zyx, strict=True))
+
+    @property
+    def offset_xyz(self) -> tuple[int, int, int]:
+        """The whole volume's index of the sub-volume's voxel 0."""
+        return self.start_zyx[::-1]
+
+
+@dataclass(frozen=True)
+class Split:
+    """A k-d tree node: the plane ``index[axis] = coordinate`` (x, y, z: 0, 1, 2) with the
+    parts below and above it, or a leaf (``axis`` −1) holding part ``leaf``."""
+
+    axis: int = -1
+    coordinate: int = 0
+    below: Split | None = None
+    above: Split | None = None
+    leaf: int = 0
+
+
+def split_volume(
+    shape_zyx: Sequence[int], count: int, brick: int = BRICK_VOXELS
+) -> tuple[Split, list[tuple[list, list]]]:
+    """A k-d tree of at most ``count`` parts of a volume of ``shape_zyx`` voxels: each node
+    cuts its box's longest axis (in bricks of ``brick`` voxels) in proportion to the parts on
+    either side; a box one brick long on every axis is not cut. Returns the tree and each
+    leaf's index-space box ``([lower x, y, z], [upper x, y, z])`` (±inf on the volume's
+    faces)."""
+    boxes: list[tuple[list, list]] = []
+    extent = [int(n) for n in shape_zyx[::-1]]
+
+    def build(lower: list[float], upper: list[float], parts: int) -> Split:
+        low = [0 if math.isinf(v) else int(v) for v in lower]
+        high = [extent[a] if math.isinf(upper[a]) else int(upper[a]) for a in range(3)]
+        bricks = [-(-(high[a] - low[a]) // brick) for a in range(3)]
+        axis = int(np.argmax(bricks))
+        if parts <= 1 or bricks[axis] < 2:
+            boxes.append((lower, upper))
+            return Split(leaf=len(boxes) - 1)
+        below_parts = parts // 2
+        cut_bricks = max(1, min(bricks[axis] - 1, round(bricks[axis] * below_parts / parts)))
+        coordinate = low[axis] + cut_bricks * brick
+        upper_below, lower_above = list(upper), list(lower)
+        upper_below[axis] = lower_above[axis] = float(coordinate)
+        below = build(lower, upper_below, below_parts)
+        above = build(lower_above, upper, parts - below_parts)
+        return Split(axis, coordinate, below, above)
+
+    infinite = [-math.inf] * 3, [math.inf] * 3
+    return build(*infinite, max(1, count)), boxes
+
+
+def visibility_order(tree: Split, rays: np.ndarray) -> list[int]:
+    """The leaves of ``tree`` front to back for the frame's ``rays`` (``RAYS``): at each plane,
+    perspective, the side of the eye first; orthographic, the side the rays come from."""
+    ray = rays[0]
+    scale = np.array(ray["inverse_spacing"].tolist())
+    perspective = math.isfinite(float(ray["t_min"]))
+    eye = np.array(ray["origin"].tolist()) * scale + np.array(ray["centre_index"].tolist())
+    direction = np.array(ray["direction"].tolist()) * scale
+    order: list[int] = []
+
+    def visit(node: Split) -> None:
+        if node.axis < 0:
+            order.append(node.leaf)
+            return
+        if perspective:
+            below_first = eye[node.axis] < node.coordinate
+        else:
+            below_first = direction[node.axis] >= 0.0
+        first, second = (node.below, node.above) if below_first else (node.above, node.below)
+        visit(first)
+        visit(second)
+
+    visit(tree)
+    return order
+
+
+def ghost_voxels(settings: RenderSettings) -> int:
+    """Ghost voxels a part needs beyond its box: a step (a march reads the sample before its
+    first) and :data:`GHOST_MARGIN_VOXELS`."""
+    return math.ceil(settings.sampling.step_voxels) + GHOST_MARGIN_VOXELS
+
+
+def parts_of(
+    shape_zyx: Sequence[int], count: int, ghost: int, brick: int = BRICK_VOXELS
+) -> tuple[Split, list[Part]]:
+    """The split of :func:`split_volume` with each part's voxels (its box and ``ghost``
+    voxels around it, cut to the volume)."""
+    tree, boxes = split_volume(shape_zyx, count, brick)
+    extent = [int(n) for n in shape_zyx[::-1]]
+    parts = []
+    for lower, upper in boxes:
+        start = [0 if math.isinf(lower[a]) else max(0, int(lower[a]) - ghost) for a in range(3)]
+        stop = [
+            extent[a] if math.isinf(upper[a]) else min(extent[a], int(upper[a]) + ghost + 1)
+            for a in range(3)
+        ]
+        parts.append(Part(tuple(lower), tuple(upper), tuple(start[::-1]), tuple(stop[::-1])))
+    return tree, parts
+
+
+# --- on the worker -----------------------------------------------------------------------------
+
+#: Sub-volumes a worker process holds, by the key of their voxels' Dask future.
+_part_volumes: dict[str, Volume] = {}
+_part_lock = threading.Lock()
+
+
+class _PartVolume(Volume):
+    """A sub-volume that reports the whole volume's value range, so the tables, windows and
+    thresholds built from it are the whole frame's."""
+
+    @property
+    def value_range(self) -> tuple[float, float]:
+        return self.metadata["whole_value_range"]
+
+
+def cast_on_worker(
+    voxels: np.ndarray,
+    key: str,
+    spacing: tuple[float, float, float],
+    value_range: tuple[float, float],
+    settings: RenderSettings,
+    rays: np.ndarray,
+    threads: int,
+) -> tuple[tuple[int, int, int, int], np.ndarray, int, float]:
+    """A worker's task: cast its part of a frame (``rays``) over the sub-volume ``voxels``
+    (kept, with what the renderer derives from it, for the next frames under ``key``). Returns
+    the bounding rows and columns ``(top, bottom, left, right)`` of the pixels the part
+    touches, their partial image, the samples taken and the seconds the cast took."""
+    start = time.perf_counter()
+    with _part_lock:
+        volume = _part_volumes.get(key)
+        if volume is None:
+            volume = _PartVolume(voxels, spacing, metadata={"whole_value_range": value_range})
+            _part_volumes[key] = volume
+    numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
+    image, samples = cast_part(volume, settings, rays)
+    touched = image[..., 3] != 0.0
+    rows, cols = np.flatnonzero(touched.any(axis=1)), np.flatnonzero(touched.any(axis=0))
+    if rows.size == 0:
+        box, partial = (0, 0, 0, 0), np.zeros((0, 0, 4), np.float32)
+    else:
+        box = (int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1)
+        partial = np.ascontiguousarray(image[box[0] : box[1], box[2] : box[3]])
+    return box, partial, samples, time.perf_counter() - start
+
+
+def forget_parts(keys: Sequence[str]) -> None:
+    """A worker's task: let go of the sub-volumes held under ``keys``."""
+    with _part_lock:
+        for key in keys:
+            _part_volumes.pop(key, None)
+
+
+# --- on the client -----------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Layout:
+    """How a frame cut on a cluster is laid out.
+
+    Attributes
+    ----------
+    parts
+        Number of sub-volumes (at most; shared in turn among the workers); 0: one a worker.
+    brick_voxels
+        Parts are cut on multiples of this many voxels.
+    """
+
+    parts: int = 0
+    brick_voxels: int = BRICK_VOXELS
+
+
+@dataclass
+class _Placement:
+    """A volume's parts on a cluster's workers: their voxels' futures and the workers."""
+
+    tree: Split
+    parts: list[Part]
+    workers: list[str]
+    futures: list[Any]
+    threads: list[int]
+
+
+@dataclass
+class ClusterFrame:
+    """How the last frame cast on a cluster went (for a status bar): the scheduler's address,
+    the workers, the frame's seconds in all, waiting for the workers and in the slowest part's
+    cast, and the partial images' bytes received."""
+
+    address: str
+    workers: int
+    elapsed_s: float
+    cluster_s: float = 0.0
+    worker_s: float = 0.0
+    bytes_received: int = 0
+
+
+_placements: weakref.WeakKeyDictionary[Volume, dict[tuple, _Placement]] = (
+    weakref.WeakKeyDictionary()
+)
+_placement_lock = threading.Lock()
+#: The last frame cast on a cluster in this process.
+last_frame: ClusterFrame | None = None
+
+
+def _workers(client: Any) -> dict[str, int]:
+    """The cluster's workers (address → threads), sorted by address."""
+    info = client.scheduler_info(n_workers=-1)["workers"]
+    return {address: int(info[address].get("nthreads", 1)) for address in sorted(info)}
+
+
+def _place(client: Any, volume: Volume, ghost: int, layout: Layout) -> _Placement:
+    """The volume's parts on the client's workers (in turn), sent there on first use and kept
+    while the volume lives and the workers and the layout stay the same."""
+    workers = _workers(client)
+    if not workers:
+        raise ClusterError(f"the Dask cluster at {client.scheduler.address} has no workers")
+    key = (id(client), tuple(workers), ghost, layout)
+    with _placement_lock:
+        placed = _placements.setdefault(volume, {})
+        if key in placed:
+            return placed[key]
+        for stale in list(placed):
+            if stale[0] == id(client):
+                _release(client, placed.pop(stale))
+    count = layout.parts or len(workers)
+    tree, parts = parts_of(kernel_data(volume).shape, count, ghost, layout.brick_voxels)
+    addresses = [list(workers)[index % len(workers)] for index in range(len(parts))]
+    futures = [
+        client.scatter(np.ascontiguousarray(volume.data[part.voxels]), workers=[address])
+        for part, address in zip(parts, addresses, strict=True)
+    ]
+    placement = _Placement(tree, parts, addresses, futures, [workers[a] for a in addresses])
+    with _placement_lock:
+        _placements.setdefault(volume, {})[key] = placement
+    return placement
+
+
+def _release(client: Any, placement: _Placement) -> None:
+    """Let the workers go of a placement's sub-volumes."""
+    keys = [future.key for future in placement.futures]
+    for address in set(placement.workers):
+        client.submit(forget_parts, keys, workers=[address], pure=False)
+    for future in placement.futures:
+        future.release()
+
+
+def forget(client: Any, volume: Volume) -> None:
+    """Drop the volume's parts from the cluster (the next frame sends them again)."""
+    with _placement_lock:
+        placed = _placements.get(volume, {})
+        stale = [key for key in placed if key[0] == id(client)]
+        placements = [placed.pop(key) for key in stale]
+    for placement in placements:
+        _release(client, placement)
+
+
+def render_on_cluster(
+    client: Any,
+    volume: Volume,
+    settings: RenderSettings,
+    *,
+    interactive: bool = False,
+    cancel: Callable[[], bool] | None = None,
+    layout: Layout = Layout(),
+) -> RenderResult:
+    """Render ``volume`` with ``settings`` on the Dask cluster of ``client``
+    (``distributed.Client``), sort-last (see the module's docstring); the same frame as
+    :func:`volvis.render.render` within 1/255.
+
+    Interactive frames, the slicer and the caps of clipping planes are cast on this machine.
+    ``cancel`` is polled while the workers cast (see :func:`volvis.render.render`).
+
+    Raises
+    ------
+    ClusterError
+        The cluster failed the frame twice (a worker lost with its part is sent its part again
+        once), has no workers, or took longer than :data:`FRAME_TIMEOUT_S`.
+    FrameTooCostly, RenderCancelled
+        As :func:`volvis.render.render`.
+    """
+    if interactive or MODES[settings.mode].merge is None:
+        return render(volume, settings, interactive=interactive, cancel=cancel)
+    start = time.perf_counter()
+    global last_frame
+    for attempt in range(2):
+        frame = ClusterFrame(client.scheduler.address, len(_workers(client)), 0.0)
+        try:
+            image, samples = _frame(_Job(client, frame, cancel, layout), volume, settings)
+            break
+        except (ClusterError, RenderCancelled):
+            raise
+        except Exception as error:  # a lost worker, a cancelled future, a timeout
+            forget(client, volume)
+            if attempt == 1:
+                message = f"the Dask cluster could not render the frame: {error}"
+                raise ClusterError(message) from error
+    frame.elapsed_s = time.perf_counter() - start
+    last_frame = frame
+    return RenderResult(
+        image=image,
+        settings=settings,
+        elapsed_s=frame.elapsed_s,
+        samples=samples,
+        interactive_factor=1,
+        volume=weakref.ref(volume),
+    )
+
+
+@dataclass
+class _Job:
+    """A frame on its way through the cluster: the client, the record of how it goes, the
+    cancel callback and the parts' layout."""
+
+    client: Any
+    frame: ClusterFrame
+    cancel: Callable[[], bool] | None
+    layout: Layout
+
+
+def _frame(job: _Job, volume: Volume, settings: RenderSettings) -> tuple[np.ndarray, int]:
+    """The RGB image and samples of a frame of ``settings`` (its halves laid over each other,
+    with a cutting plane: ``engine.lay_halves``)."""
+    if settings.clip.cut is not None:
+        return lay_halves(volume, settings, lambda half, _index, _count: _layer(job, volume, half))
+    rgba, samples = _layer(job, volume, settings)
+    image = np.empty((*rgba.shape[:2], 3), dtype=np.float32)
+    image[...] = background_rgb(settings)
+    lay_over(rgba, image, 1.0)
+    return image, samples
+
+
+def _layer(job: _Job, volume: Volume, settings: RenderSettings) -> tuple[np.ndarray, int]:
+    """One cast of ``settings`` as a premultiplied RGBA layer, its caps laid on it here."""
+    height, width = settings.image.height, settings.image.width
+    rays = ray_parameters(
+        volume, kernel_data(volume).shape, settings.camera, width, height, settings.clip,
+        jitter_world(volume, settings),
+    )  # fmt: skip
+    frame_bands(volume, settings, rays, 1)  # FrameTooCostly before anything is sent
+    client, frame = job.client, job.frame
+    placement = _place(client, volume, ghost_voxels(settings), job.layout)
+    step = step_world(volume, settings)
+    futures = [
+        client.submit(
+            cast_on_worker, voxels, voxels.key, volume.spacing, volume.value_range, settings,
+            part_rays(rays, part.lower_xyz, part.upper_xyz, part.offset_xyz, step), threads,
+            workers=[address], allow_other_workers=False, pure=False,
+        )
+        for part, address, voxels, threads in zip(
+            placement.parts, placement.workers, placement.futures, placement.threads, strict=True
+        )
+    ]  # fmt: skip
+    sent = time.perf_counter()
+    _wait(futures, job.cancel, sent + FRAME_TIMEOUT_S)
+    results = client.gather(futures)
+    frame.cluster_s += time.perf_counter() - sent
+    frame.bytes_received += sum(result[1].nbytes for result in results)
+    frame.worker_s += max(result[3] for result in results)
+    order = visibility_order(placement.tree, rays)
+    rgba = merge(
+        [results[index][:2] for index in order], MODES[settings.mode].merge, (height, width),
+        settings.sampling.early_termination,
+    )  # fmt: skip
+    samples = sum(result[2] for result in results)
+    return rgba, samples + lay_frame_caps(volume, settings, rgba, rays, 1)
+
+
+def _wait(futures: list[Any], cancel: Callable[[], bool] | None, deadline: float) -> None:
+    """Wait for ``futures`` to finish, polling ``cancel`` (the futures are cancelled and
+    :class:`RenderCancelled` raised when it says so) until ``deadline`` (``perf_counter``)."""
+    while not all(future.done() for future in futures):
+        if cancel is not None and cancel():
+            for future in futures:
+                future.cancel()
+            raise RenderCancelled("render cancelled")
+        if time.perf_counter() > deadline:
+            raise ClusterError(f"the Dask cluster took longer than {FRAME_TIMEOUT_S:g} s")
+        time.sleep(_POLL_S)
+
+
+def merge(
+    partials: Sequence[tuple[tuple[int, int, int, int], np.ndarray]],
+    how: Merge,
+    shape: tuple[int, int],
+    early_termination: float,
+) -> np.ndarray:
+    """The premultiplied float32 RGBA layer ``(H, W, 4)`` of a frame from its parts' partial
+    images (each with its ``(top, bottom, left, right)`` box), front to back, merged as ``how``
+    says (:class:`Merge`); with :data:`Merge.OVER` a pixel takes nothing behind the part in
+    which it reached ``early_termination`` (1: never)."""
+    height, width = shape
+    if how is Merge.OVER:
+        out = np.zeros((height, width, 4), np.float32)
+        threshold = early_termination if early_termination < 1.0 else math.inf
+        for (top, bottom, left, right), partial in partials:
+            window = out[top:bottom, left:right]
+            rest = np.where(window[..., 3:] < threshold, 1.0 - window[..., 3:], 0.0)
+            window += rest * partial
+        return out
+    level = np.zeros((height, width), np.float64)
+    weight = np.zeros((height, width), np.float64)
+    hit = np.zeros((height, width), bool)
+    fill = {Merge.MAX: -math.inf, Merge.MIN: math.inf}.get(how, 0.0)
+    level[...] = fill
+    for (top, bottom, left, right), partial in partials:
+        met = partial[..., 3] > 0.0
+        window = (slice(top, bottom), slice(left, right))
+        values = partial[..., 0].astype(np.float64)
+        if how is Merge.MAX:
+            level[window] = np.where(met, np.maximum(level[window], values), level[window])
+        elif how is Merge.MIN:
+            level[window] = np.where(met, np.minimum(level[window], values), level[window])
+        else:
+            counts = np.where(met, partial[..., 1].astype(np.float64), 0.0)
+            level[window] += values * counts
+            weight[window] += counts
+        hit[window] |= met
+    if how is Merge.MEAN:
+        level = np.clip(np.divide(level, weight, out=np.zeros_like(level), where=weight > 0), 0, 1)
+    out = np.zeros((height, width, 4), np.float32)
+    out[..., :3] = np.where(hit, level, 0.0)[..., None]
+    out[..., 3] = hit
+    return out
+
+
+def connect(address: str | None, workers: int | None, timeout_s: float = 5.0) -> Any:
+    """A ``distributed.Client`` of the scheduler at ``address`` (``tcp://HOST:PORT``), or of
+    a new local cluster of ``workers`` single-threaded worker processes.
+
+    Raises
+    ------
+    ClusterError
+        Dask is not installed, or the scheduler did not answer within ``timeout_s``.
+    """
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError as error:
+        raise ClusterError(
+            "rendering on a Dask cluster needs dask.distributed: pip install 'volvis[cluster]'"
+        ) from error
+    if address is not None:
+        try:
+            return Client(address, timeout=f"{timeout_s}s")
+        except (OSError, TimeoutError, ValueError) as error:
+            raise ClusterError(f"cannot reach the Dask scheduler at {address}: {error}") from error
+    cluster = LocalCluster(
+        n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+    )
+    return Client(cluster)
+
+
+__all__: list[str] = [
+    "ClusterError",
+    "ClusterFrame",
+    "Layout",
+    "Part",
+    "Split",
+    "cast_on_worker",
+    "connect",
+    "forget",
+    "merge",
+    "parts_of",
+    "render_on_cluster",
+    "split_volume",
+    "visibility_order",
+]
