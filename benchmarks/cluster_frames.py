@@ -12,23 +12,24 @@ for_volume``: the automatic semi-transparent transfer function), unshaded compos
 
 The data sets: pig8 (``../shared/data/pig8.fld``) and a synthetic 512³ uint16 volume (256 MiB;
 the out-of-core store of issue 15 is not built yet). Results go to ``results/
-cluster_frames.json``; copy the table into ``benchmarks/README.md``.
+cluster_frames.json`` and the section of ``benchmarks/README.md`` between the ``cluster:begin``
+and ``cluster:end`` markers.
 
-Run ``python benchmarks/cluster_frames.py [--repeats N] [--datasets pig8 synthetic]``.
+Run ``python benchmarks/cluster_frames.py [--repeats N] [--datasets pig8 synthetic]
+[--update-readme]`` (the last only rewrites the README's section from the JSON).
 """
 
 from __future__ import annotations
 
 import argparse
-import datetime
 import json
-import platform
 import statistics
 import time
 from pathlib import Path
 
 import numba
 import numpy as np
+from render_vs_vtk import machine_info, with_section
 
 from volvis.interaction.camera_paths import turntable
 from volvis.io import read_volume
@@ -37,7 +38,10 @@ from volvis.render import distributed, render
 
 HERE = Path(__file__).resolve().parent
 SHARED = HERE.parent.parent / "shared" / "data"
-RESULTS = HERE / "results"
+RESULTS_JSON = HERE / "results" / "cluster_frames.json"
+README = HERE / "README.md"
+BEGIN, END = "<!-- cluster:begin -->", "<!-- cluster:end -->"
+NAMES = {"pig8": "pig8", "synthetic": "512³ uint16"}
 MODES = (RenderMode.COMPOSITE, RenderMode.MIP)
 
 
@@ -67,9 +71,10 @@ def _case(client, volume: Volume, mode: RenderMode, repeats: int) -> dict:
     local, cluster, overhead, sent = [], [], [], []
     for _ in range(repeats):
         local.append(render(volume, settings).elapsed_s)
-        cluster.append(render(volume, settings, cluster=client).elapsed_s)
-        frame = distributed.last_frame
-        overhead.append(frame.elapsed_s - frame.worker_s)
+        result = render(volume, settings, cluster=client)
+        cluster.append(result.elapsed_s)
+        frame = result.cluster
+        overhead.append(result.elapsed_s - frame.worker_s)
         sent.append(frame.bytes_received)
     frames = turntable(settings, "y", 36)
     start = time.perf_counter()
@@ -90,11 +95,28 @@ def _case(client, volume: Volume, mode: RenderMode, repeats: int) -> dict:
     }
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=9)
-    parser.add_argument("--datasets", nargs="+", default=["pig8", "synthetic"])
-    args = parser.parse_args()
+def section(report: dict) -> str:
+    """The README's section: when and where it ran, and the table."""
+    machine = report["machine"]
+    lines = [
+        f"{machine['date']}, {machine['cpu']}, {machine['cores']} cores, {report['repeats']} "
+        "repeats.",
+        "",
+        "| data, mode | local | cluster | overhead | received | turntable local / cluster |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
+    for row in report["rows"]:
+        lines.append(
+            f"| {NAMES[row['dataset']]}, {row['mode']} | {row['local_ms']:.1f} ms | "
+            f"{row['cluster_ms']:.1f} ms | {row['overhead_ms']:.1f} ms | "
+            f"{row['bytes_per_frame'] / 2**20:.2f} MiB | {row['turntable_fps_local']:.2f} / "
+            f"{row['turntable_fps_cluster']:.2f} fps |"
+        )
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> dict:
+    """Measure every case on a new local cluster."""
     numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))
     client = distributed.connect(None, 2)
     rows = []
@@ -102,29 +124,28 @@ def main() -> None:
         for name in args.datasets:
             volume = _volume(name)
             for mode in MODES:
-                row = {"dataset": name, "mode": mode.value, **_case(client, volume, mode,
-                                                                   args.repeats)}  # fmt: skip
-                rows.append(row)
-                print(
-                    f"{name:10s} {mode.value:9s} local {row['local_ms']:7.1f} ms  cluster "
-                    f"{row['cluster_ms']:7.1f} ms  overhead {row['overhead_ms']:5.1f} ms  "
-                    f"{row['bytes_per_frame'] / 2**20:5.2f} MiB/frame  turntable "
-                    f"{row['turntable_fps_local']:5.2f} / {row['turntable_fps_cluster']:5.2f} fps",
-                    flush=True,
-                )
+                rows.append({"dataset": name, "mode": mode.value,
+                             **_case(client, volume, mode, args.repeats)})  # fmt: skip
     finally:
         cluster = client.cluster
         client.close()
         cluster.close()
-    RESULTS.mkdir(exist_ok=True)
-    machine = platform.processor() or platform.machine()
-    summary = {
-        "date": datetime.date.today().isoformat(),
-        "machine": machine,
-        "cores": numba.config.NUMBA_NUM_THREADS,
-        "rows": rows,
-    }
-    (RESULTS / "cluster_frames.json").write_text(json.dumps(summary, indent=2))
+    return {"machine": machine_info("–"), "repeats": args.repeats, "rows": rows}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=9)
+    parser.add_argument("--datasets", nargs="+", choices=sorted(NAMES), default=list(NAMES))
+    parser.add_argument("--update-readme", action="store_true", help="only rewrite the README")
+    args = parser.parse_args()
+    if args.update_readme:
+        report = json.loads(RESULTS_JSON.read_text())
+    else:
+        report = run(args)
+        RESULTS_JSON.write_text(json.dumps(report, indent=2) + "\n")
+    print(section(report))
+    README.write_text(with_section(README.read_text(encoding="utf-8"), BEGIN, END, section(report)))
 
 
 if __name__ == "__main__":

@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numba
 import numpy as np
+from render_vs_vtk import with_section
 
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results"
@@ -200,9 +201,7 @@ def section(report: dict) -> str:
 
 def write_readme(report: dict) -> None:
     """Replace the section between the markers of ``benchmarks/README.md``."""
-    text = README.read_text(encoding="utf-8")
-    begin, end = text.index(BEGIN) + len(BEGIN), text.index(END)
-    README.write_text(text[:begin] + "\n" + section(report) + "\n" + text[end:], encoding="utf-8")
+    README.write_text(with_section(README.read_text(encoding="utf-8"), BEGIN, END, section(report)))
 
 
 def main(argv: list[str] | None = None) -> dict:

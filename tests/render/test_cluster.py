@@ -54,7 +54,7 @@ def test_cluster_frame_equals_the_local_frame(client, volume, mode):
         result = dist.render_on_cluster(client, volume, settings, layout=LAYOUT)
         assert np.abs(result.image - render(volume, settings).image).max() <= ONE_LEVEL
         assert result.samples > 0
-    frame = dist.last_frame
+    frame = result.cluster
     assert frame.workers == 2 and frame.bytes_received > 0 and frame.cluster_s > 0.0
 
 

@@ -26,8 +26,8 @@ from volvis.render.arguments import background_rgb, jitter_world, step_world
 from volvis.render.derived import kernel_data
 from volvis.render.distributed import (
     cast_on_worker,
-    forget_parts,
     merge,
+    part_volume,
     parts_of,
     split_volume,
     visibility_order,
@@ -50,17 +50,16 @@ def sort_last(volume, settings: RenderSettings, parts: int, brick: int = 8) -> n
     )  # fmt: skip
     ghost = math.ceil(settings.sampling.step_voxels) + 3
     tree, pieces = parts_of(shape, parts, ghost, brick)
-    keys = [f"test-part-{index}-{id(volume)}-{ghost}" for index in range(len(pieces))]
     partials = [
         cast_on_worker(
-            np.ascontiguousarray(volume.data[piece.voxels]), key, volume.spacing,
-            volume.value_range, settings,
+            part_volume(np.ascontiguousarray(volume.data[piece.voxels]), volume.spacing,
+                        volume.value_range),
+            settings,
             part_rays(rays, piece.lower_xyz, piece.upper_xyz, piece.offset_xyz,
                       step_world(volume, settings)), 1,
         )[:2]
-        for piece, key in zip(pieces, keys, strict=True)
+        for piece in pieces
     ]  # fmt: skip
-    forget_parts(keys)
     order = visibility_order(tree, rays)
     rgba = merge(
         [partials[index] for index in order], MODES[settings.mode].merge, (height, width),
@@ -125,8 +124,10 @@ def test_views_from_every_octant(volume, mode, octant):
 
 @pytest.mark.parametrize("mode", [RenderMode.COMPOSITE, RenderMode.MIP, RenderMode.ISOSURFACE])
 def test_eye_inside_the_volume(volume, mode):
-    camera = PERSPECTIVE.model_copy(update={"zoom": 6.0, "fov_deg": 80.0})
+    camera = PERSPECTIVE.model_copy(update={"fov_deg": 160.0})  # 0.09 diagonals from the centre
     settings = _settings(volume, mode, camera)
+    eye = ray_parameters(volume, volume.data.shape, camera, 8, 8)[0]["origin"].tolist()
+    assert np.all(np.abs(eye) < np.asarray(volume.shape_xyz) / 2 - 1), "the eye is inside"
     assert np.abs(sort_last(volume, settings, 8) - render(volume, settings).image).max() <= (
         ONE_LEVEL
     )
@@ -221,9 +222,10 @@ def test_visibility_order_follows_the_rays():
         depths = centres[visibility_order(tree, rays)] @ direction
         assert np.all(np.diff(depths) > -16.0)  # octants of a cube: front to back
         assert depths[0] == depths.min() and depths[-1] == depths.max()
-    inside = PERSPECTIVE.model_copy(update={"zoom": 20.0, "pan": (3.0, 2.0)})
+    inside = PERSPECTIVE.model_copy(update={"fov_deg": 160.0, "pan": (3.0, 2.0)})
     rays = ray_parameters(volume, (32, 32, 32), inside, 8, 8)
     eye = np.array(rays[0]["origin"].tolist()) + 15.5
+    assert np.all((eye > 0.0) & (eye < 31.0)), "the eye is inside the volume"
     first = boxes[visibility_order(tree, rays)[0]]
     assert all(lo <= e < hi for lo, hi, e in zip(*first, eye, strict=True))
 

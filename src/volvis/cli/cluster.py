@@ -55,11 +55,8 @@ def cluster_client(args: argparse.Namespace) -> Iterator[Any]:
 
 
 def where(client: Any) -> str:
-    """Where the frames were cast, for a command's last line."""
+    """Where a command's frames were cast, for its last line ("" for this process)."""
     if client is None:
         return ""
-    from volvis.render import distributed
-
-    frame = distributed.last_frame
-    workers = f"{frame.workers} Dask workers" if frame else "a Dask cluster"
-    return f", on {workers}"
+    workers = len(client.scheduler_info(n_workers=-1)["workers"])
+    return f", on {workers} Dask workers at {client.scheduler.address}"

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from volvis.cli.arguments import add_command, check_output_folder, whole_number
+from volvis.cli.cluster import add_cluster_arguments, cluster_client, where
 from volvis.cli.errors import CliError
 from volvis.cli.progress import ensure_gradient, progress_bar
 from volvis.cli.sources import add_source_arguments, load_source, require_recordable_path
@@ -16,6 +17,7 @@ examples:
   volvis explore pig8.fld -o pig-report           (then open pig-report/index.html)
   volvis explore --demo --size 384x384 --azimuth 30 --elevation 20 -o demo-report
   volvis explore tooth.raw --shape 103 94 161 --dtype uint8 --repeats 9 -o tooth-report
+  volvis explore pig8.fld --workers 2 -o pig-report       (full frames on 2 worker processes)
 
 The report holds the slicer, MIP, compositing, 2-D TF and shaded 2-D TF images (each also as a
 PNG carrying its scene), the volume's metadata and histograms with the automatic transfer
@@ -46,6 +48,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="N",
         help="timed frames per technique and kind (default 5)",
     )
+    add_cluster_arguments(parser)
     parser.add_argument(
         "-o", "--output", required=True, metavar="DIR", help="folder to write index.html to"
     )
@@ -66,10 +69,12 @@ def run_explore(args: argparse.Namespace) -> int:
     source = load_source(args)
     ensure_gradient(source.volume)
     base = apply_assignments(first_settings(source.volume), assignments)
-    with progress_bar("exploring") as update:
+    with cluster_client(args) as client, progress_bar("exploring") as update:
         exploration = explore(
-            source.volume, source.reference, base, repeats=args.repeats, progress=update
-        )
+            source.volume, source.reference, base, repeats=args.repeats, progress=update,
+            cluster=client,
+        )  # fmt: skip
+        place = where(client)
     page = write_report(exploration, args.output)
-    print(f"wrote {page}")
+    print(f"wrote {page}{place}")
     return 0

@@ -84,6 +84,12 @@ class Volume:
         object.__setattr__(self, "origin", origin)
         object.__setattr__(self, "metadata", MappingProxyType(dict(self.metadata)))
 
+    def __reduce__(self) -> tuple[type, tuple]:
+        """Pickle the voxels and the fields, not the cached derived data (so a volume travels
+        to a worker process)."""
+        fields = (self.data, self.spacing, self.origin, self.name, dict(self.metadata))
+        return (type(self), fields)
+
     @property
     def shape_xyz(self) -> tuple[int, int, int]:
         """Number of voxels along (x, y, z)."""

@@ -191,7 +191,7 @@ def _surface_leaps(empty: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return leaps, coarser(leaps)
 
 
-def pre_integrates(settings: RenderSettings, use_2d: bool) -> bool:
+def _pre_integrates(settings: RenderSettings, use_2d: bool) -> bool:
     """Whether a compositing frame classifies segments (pre-integration: the 1-D TF only)."""
     return settings.sampling.pre_integrated and not use_2d
 
@@ -224,7 +224,7 @@ def _composite_classification(volume: Volume, settings: RenderSettings, use_2d: 
 def _integrals(volume: Volume, settings: RenderSettings, use_2d: bool, table: Table1D) -> Table1D:
     """The pre-integration table of the frame's 1-D TF (it does not depend on the step), or
     ``table`` again where the frame does not pre-integrate."""
-    if not pre_integrates(settings, use_2d):
+    if not _pre_integrates(settings, use_2d):
         return table
     tf = settings.tf1d
     return _latest(volume, "integrals", tf, lambda: bake_integrals(tf, volume))
@@ -240,7 +240,7 @@ def _composite(use_2d: bool):
         termination = settings.sampling.early_termination
         return CompositeParams(
             gradient, step_world(volume, settings), step_voxels, use_2d, table.rgba, table.low,
-            table.scale, pre_integrates(settings, use_2d), integrals.rgba, widgets, g_low, g_high,
+            table.scale, _pre_integrates(settings, use_2d), integrals.rgba, widgets, g_low, g_high,
             settings.shading.enabled, _shade(volume, settings),
             termination if termination < 1.0 else np.inf, leaps, SURFACE_SHIFT,
         )  # fmt: skip

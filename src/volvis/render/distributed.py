@@ -104,34 +104,28 @@ class Split:
 
 def split_volume(
     shape_zyx: Sequence[int], count: int, brick: int = BRICK_VOXELS
-) -> tuple[Split, list[tuple[list, list]]]:
+) -> tuple[Split, list[tuple[list[int], list[int]]]]:
     """A k-d tree of at most ``count`` parts of a volume of ``shape_zyx`` voxels: each node
     cuts its box's longest axis (in bricks of ``brick`` voxels) in proportion to the parts on
     either side; a box one brick long on every axis is not cut. Returns the tree and each
-    leaf's index-space box ``([lower x, y, z], [upper x, y, z])`` (±inf on the volume's
-    faces)."""
-    boxes: list[tuple[list, list]] = []
-    extent = [int(n) for n in shape_zyx[::-1]]
+    leaf's voxel box ``([x0, y0, z0], [x1, y1, z1])`` (half-open)."""
+    boxes: list[tuple[list[int], list[int]]] = []
 
-    def build(lower: list[float], upper: list[float], parts: int) -> Split:
-        low = [0 if math.isinf(v) else int(v) for v in lower]
-        high = [extent[a] if math.isinf(upper[a]) else int(upper[a]) for a in range(3)]
+    def build(low: list[int], high: list[int], parts: int) -> Split:
         bricks = [-(-(high[a] - low[a]) // brick) for a in range(3)]
         axis = int(np.argmax(bricks))
         if parts <= 1 or bricks[axis] < 2:
-            boxes.append((lower, upper))
+            boxes.append((low, high))
             return Split(leaf=len(boxes) - 1)
         below_parts = parts // 2
         cut_bricks = max(1, min(bricks[axis] - 1, round(bricks[axis] * below_parts / parts)))
         coordinate = low[axis] + cut_bricks * brick
-        upper_below, lower_above = list(upper), list(lower)
-        upper_below[axis] = lower_above[axis] = float(coordinate)
-        below = build(lower, upper_below, below_parts)
-        above = build(lower_above, upper, parts - below_parts)
-        return Split(axis, coordinate, below, above)
+        high_below, low_above = list(high), list(low)
+        high_below[axis] = low_above[axis] = coordinate
+        below = build(low, high_below, below_parts)
+        return Split(axis, coordinate, below, build(low_above, high, parts - below_parts))
 
-    infinite = [-math.inf] * 3, [math.inf] * 3
-    return build(*infinite, max(1, count)), boxes
+    return build([0, 0, 0], [int(n) for n in shape_zyx[::-1]], max(1, count)), boxes
 
 
 def visibility_order(tree: Split, rays: np.ndarray) -> list[int]:
@@ -169,26 +163,21 @@ def ghost_voxels(settings: RenderSettings) -> int:
 def parts_of(
     shape_zyx: Sequence[int], count: int, ghost: int, brick: int = BRICK_VOXELS
 ) -> tuple[Split, list[Part]]:
-    """The split of :func:`split_volume` with each part's voxels (its box and ``ghost``
-    voxels around it, cut to the volume)."""
+    """The split of :func:`split_volume` as parts: each box's faces on the volume's own
+    faces at ±inf, and its voxels with ``ghost`` voxels around it, cut to the volume."""
     tree, boxes = split_volume(shape_zyx, count, brick)
     extent = [int(n) for n in shape_zyx[::-1]]
     parts = []
-    for lower, upper in boxes:
-        start = [0 if math.isinf(lower[a]) else max(0, int(lower[a]) - ghost) for a in range(3)]
-        stop = [
-            extent[a] if math.isinf(upper[a]) else min(extent[a], int(upper[a]) + ghost + 1)
-            for a in range(3)
-        ]
-        parts.append(Part(tuple(lower), tuple(upper), tuple(start[::-1]), tuple(stop[::-1])))
+    for low, high in boxes:
+        lower = tuple(-math.inf if v == 0 else float(v) for v in low)
+        upper = tuple(math.inf if v == n else float(v) for v, n in zip(high, extent, strict=True))
+        start = [max(0, v - ghost) for v in low]
+        stop = [min(n, v + ghost + 1) for v, n in zip(high, extent, strict=True)]
+        parts.append(Part(lower, upper, tuple(start[::-1]), tuple(stop[::-1])))
     return tree, parts
 
 
 # --- on the worker -----------------------------------------------------------------------------
-
-#: Sub-volumes a worker process holds, by the key of their voxels' Dask future.
-_part_volumes: dict[str, Volume] = {}
-_part_lock = threading.Lock()
 
 
 class _PartVolume(Volume):
@@ -200,25 +189,22 @@ class _PartVolume(Volume):
         return self.metadata["whole_value_range"]
 
 
+def part_volume(
+    voxels: np.ndarray, spacing: tuple[float, float, float], value_range: tuple[float, float]
+) -> Volume:
+    """A worker's task: the sub-volume of ``voxels`` with the whole volume's value range.
+    Its result stays on the worker, with what the renderer derives from it (gradient, block
+    ranges), for as long as the client holds its future."""
+    return _PartVolume(voxels, spacing, metadata={"whole_value_range": value_range})
+
+
 def cast_on_worker(
-    voxels: np.ndarray,
-    key: str,
-    spacing: tuple[float, float, float],
-    value_range: tuple[float, float],
-    settings: RenderSettings,
-    rays: np.ndarray,
-    threads: int,
+    volume: Volume, settings: RenderSettings, rays: np.ndarray, threads: int
 ) -> tuple[tuple[int, int, int, int], np.ndarray, int, float]:
-    """A worker's task: cast its part of a frame (``rays``) over the sub-volume ``voxels``
-    (kept, with what the renderer derives from it, for the next frames under ``key``). Returns
-    the bounding rows and columns ``(top, bottom, left, right)`` of the pixels the part
-    touches, their partial image, the samples taken and the seconds the cast took."""
+    """A worker's task: cast its part of a frame (``rays``) over its sub-volume on ``threads``
+    threads. Returns the bounding rows and columns ``(top, bottom, left, right)`` of the pixels
+    the part touches, their partial image, the samples taken and the seconds the cast took."""
     start = time.perf_counter()
-    with _part_lock:
-        volume = _part_volumes.get(key)
-        if volume is None:
-            volume = _PartVolume(voxels, spacing, metadata={"whole_value_range": value_range})
-            _part_volumes[key] = volume
     numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
     image, samples = cast_part(volume, settings, rays)
     touched = image[..., 3] != 0.0
@@ -229,13 +215,6 @@ def cast_on_worker(
         box = (int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1)
         partial = np.ascontiguousarray(image[box[0] : box[1], box[2] : box[3]])
     return box, partial, samples, time.perf_counter() - start
-
-
-def forget_parts(keys: Sequence[str]) -> None:
-    """A worker's task: let go of the sub-volumes held under ``keys``."""
-    with _part_lock:
-        for key in keys:
-            _part_volumes.pop(key, None)
 
 
 # --- on the client -----------------------------------------------------------------------------
@@ -259,35 +238,34 @@ class Layout:
 
 @dataclass
 class _Placement:
-    """A volume's parts on a cluster's workers: their voxels' futures and the workers."""
+    """A volume's parts on a cluster's workers: each part's worker, its threads and the future
+    of its sub-volume there (``part_volume``)."""
 
     tree: Split
     parts: list[Part]
     workers: list[str]
-    futures: list[Any]
     threads: list[int]
+    volumes: list[Any]
 
 
 @dataclass
 class ClusterFrame:
-    """How the last frame cast on a cluster went (for a status bar): the scheduler's address,
-    the workers, the frame's seconds in all, waiting for the workers and in the slowest part's
-    cast, and the partial images' bytes received."""
+    """How a frame cast on a cluster went (``RenderResult.cluster``, for a status bar): the
+    scheduler's address, the workers, the seconds spent waiting for them and in the slowest
+    part's cast (summed over a cut's halves), and the partial images' bytes received."""
 
     address: str
     workers: int
-    elapsed_s: float
     cluster_s: float = 0.0
     worker_s: float = 0.0
     bytes_received: int = 0
 
 
+#: Where each volume's parts are, per client (by ``id``), workers and ghost width.
 _placements: weakref.WeakKeyDictionary[Volume, dict[tuple, _Placement]] = (
     weakref.WeakKeyDictionary()
 )
 _placement_lock = threading.Lock()
-#: The last frame cast on a cluster in this process.
-last_frame: ClusterFrame | None = None
 
 
 def _workers(client: Any) -> dict[str, int]:
@@ -298,7 +276,8 @@ def _workers(client: Any) -> dict[str, int]:
 
 def _place(client: Any, volume: Volume, ghost: int, layout: Layout) -> _Placement:
     """The volume's parts on the client's workers (in turn), sent there on first use and kept
-    while the volume lives and the workers and the layout stay the same."""
+    while the volume lives and the workers, the ghost width and the layout stay the same (a
+    placement that no longer fits is dropped, and its sub-volumes with it)."""
     workers = _workers(client)
     if not workers:
         raise ClusterError(f"the Dask cluster at {client.scheduler.address} has no workers")
@@ -307,39 +286,32 @@ def _place(client: Any, volume: Volume, ghost: int, layout: Layout) -> _Placemen
         placed = _placements.setdefault(volume, {})
         if key in placed:
             return placed[key]
-        for stale in list(placed):
-            if stale[0] == id(client):
-                _release(client, placed.pop(stale))
-    count = layout.parts or len(workers)
-    tree, parts = parts_of(kernel_data(volume).shape, count, ghost, layout.brick_voxels)
+        for stale in [other for other in placed if other[0] == id(client)]:
+            del placed[stale]
+    tree, parts = parts_of(kernel_data(volume).shape, layout.parts or len(workers), ghost,
+                           layout.brick_voxels)  # fmt: skip
     addresses = [list(workers)[index % len(workers)] for index in range(len(parts))]
-    futures = [
-        client.scatter(np.ascontiguousarray(volume.data[part.voxels]), workers=[address])
+    volumes = [
+        client.submit(
+            part_volume, client.scatter(np.ascontiguousarray(volume.data[part.voxels]),
+                                        workers=[address]),
+            volume.spacing, volume.value_range, workers=[address], allow_other_workers=False,
+            pure=False,
+        )
         for part, address in zip(parts, addresses, strict=True)
-    ]
-    placement = _Placement(tree, parts, addresses, futures, [workers[a] for a in addresses])
+    ]  # fmt: skip
+    placement = _Placement(tree, parts, addresses, [workers[a] for a in addresses], volumes)
     with _placement_lock:
         _placements.setdefault(volume, {})[key] = placement
     return placement
 
 
-def _release(client: Any, placement: _Placement) -> None:
-    """Let the workers go of a placement's sub-volumes."""
-    keys = [future.key for future in placement.futures]
-    for address in set(placement.workers):
-        client.submit(forget_parts, keys, workers=[address], pure=False)
-    for future in placement.futures:
-        future.release()
-
-
 def forget(client: Any, volume: Volume) -> None:
-    """Drop the volume's parts from the cluster (the next frame sends them again)."""
+    """Drop the volume's parts from the client's cluster (the next frame sends them again)."""
     with _placement_lock:
         placed = _placements.get(volume, {})
-        stale = [key for key in placed if key[0] == id(client)]
-        placements = [placed.pop(key) for key in stale]
-    for placement in placements:
-        _release(client, placement)
+        for key in [key for key in placed if key[0] == id(client)]:
+            del placed[key]
 
 
 def render_on_cluster(
@@ -353,7 +325,8 @@ def render_on_cluster(
 ) -> RenderResult:
     """Render ``volume`` with ``settings`` on the Dask cluster of ``client``
     (``distributed.Client``), sort-last (see the module's docstring); the same frame as
-    :func:`volvis.render.render` within 1/255.
+    :func:`volvis.render.render` within 1/255 (see "Early ray termination" there). The
+    result's ``cluster`` says how the cluster did.
 
     Interactive frames, the slicer and the caps of clipping planes are cast on this machine.
     ``cancel`` is polled while the workers cast (see :func:`volvis.render.render`).
@@ -369,28 +342,26 @@ def render_on_cluster(
     if interactive or MODES[settings.mode].merge is None:
         return render(volume, settings, interactive=interactive, cancel=cancel)
     start = time.perf_counter()
-    global last_frame
     for attempt in range(2):
-        frame = ClusterFrame(client.scheduler.address, len(_workers(client)), 0.0)
+        job = _Job(client, ClusterFrame(client.scheduler.address, 0), cancel, layout)
         try:
-            image, samples = _frame(_Job(client, frame, cancel, layout), volume, settings)
+            image, samples = _frame(job, volume, settings)
             break
         except (ClusterError, RenderCancelled):
             raise
-        except Exception as error:  # a lost worker, a cancelled future, a timeout
+        except Exception as error:  # a lost worker, a cancelled future
             forget(client, volume)
             if attempt == 1:
                 message = f"the Dask cluster could not render the frame: {error}"
                 raise ClusterError(message) from error
-    frame.elapsed_s = time.perf_counter() - start
-    last_frame = frame
     return RenderResult(
         image=image,
         settings=settings,
-        elapsed_s=frame.elapsed_s,
+        elapsed_s=time.perf_counter() - start,
         samples=samples,
         interactive_factor=1,
         volume=weakref.ref(volume),
+        cluster=job.frame,
     )
 
 
@@ -427,15 +398,16 @@ def _layer(job: _Job, volume: Volume, settings: RenderSettings) -> tuple[np.ndar
     frame_bands(volume, settings, rays, 1)  # FrameTooCostly before anything is sent
     client, frame = job.client, job.frame
     placement = _place(client, volume, ghost_voxels(settings), job.layout)
+    frame.workers = len(set(placement.workers))
     step = step_world(volume, settings)
     futures = [
         client.submit(
-            cast_on_worker, voxels, voxels.key, volume.spacing, volume.value_range, settings,
+            cast_on_worker, part_volume_future, settings,
             part_rays(rays, part.lower_xyz, part.upper_xyz, part.offset_xyz, step), threads,
             workers=[address], allow_other_workers=False, pure=False,
         )
-        for part, address, voxels, threads in zip(
-            placement.parts, placement.workers, placement.futures, placement.threads, strict=True
+        for part, address, part_volume_future, threads in zip(
+            placement.parts, placement.workers, placement.volumes, placement.threads, strict=True
         )
     ]  # fmt: skip
     sent = time.perf_counter()
@@ -547,6 +519,7 @@ __all__: list[str] = [
     "connect",
     "forget",
     "merge",
+    "part_volume",
     "parts_of",
     "render_on_cluster",
     "split_volume",

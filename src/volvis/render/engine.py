@@ -6,7 +6,7 @@ import time
 import weakref
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numba
 import numpy as np
@@ -29,6 +29,9 @@ from volvis.render.ray_starts import NO_STARTS, ray_starts
 from volvis.render.rays import local_rays, ray_parameters
 from volvis.render.registry import MODES, Merge
 from volvis.render.sampling import Grid, grid_of
+
+if TYPE_CHECKING:
+    from volvis.render.distributed import ClusterFrame
 
 __all__ = ["FrameTooCostly", "RenderCancelled", "RenderResult", "kernel_ready", "render"]
 
@@ -61,6 +64,9 @@ class RenderResult:
         than :meth:`VolumeReference.of` the rendered volume (see :meth:`scene`).
     volume
         A weak reference to the rendered volume (the result does not keep it alive).
+    cluster
+        How the Dask cluster that cast the frame did (``distributed.ClusterFrame``: where,
+        on how many workers, how long); None for a frame cast in this process.
     """
 
     image: np.ndarray
@@ -71,6 +77,7 @@ class RenderResult:
     level: int = 0
     reference: VolumeReference | None = field(default=None, repr=False)
     volume: Callable[[], Volume | None] = field(default=lambda: None, repr=False)
+    cluster: ClusterFrame | None = None
 
     def rgba8(self) -> np.ndarray:
         """The image as uint8 ``(H, W, 4)`` RGBA: each channel clipped to [0, 1], times 255 in

@@ -12,6 +12,7 @@ import platform
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -44,11 +45,13 @@ def technique_settings(
     return {key: base.model_copy(update=update) for key, update in updates.items()}
 
 
-def machine_facts() -> dict[str, str]:
-    """What the timings were measured on."""
+def machine_facts(cluster: Any = None) -> dict[str, str]:
+    """What the timings were measured on (full frames on the Dask cluster of the client
+    ``cluster``, if given)."""
     import numba
 
-    return {
+    facts = {} if cluster is None else {"full frames on": _cluster_facts(cluster)}
+    return facts | {
         "platform": platform.platform(),
         "processor": platform.processor() or platform.machine(),
         "CPU cores": str(os.cpu_count()),
@@ -59,22 +62,34 @@ def machine_facts() -> dict[str, str]:
     }
 
 
+def _cluster_facts(client: Any) -> str:
+    """The Dask cluster of ``client``: its scheduler, workers and threads."""
+    workers = client.scheduler_info(n_workers=-1)["workers"].values()
+    threads = sum(int(worker.get("nthreads", 1)) for worker in workers)
+    return f"Dask cluster at {client.scheduler.address}: {len(workers)} workers, {threads} threads"
+
+
 def measure(
-    volume: Volume, settings: RenderSettings, repeats: int, tick: Callable[[], None]
+    volume: Volume,
+    settings: RenderSettings,
+    repeats: int,
+    tick: Callable[[], None],
+    cluster: Any = None,
 ) -> tuple[np.ndarray, Timing]:
-    """Render once to warm up (compiling and baking caches), then time ``repeats`` of each kind.
+    """Render once to warm up (compiling and baking caches), then time ``repeats`` of each kind
+    (on the Dask cluster of the client ``cluster``, if given: ``volvis.render.render``).
 
     Returns the first full frame's RGBA pixels and the timing; ``tick`` is called per render.
     """
     from volvis.render import render
 
-    pixels = render(volume, settings).rgba8()
+    pixels = render(volume, settings, cluster=cluster).rgba8()
     tick()
     times: dict[bool, list[float]] = {False: [], True: []}
     for interactive in (False, True):
         for _ in range(repeats):
             start = time.perf_counter()
-            render(volume, settings, interactive=interactive)
+            render(volume, settings, interactive=interactive, cluster=cluster)
             times[interactive].append(time.perf_counter() - start)
             tick()
     timing = Timing(tuple(times[False]), tuple(times[True]), settings.sampling.interactive_factor)
@@ -88,6 +103,7 @@ def explore(
     *,
     repeats: int = 5,
     progress: Callable[[float], None] | None = None,
+    cluster: Any = None,
 ) -> Exploration:
     """Render and time every technique of :data:`TECHNIQUES` on ``volume``.
 
@@ -103,6 +119,9 @@ def explore(
         Number of timed frames per technique and kind (full, interactive); at least 1.
     progress
         Called with the fraction of renders done.
+    cluster
+        A ``distributed.Client``: full frames are cast on its Dask cluster (the report says
+        so); interactive frames stay here.
     """
     if repeats < 1:
         raise ValueError(f"repeats must be at least 1, got {repeats}")
@@ -123,7 +142,7 @@ def explore(
     results = []
     for technique in TECHNIQUES:
         scene = Scene(volume=reference, settings=settings[technique.key], build=current_build())
-        pixels, timing = measure(volume, scene.settings, repeats, tick)
+        pixels, timing = measure(volume, scene.settings, repeats, tick, cluster)
         results.append(Result(technique, scene, encode_png(pixels, scene), timing))
     return Exploration(
         facts=volume_facts(volume, reference.describe()),
@@ -132,7 +151,7 @@ def explore(
         materials=tuple(volume_materials(volume, joint)),
         joint=joint,
         results=tuple(results),
-        machine=machine_facts(),
+        machine=machine_facts(cluster),
     )
 
 
