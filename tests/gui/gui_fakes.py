@@ -18,14 +18,15 @@ from volvis.render import RenderCancelled
 
 @dataclass
 class FakeResult:
-    """What the worker hands on: the settings, the block size, the cost, the level of detail
-    and a blank image."""
+    """What the worker hands on: the settings, the block size, the cost, the level of detail,
+    where it was cast (here) and a blank image."""
 
     settings: object
     interactive_factor: int
     elapsed_s: float = 0.001
     samples: int = 0
     level: int = 0
+    cluster: object = None
 
     def rgba8(self) -> np.ndarray:
         image = self.settings.image

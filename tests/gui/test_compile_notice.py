@@ -22,7 +22,7 @@ def window(shown_window):
 def test_the_label_names_the_frame_on_screen_while_the_next_kernel_is_prepared(qtbot, window):
     render = ControlledRender(hold=True)
     prepared = []
-    window.worker.core._render = render
+    window.worker.core.render_function = render
     window.worker.core._ready = lambda _volume, settings: settings.mode is not RenderMode.MIP
     window.worker.core._prepare = lambda _volume, settings, cancel, _compile: prepared.append(
         (settings, cancel)
@@ -53,7 +53,7 @@ def test_the_app_compiles_a_missing_kernel_in_another_process(window):
 
 def _compiling(window, render):
     """Make the worker's next frame of a MIP wait for a compile that asks for the preview."""
-    window.worker.core._render = render
+    window.worker.core.render_function = render
     window.worker.core._ready = lambda _volume, settings: settings.mode is not RenderMode.MIP
 
     def prepare(_volume, _settings, _cancel, on_compile):
@@ -79,7 +79,7 @@ def test_a_new_volume_shows_a_labelled_preview_while_its_kernel_compiles(qtbot, 
 
 def test_a_frame_on_screen_stays_while_the_next_technique_compiles(qtbot, window):
     render = ControlledRender()
-    window.worker.core._render = render
+    window.worker.core.render_function = render
     window.scheduler.render_full()
     qtbot.waitUntil(lambda: window.mode_label.text() == MODES[RenderMode.COMPOSITE].label)
     _compiling(window, ControlledRender(hold=True))
@@ -95,7 +95,7 @@ def test_a_new_request_while_a_compile_waits_still_gets_its_frame(qtbot, window)
 
     compiled = threading.Event()
     waits = []
-    window.worker.core._render = ControlledRender()
+    window.worker.core.render_function = ControlledRender()
     window.worker.core._ready = lambda _volume, _settings: compiled.is_set()
 
     def prepare(_volume, settings, cancel, on_compile):

@@ -138,7 +138,7 @@ def window(qtbot, monkeypatch, preferences, doc):
     discard = QMessageBox.StandardButton.Discard
     monkeypatch.setattr(QMessageBox, "question", lambda *_args, **_kwargs: discard)
     main = MainWindow(preferences, doc)
-    main.worker.core._render = ControlledRender(cost_s=slow)
+    main.worker.core.render_function = ControlledRender(cost_s=slow)
     main.worker.core._ready = lambda _volume, _settings: True
     qtbot.addWidget(main)
     main.resize(900, 600)

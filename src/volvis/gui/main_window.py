@@ -27,6 +27,7 @@ from PySide6.QtWidgets import (
 
 from volvis.document import Document
 from volvis.gui import loading
+from volvis.gui.cluster import ClusterLink, where_text
 from volvis.gui.export import ExportDialog, export_png, scene_at_size, settings_at_size
 from volvis.gui.frames import IDLE_DELAY_MS, FrameScheduler
 from volvis.gui.help import KeyboardDialog, about_text, shortcut_rows
@@ -159,6 +160,7 @@ class MainWindow(QMainWindow):
         )
         self._frame_volume: Any = None
         self.scheduler = FrameScheduler(self.document, self.worker, parent=self)
+        self.cluster = ClusterLink(self)
         self.loads = TaskRunner(self)
         self.exports = TaskRunner(self)
         self.view = RenderView(self.document, self)
@@ -226,13 +228,23 @@ class MainWindow(QMainWindow):
         self.mode_label = QLabel()
         self.mode_label.setToolTip("The technique of the frame on screen")
         self.frame_label = QLabel("—")
+        self.where_label = QLabel()
+        self.where_label.setToolTip(
+            "Where the frame on screen was cast: the Dask cluster's workers and the time it took "
+            "them, sending and merging included (Renderer ▸ Render on)"
+        )
+        self.where_label.hide()
         self.resolution_label = QLabel("—")
         self.dims_label = QLabel("no volume")
         self.load_progress = TaskProgress(self.loads, "Stop opening; the current scene stays")
         self.export_progress = TaskProgress(self.exports, "Stop the export; no file is left")
         for widget in (self.load_progress, self.export_progress):
             bar.addPermanentWidget(widget)
-        for label in (self.mode_label, self.frame_label, self.resolution_label, self.dims_label):
+        labels = (
+            self.mode_label, self.frame_label, self.where_label, self.resolution_label,
+            self.dims_label,
+        )  # fmt: skip
+        for label in labels:
             label.setStyleSheet("padding: 0 6px; border-left: 1px solid palette(mid);")
             bar.addPermanentWidget(label)
         # Room for any frame time, so the label neither clips nor jumps from frame to frame.
@@ -363,6 +375,9 @@ class MainWindow(QMainWindow):
         self.renderer_panel.fit_requested.connect(self.fit_image_to_view)
         self.renderer_panel.idle_delay_changed.connect(self._set_idle_delay)
         self.renderer_panel.frame_budget_changed.connect(self._set_frame_budget)
+        self.renderer_panel.scheduler_changed.connect(self.cluster.connect_to)
+        self.cluster.connected.connect(self._on_cluster)
+        self.cluster.failed.connect(self._on_cluster_failed)
         self.view.resized.connect(lambda _width, _height: self.fit_image_to_view())
         planes = self.info_panel.planes
         for widget in (self.view, self.slice_views):
@@ -390,6 +405,9 @@ class MainWindow(QMainWindow):
         target_ms = int(self.preferences.value("frame_budget_ms", TARGET_FRAME_MS))
         self.scheduler.budget.target_ms = target_ms
         self.renderer_panel.set_frame_budget(target_ms)
+        address = str(self.preferences.value("scheduler_address", ""))
+        self.renderer_panel.set_scheduler(address)
+        self.cluster.connect_to(address)
 
     # -- opening ----------------------------------------------------------------------------
 
@@ -725,7 +743,25 @@ class MainWindow(QMainWindow):
         self.preparing_label.hide()
         self.mode_label.setText(technique_text(result.settings))
         self.frame_label.setText(f"{result.elapsed_s * 1000:.0f} ms")
+        where = where_text(result.cluster)
+        self.where_label.setText(where)
+        self.where_label.setVisible(bool(where))
         self.resolution_label.setText(frame_text(request, result.level))
+
+    def _on_cluster(self, client: Any, description: str) -> None:
+        """Renderer ▸ Render on connected (or went back to this machine): the next full frames
+        are cast there, and the choice is kept."""
+        self.worker.render_on(client)
+        self.preferences.setValue("scheduler_address", self.cluster.address)
+        self.statusBar().showMessage(f"Full frames are cast on {description}", 8000)
+        self.scheduler.render_full()
+
+    def _on_cluster_failed(self, _address: str, message: str) -> None:
+        """The scheduler could not be reached: say so in a dialog, and go on rendering here."""
+        self.worker.render_on(None)
+        self.renderer_panel.set_scheduler("")
+        self.preferences.setValue("scheduler_address", "")
+        QMessageBox.warning(self, "Render on", f"{message}\n\nFrames stay on this machine.")
 
     def _on_frame_failed(self, _request: FrameRequest, message: str) -> None:
         self.preparing_label.hide()
@@ -837,6 +873,7 @@ class MainWindow(QMainWindow):
         self.loads.cancel()
         self.exports.cancel()
         self.worker.shutdown()
+        self.cluster.close()
         event.accept()
 
     # -- drag and drop ----------------------------------------------------------------------

@@ -11,6 +11,8 @@ worker thread, so Qt delivers them queued to receivers in the GUI thread.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from functools import partial
+from typing import Any
 
 from PySide6.QtCore import QObject, Signal
 
@@ -61,6 +63,7 @@ class RenderWorker(QObject):
         preview_function: PreviewFunction | None = None,
     ) -> None:
         super().__init__(parent)
+        self._render_here = render_function
         self.core = FrameWorker(render_function, ready_function, prepare_function, preview_function)
         """The toolkit-free worker that renders (its signals come on the worker thread)."""
         for name in _FORWARDED:
@@ -80,6 +83,12 @@ class RenderWorker(QObject):
     def request_passes(self, volume: Volume, passes: Sequence[FramePass]) -> list[FrameRequest]:
         """Render these frames in order next; see :meth:`FrameWorker.request_passes`."""
         return self.core.request_passes(volume, passes)
+
+    def render_on(self, client: Any) -> None:
+        """Cast the next full frames on the Dask cluster of ``client`` (a
+        ``distributed.Client``; None: here again)."""
+        here = self._render_here
+        self.core.render_function = here if client is None else partial(here, cluster=client)
 
     def cancel(self) -> None:
         """Drop the pending requests and cancel the frame in flight."""

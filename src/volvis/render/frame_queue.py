@@ -94,7 +94,9 @@ class FrameWorker:
         prepare_function: PrepareFunction | None = None,
         preview_function: PreviewFunction | None = None,
     ) -> None:
-        self._render = render_function
+        self.render_function = render_function
+        """What renders each frame (a front end may swap it between frames: the app's Dask
+        scheduler)."""
         self._ready = ready_function
         self._prepare = prepare_function
         self._preview = preview_function
@@ -230,7 +232,7 @@ class FrameWorker:
         if not self._ready(request.volume, request.settings):
             self._prepare_kernel(request)
         try:
-            result = self._render(
+            result = self.render_function(
                 request.volume,
                 request.settings,
                 progress=progress,

@@ -10,6 +10,7 @@ from PySide6.QtWidgets import (
     QGroupBox,
     QHBoxLayout,
     QLabel,
+    QLineEdit,
     QPushButton,
     QScrollArea,
     QSlider,
@@ -59,6 +60,9 @@ class RendererPanel(QWidget):
     idle_delay_changed = Signal(int)
     """The user changed the idle delay before the full frame, milliseconds."""
     frame_budget_changed = Signal(int)
+    """The target frame time was edited (ms; 0: off)."""
+    scheduler_changed = Signal(str)
+    """The "Render on" address was edited ("": this machine)."""
     """The user changed the target frame time while editing, milliseconds (0: off)."""
 
     def __init__(self, document: Document, parent: QWidget | None = None) -> None:
@@ -169,6 +173,18 @@ class RendererPanel(QWidget):
         form.addRow("Interactive factor k", self.factor_field)
         form.addRow("Idle delay", self.idle_field)
         form.addRow("Frame time", self.budget_field)
+        self.scheduler_field = QLineEdit()
+        self.scheduler_field.setPlaceholderText("this machine")
+        self.scheduler_field.setClearButtonEnabled(True)
+        self.scheduler_field.setToolTip(
+            "Empty: frames are cast here. tcp://HOST:PORT of a Dask scheduler: full frames are "
+            "cast on its workers, a sub-volume each (sort-last); frames while you drag stay "
+            "here. Needs dask.distributed (pip install 'volvis[cluster]')."
+        )
+        self.scheduler_field.editingFinished.connect(
+            lambda: self.scheduler_changed.emit(self.scheduler_field.text().strip())
+        )
+        form.addRow("Render on", self.scheduler_field)
 
     def _image(self, form: QFormLayout) -> None:
         doc = self._document
@@ -260,6 +276,12 @@ class RendererPanel(QWidget):
         """Show the target frame time (from the saved preferences) without emitting."""
         with QSignalBlocker(self.budget_field):
             self.budget_field.setValue(int(target_ms))
+
+    def set_scheduler(self, address: str) -> None:
+        """Show the "Render on" address (from the preferences, or "" after a failed
+        connection) without emitting."""
+        with QSignalBlocker(self.scheduler_field):
+            self.scheduler_field.setText(address)
 
     def set_idle_delay(self, delay_ms: int) -> None:
         """Show the idle delay (from the saved preferences) without emitting."""
