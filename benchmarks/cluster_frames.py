@@ -8,7 +8,9 @@ for_volume``: the automatic semi-transparent transfer function), unshaded compos
 - **overhead**: the cluster frame less its slowest part's cast on its worker (scheduling,
   sending the settings and rays, the partial images' transfer, the merge);
 - **bytes**: the partial images received per frame;
-- **turntable**: frames per second of a 36-frame turntable, one frame after the other.
+- **turntable**: frames per second of a 36-frame turntable, one frame after the other;
+- **re-cast**: the turntable's frames with pixels cast again (rays reaching early termination
+  across parts, ``distributed.over``) and those pixels in all.
 
 The data sets: pig8 (``../shared/data/pig8.fld``) and a synthetic 512³ uint16 volume (256 MiB;
 the out-of-core store of issue 15 is not built yet). Results go to ``results/
@@ -82,8 +84,7 @@ def _case(client, volume: Volume, mode: RenderMode, repeats: int) -> dict:
         render(volume, frame_settings)
     local_fps = len(frames) / (time.perf_counter() - start)
     start = time.perf_counter()
-    for frame_settings in frames:
-        render(volume, frame_settings, cluster=client)
+    recast = [render(volume, f, cluster=client).cluster.recast_pixels for f in frames]
     cluster_fps = len(frames) / (time.perf_counter() - start)
     return {
         "local_ms": 1e3 * statistics.median(local),
@@ -92,6 +93,8 @@ def _case(client, volume: Volume, mode: RenderMode, repeats: int) -> dict:
         "bytes_per_frame": int(statistics.median(sent)),
         "turntable_fps_local": local_fps,
         "turntable_fps_cluster": cluster_fps,
+        "turntable_recast_frames": sum(pixels > 0 for pixels in recast),
+        "turntable_recast_pixels": sum(recast),
     }
 
 
@@ -102,15 +105,17 @@ def section(report: dict) -> str:
         f"{machine['date']}, {machine['cpu']}, {machine['cores']} cores, {report['repeats']} "
         "repeats.",
         "",
-        "| data, mode | local | cluster | overhead | received | turntable local / cluster |",
-        "|---|---:|---:|---:|---:|---:|",
+        "| data, mode | local | cluster | overhead | received | turntable local / cluster | "
+        "re-cast |",
+        "|---|---:|---:|---:|---:|---:|---:|",
     ]
     for row in report["rows"]:
         lines.append(
             f"| {NAMES[row['dataset']]}, {row['mode']} | {row['local_ms']:.1f} ms | "
             f"{row['cluster_ms']:.1f} ms | {row['overhead_ms']:.1f} ms | "
             f"{row['bytes_per_frame'] / 2**20:.2f} MiB | {row['turntable_fps_local']:.2f} / "
-            f"{row['turntable_fps_cluster']:.2f} fps |"
+            f"{row['turntable_fps_cluster']:.2f} fps | {row['turntable_recast_frames']} "
+            f"frames, {row['turntable_recast_pixels']:,} px |"
         )
     return "\n".join(lines)
 

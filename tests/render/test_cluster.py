@@ -38,7 +38,6 @@ def volume():
 
 
 def _settings(volume, mode, camera=TURNED, **fields):
-    fields.setdefault("sampling", Sampling(early_termination=1.0))
     if mode is RenderMode.ISOSURFACE:
         fields.setdefault("isosurface", IsoSurface(value=120.0))
     return settings_for(volume, size=(36, 28), mode=mode, camera=camera, **fields)

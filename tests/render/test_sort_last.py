@@ -21,19 +21,20 @@ from volvis.model import (
     TriangleWidget,
 )
 from volvis.model.settings import Clip, ClipPlane
-from volvis.render import render
-from volvis.render.arguments import background_rgb, jitter_world, step_world
+from volvis.render import distributed, render
+from volvis.render.arguments import background_rgb, jitter_world
 from volvis.render.derived import kernel_data
 from volvis.render.distributed import (
     cast_on_worker,
     merge,
+    over,
     part_volume,
     parts_of,
     split_volume,
     visibility_order,
 )
 from volvis.render.kernels.layers import lay_over
-from volvis.render.rays import part_rays, ray_parameters
+from volvis.render.rays import ray_parameters
 from volvis.render.registry import MODES, Merge
 
 ONE_LEVEL = 1.0 / 255.0
@@ -41,7 +42,8 @@ SIZE = (40, 32)
 
 
 def sort_last(volume, settings: RenderSettings, parts: int, brick: int = 8) -> np.ndarray:
-    """The frame of ``settings`` (no cut) merged from ``parts`` parts cast here."""
+    """The frame of ``settings`` (no cut) merged from ``parts`` parts cast here
+    (``distributed.sort_last`` with ``cast_on_worker`` in this process)."""
     width, height = settings.image.width, settings.image.height
     shape = kernel_data(volume).shape
     rays = ray_parameters(
@@ -50,21 +52,19 @@ def sort_last(volume, settings: RenderSettings, parts: int, brick: int = 8) -> n
     )  # fmt: skip
     ghost = math.ceil(settings.sampling.step_voxels) + 3
     tree, pieces = parts_of(shape, parts, ghost, brick)
-    partials = [
-        cast_on_worker(
-            part_volume(np.ascontiguousarray(volume.data[piece.voxels]), volume.spacing,
-                        volume.value_range),
-            settings,
-            part_rays(rays, piece.lower_xyz, piece.upper_xyz, piece.offset_xyz,
-                      step_world(volume, settings)), 1,
-        )[:2]
+    volumes = [
+        part_volume(np.ascontiguousarray(volume.data[piece.voxels]), volume.spacing,
+                    volume.value_range)
         for piece in pieces
     ]  # fmt: skip
-    order = visibility_order(tree, rays)
-    rgba = merge(
-        [partials[index] for index in order], MODES[settings.mode].merge, (height, width),
-        settings.sampling.early_termination,
-    )  # fmt: skip
+
+    def cast(rays_of, crossings):
+        return {
+            index: cast_on_worker(volumes[index], settings, rays_of[index], 1, crossing)
+            for index, crossing in crossings.items()
+        }
+
+    rgba, _samples = distributed.sort_last(volume, settings, rays, tree, pieces, cast)
     image = np.empty((height, width, 3), np.float32)
     image[...] = background_rgb(settings)
     lay_over(rgba, image, 1.0)
@@ -81,9 +81,7 @@ def _widgets() -> TransferFunction2D:
 
 
 def _settings(volume, mode: RenderMode, camera: Camera = TURNED, **fields) -> RenderSettings:
-    """Small frames, early termination off unless ``fields`` say (see
-    :func:`test_early_termination_per_part`)."""
-    fields.setdefault("sampling", Sampling(early_termination=1.0))
+    """Small frames of ``mode`` seen by ``camera`` (early termination at its default)."""
     if mode is RenderMode.TF2D:
         fields.setdefault("tf2d", _widgets())
     if mode is RenderMode.ISOSURFACE:
@@ -162,15 +160,26 @@ def test_sampling_options(volume, sampling):
 
 
 @pytest.mark.parametrize("mode", [RenderMode.COMPOSITE, RenderMode.TF2D, RenderMode.ISOSURFACE])
-def test_early_termination_per_part(volume, mode):
-    """A ray that reaches the threshold only with the parts in front of it keeps what its own
-    part takes past that point: at most ``1 − early_termination`` of a pixel."""
-    termination = 0.95
+@pytest.mark.parametrize("termination", [0.95, 0.5])
+def test_early_termination_across_parts(volume, mode, termination):
+    """A ray that reaches the threshold only with the parts in front of it is cast again by
+    its part, stopping where the whole frame's ray stops: the same pixels."""
     sampling = Sampling(early_termination=termination)
     settings = _settings(volume, mode, BEHIND, sampling=sampling, shading=Shading(enabled=True))
     difference = np.abs(sort_last(volume, settings, 8) - render(volume, settings).image)
     assert difference.max() <= 1.0 - termination + 1e-6
     assert np.mean(difference.max(axis=2) <= ONE_LEVEL) >= 0.9
+    assert difference.max() <= ONE_LEVEL
+
+
+def test_the_crossing_pixels_are_those_that_reach_the_threshold_across_parts():
+    front = ((0, 1, 0, 3), np.array([[[0.2, 0.2, 0.2, 0.5], [0, 0, 0, 0], [0.5, 0.5, 0.5, 0.995]]],
+                                    np.float32))  # fmt: skip
+    back = ((0, 1, 0, 3), np.array([[[0.9, 0.0, 0.0, 0.99]] * 3], np.float32))
+    _out, (none, (box, where, stop)) = over([front, back], (1, 3), 0.99)
+    assert none is None and box == (0, 1, 0, 3)
+    assert where.tolist() == [[True, False, False]]  # no front; terminated in front
+    assert stop[0, 0] == pytest.approx((0.99 - 0.5) / 0.5)
 
 
 def test_crop_box_and_clipping_plane(volume):

@@ -16,8 +16,8 @@ volume (one sample a pixel, or a few rays).
 
 Early ray termination happens per part: a ray that reaches the threshold inside a part stops
 there and the merge takes nothing behind it; a ray that reaches it only with the parts in front
-of it keeps the samples its part takes past that point, at most ``1 − early_termination`` of
-the pixel (docs/distributed.md).
+of it is cast again by its part, stopping where the whole frame's ray stops (:func:`over`,
+docs/distributed.md).
 """
 
 from __future__ import annotations
@@ -199,22 +199,44 @@ def part_volume(
 
 
 def cast_on_worker(
-    volume: Volume, settings: RenderSettings, rays: np.ndarray, threads: int
+    volume: Volume,
+    settings: RenderSettings,
+    rays: np.ndarray,
+    threads: int,
+    crossing: Crossing | None = None,
 ) -> tuple[tuple[int, int, int, int], np.ndarray, int, float]:
     """A worker's task: cast its part of a frame (``rays``) over its sub-volume on ``threads``
     threads. Returns the bounding rows and columns ``(top, bottom, left, right)`` of the pixels
-    the part touches, their partial image, the samples taken and the seconds the cast took."""
+    the part touches, their partial image, the samples taken and the seconds the cast took.
+
+    With a ``crossing`` (:func:`over`), only its pixels are cast, each stopping at its opacity,
+    and the partial image is that of the crossing's box.
+    """
     start = time.perf_counter()
     numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
-    image, samples = cast_part(volume, settings, rays)
-    touched = image[..., 3] != 0.0
+    if crossing is None:
+        image, samples = cast_part(volume, settings, rays)
+        box = _touched(image[..., 3])
+    else:
+        box, where, stop = crossing
+        shape = (settings.image.height, settings.image.width)
+        only, stops = np.zeros(shape, bool), np.full(shape, np.inf, np.float32)
+        top, bottom, left, right = box
+        only[top:bottom, left:right], stops[top:bottom, left:right] = where, stop
+        image, samples = cast_part(volume, settings, rays, only, stops)
+    top, bottom, left, right = box
+    partial = np.ascontiguousarray(image[top:bottom, left:right])
+    return box, partial, samples, time.perf_counter() - start
+
+
+def _touched(alpha: np.ndarray) -> tuple[int, int, int, int]:
+    """The bounding ``(top, bottom, left, right)`` of the pixels whose ``alpha`` is not 0
+    (``(0, 0, 0, 0)`` where there is none)."""
+    touched = alpha != 0.0
     rows, cols = np.flatnonzero(touched.any(axis=1)), np.flatnonzero(touched.any(axis=0))
     if rows.size == 0:
-        box, partial = (0, 0, 0, 0), np.zeros((0, 0, 4), np.float32)
-    else:
-        box = (int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1)
-        partial = np.ascontiguousarray(image[box[0] : box[1], box[2] : box[3]])
-    return box, partial, samples, time.perf_counter() - start
+        return (0, 0, 0, 0)
+    return (int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1)
 
 
 # --- on the client -----------------------------------------------------------------------------
@@ -252,13 +274,15 @@ class _Placement:
 class ClusterFrame:
     """How a frame cast on a cluster went (``RenderResult.cluster``, for a status bar): the
     scheduler's address, the workers, the seconds spent waiting for them and in the slowest
-    part's cast (summed over a cut's halves), and the partial images' bytes received."""
+    part's cast (summed over rounds and a cut's halves), the partial images' bytes received and
+    the pixels cast again where rays reached early termination across parts (:func:`over`)."""
 
     address: str
     workers: int
     cluster_s: float = 0.0
     worker_s: float = 0.0
     bytes_received: int = 0
+    recast_pixels: int = 0
 
 
 #: Where each volume's parts are, per client (by ``id``), workers and ghost width.
@@ -325,8 +349,8 @@ def render_on_cluster(
 ) -> RenderResult:
     """Render ``volume`` with ``settings`` on the Dask cluster of ``client``
     (``distributed.Client``), sort-last (see the module's docstring); the same frame as
-    :func:`volvis.render.render` within 1/255 (see "Early ray termination" there). The
-    result's ``cluster`` says how the cluster did.
+    :func:`volvis.render.render` within 1/255. The result's ``cluster`` says how the cluster
+    did.
 
     Interactive frames, the slicer and the caps of clipping planes are cast on this machine.
     ``cancel`` is polled while the workers cast (see :func:`volvis.render.render`).
@@ -389,40 +413,86 @@ def _frame(job: _Job, volume: Volume, settings: RenderSettings) -> tuple[np.ndar
 
 
 def _layer(job: _Job, volume: Volume, settings: RenderSettings) -> tuple[np.ndarray, int]:
-    """One cast of ``settings`` as a premultiplied RGBA layer, its caps laid on it here."""
+    """One cast of ``settings`` on the cluster as a premultiplied RGBA layer, its caps laid on
+    it here."""
     height, width = settings.image.height, settings.image.width
     rays = ray_parameters(
         volume, kernel_data(volume).shape, settings.camera, width, height, settings.clip,
         jitter_world(volume, settings),
     )  # fmt: skip
     frame_bands(volume, settings, rays, 1)  # FrameTooCostly before anything is sent
-    client, frame = job.client, job.frame
-    placement = _place(client, volume, ghost_voxels(settings), job.layout)
-    frame.workers = len(set(placement.workers))
-    step = step_world(volume, settings)
-    futures = [
-        client.submit(
-            cast_on_worker, part_volume_future, settings,
-            part_rays(rays, part.lower_xyz, part.upper_xyz, part.offset_xyz, step), threads,
-            workers=[address], allow_other_workers=False, pure=False,
-        )
-        for part, address, part_volume_future, threads in zip(
-            placement.parts, placement.workers, placement.volumes, placement.threads, strict=True
-        )
-    ]  # fmt: skip
-    sent = time.perf_counter()
-    _wait(futures, job.cancel, sent + FRAME_TIMEOUT_S)
-    results = client.gather(futures)
-    frame.cluster_s += time.perf_counter() - sent
-    frame.bytes_received += sum(result[1].nbytes for result in results)
-    frame.worker_s += max(result[3] for result in results)
-    order = visibility_order(placement.tree, rays)
-    rgba = merge(
-        [results[index][:2] for index in order], MODES[settings.mode].merge, (height, width),
-        settings.sampling.early_termination,
-    )  # fmt: skip
-    samples = sum(result[2] for result in results)
+    placement = _place(job.client, volume, ghost_voxels(settings), job.layout)
+    job.frame.workers = len(set(placement.workers))
+
+    def cast(rays_of: list[np.ndarray], crossings: dict[int, Crossing | None]) -> dict:
+        return _cast_parts(job, placement, settings, rays_of, crossings)
+
+    rgba, samples = sort_last(volume, settings, rays, placement.tree, placement.parts, cast)
     return rgba, samples + lay_frame_caps(volume, settings, rgba, rays, 1)
+
+
+def sort_last(
+    volume: Volume,
+    settings: RenderSettings,
+    rays: np.ndarray,
+    tree: Split,
+    parts: list[Part],
+    cast: Callable[[list[np.ndarray], dict[int, Crossing | None]], dict[int, tuple]],
+) -> tuple[np.ndarray, int]:
+    """The premultiplied RGBA layer and samples of a frame's ``rays`` merged from its
+    ``parts`` (split by ``tree``); ``cast(rays_of, crossings)`` gives, by part index, the
+    ``cast_on_worker`` result of each part ``crossings`` names, with its rays ``rays_of[i]``
+    (and its crossing, or None). Where rays reach the early-termination threshold only across
+    parts, those parts cast those pixels again, stopping where a whole frame's ray stops
+    (:func:`over`)."""
+    step = step_world(volume, settings)
+    rays_of = [
+        part_rays(rays, part.lower_xyz, part.upper_xyz, part.offset_xyz, step) for part in parts
+    ]
+    results = cast(rays_of, dict.fromkeys(range(len(parts))))
+    order = visibility_order(tree, rays)
+    shape = (settings.image.height, settings.image.width)
+    how, termination = MODES[settings.mode].merge, settings.sampling.early_termination
+    partials = [results[index][:2] for index in order]
+    if how is not Merge.OVER:
+        return merge(partials, how, shape, termination), sum(r[2] for r in results.values())
+    rgba, crossings = over(partials, shape, termination)
+    again = {order[n]: crossing for n, crossing in enumerate(crossings) if crossing}
+    if again:
+        for index, (_box, partial, taken, seconds) in cast(rays_of, again).items():
+            box, first, samples, _seconds = results[index]
+            patched = np.where(again[index][1][..., None], partial, first)
+            results[index] = (box, patched, samples + taken, seconds)
+        rgba = over([results[index][:2] for index in order], shape, termination)[0]
+    return rgba, sum(result[2] for result in results.values())
+
+
+def _cast_parts(
+    job: _Job,
+    placement: _Placement,
+    settings: RenderSettings,
+    rays_of: list[np.ndarray],
+    crossings: dict[int, Crossing | None],
+) -> dict[int, tuple]:
+    """The results of ``cast_on_worker`` for the parts ``crossings`` names (with the crossing
+    each casts again, or None), by part; the frame's record learns the time and bytes."""
+    client, frame = job.client, job.frame
+    futures = {
+        index: client.submit(
+            cast_on_worker, placement.volumes[index], settings, rays_of[index],
+            placement.threads[index], crossing, workers=[placement.workers[index]],
+            allow_other_workers=False, pure=False,
+        )
+        for index, crossing in crossings.items()
+    }  # fmt: skip
+    sent = time.perf_counter()
+    _wait(list(futures.values()), job.cancel, sent + FRAME_TIMEOUT_S)
+    results = dict(zip(futures, client.gather(list(futures.values())), strict=True))
+    frame.cluster_s += time.perf_counter() - sent
+    frame.bytes_received += sum(result[1].nbytes for result in results.values())
+    frame.worker_s += max(result[3] for result in results.values())
+    frame.recast_pixels += sum(int(c[1].sum()) for c in crossings.values() if c is not None)
+    return results
 
 
 def _wait(futures: list[Any], cancel: Callable[[], bool] | None, deadline: float) -> None:
@@ -438,6 +508,12 @@ def _wait(futures: list[Any], cancel: Callable[[], bool] | None, deadline: float
         time.sleep(_POLL_S)
 
 
+#: A part's pixels whose rays stop sooner than the technique's threshold (see :func:`over`):
+#: the part's box ``(top, bottom, left, right)``, which of its pixels (bool) and the opacity at
+#: which each stops (float32).
+Crossing = tuple[tuple[int, int, int, int], np.ndarray, np.ndarray]
+
+
 def merge(
     partials: Sequence[tuple[tuple[int, int, int, int], np.ndarray]],
     how: Merge,
@@ -446,22 +522,48 @@ def merge(
 ) -> np.ndarray:
     """The premultiplied float32 RGBA layer ``(H, W, 4)`` of a frame from its parts' partial
     images (each with its ``(top, bottom, left, right)`` box), front to back, merged as ``how``
-    says (:class:`Merge`); with :data:`Merge.OVER` a pixel takes nothing behind the part in
-    which it reached ``early_termination`` (1: never)."""
-    height, width = shape
+    says (:class:`Merge`; :data:`Merge.OVER`: :func:`over`)."""
     if how is Merge.OVER:
-        out = np.zeros((height, width, 4), np.float32)
-        threshold = early_termination if early_termination < 1.0 else math.inf
-        for (top, bottom, left, right), partial in partials:
-            window = out[top:bottom, left:right]
-            rest = np.where(window[..., 3:] < threshold, 1.0 - window[..., 3:], 0.0)
-            window += rest * partial
-        return out
-    level = np.zeros((height, width), np.float64)
-    weight = np.zeros((height, width), np.float64)
-    hit = np.zeros((height, width), bool)
-    fill = {Merge.MAX: -math.inf, Merge.MIN: math.inf}.get(how, 0.0)
-    level[...] = fill
+        return over(partials, shape, early_termination)[0]
+    return _grey(partials, how, shape)
+
+
+def over(
+    partials: Sequence[tuple[tuple[int, int, int, int], np.ndarray]],
+    shape: tuple[int, int],
+    early_termination: float,
+) -> tuple[np.ndarray, list[Crossing | None]]:
+    """The parts' premultiplied colour and opacity laid front to back, a pixel taking nothing
+    behind the part in which it reached ``early_termination`` (1: never), and per part its
+    :data:`Crossing`: the pixels where the opacity α in front of it is above 0 and below the
+    threshold t and reaches t only with the part. There the part took samples past the one at
+    which a whole frame's ray stops; cast again stopping at the opacity ``(t − α) / (1 − α)``,
+    it gives the whole frame's pixel (None: no such pixel)."""
+    out = np.zeros((*shape, 4), np.float32)
+    threshold = early_termination if early_termination < 1.0 else math.inf
+    crossings: list[Crossing | None] = []
+    for box, partial in partials:
+        top, bottom, left, right = box
+        window = out[top:bottom, left:right]
+        front = window[..., 3].astype(np.float64)
+        alive = front < threshold
+        reached = alive & (front > 0.0) & (front + (1.0 - front) * partial[..., 3] >= threshold)
+        stop = ((threshold - front) / (1.0 - np.where(reached, front, 0.0))).astype(np.float32)
+        crossings.append((box, reached, stop) if reached.any() else None)
+        window += np.where(alive, 1.0 - front, 0.0)[..., None].astype(np.float32) * partial
+    return out, crossings
+
+
+def _grey(
+    partials: Sequence[tuple[tuple[int, int, int, int], np.ndarray]],
+    how: Merge,
+    shape: tuple[int, int],
+) -> np.ndarray:
+    """Grey levels merged as :data:`Merge.MAX`, :data:`Merge.MIN` or :data:`Merge.MEAN` say,
+    opaque where a part's ray met its sub-volume, clear elsewhere."""
+    level = np.full(shape, {Merge.MAX: -math.inf, Merge.MIN: math.inf}.get(how, 0.0))
+    weight = np.zeros(shape, np.float64)
+    hit = np.zeros(shape, bool)
     for (top, bottom, left, right), partial in partials:
         met = partial[..., 3] > 0.0
         window = (slice(top, bottom), slice(left, right))
@@ -477,7 +579,7 @@ def merge(
         hit[window] |= met
     if how is Merge.MEAN:
         level = np.clip(np.divide(level, weight, out=np.zeros_like(level), where=weight > 0), 0, 1)
-    out = np.zeros((height, width, 4), np.float32)
+    out = np.zeros((*shape, 4), np.float32)
     out[..., :3] = np.where(hit, level, 0.0)[..., None]
     out[..., 3] = hit
     return out
@@ -519,9 +621,11 @@ __all__: list[str] = [
     "connect",
     "forget",
     "merge",
+    "over",
     "part_volume",
     "parts_of",
     "render_on_cluster",
+    "sort_last",
     "split_volume",
     "visibility_order",
 ]

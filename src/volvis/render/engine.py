@@ -20,7 +20,7 @@ from volvis.render.build import current_build
 from volvis.render.caps import capped_planes
 from volvis.render.cut import frame_parts, front_first, halves
 from volvis.render.derived import kernel_data
-from volvis.render.kernels.cast import Frame
+from volvis.render.kernels.cast import NO_STOPS, Frame
 from volvis.render.kernels.layers import lay_over
 from volvis.render.kernels.rgba8 import fill_rgba8
 from volvis.render.kernels.slicer import slice_kernel
@@ -322,19 +322,30 @@ def lay_frame_caps(
         return 0
     block_rows = -(-image.shape[0] // k)
     background = background_rgb(settings)
-    frame = Frame(0, block_rows, numba.get_num_threads(), k, rays, NO_STARTS, background)
+    frame = Frame(0, block_rows, numba.get_num_threads(), k, rays, NO_STARTS, NO_STOPS, background)
     return _lay_caps(volume, settings, caps, frame, grid_of(kernel_data(volume)), image)
 
 
-def cast_part(volume: Volume, settings: RenderSettings, rays: np.ndarray) -> tuple[np.ndarray, int]:
+def cast_part(
+    volume: Volume,
+    settings: RenderSettings,
+    rays: np.ndarray,
+    only: np.ndarray | None = None,
+    stops: np.ndarray = NO_STOPS,
+) -> tuple[np.ndarray, int]:
     """One part of a frame cast over a sub-volume (``rays.part_rays``), as a cluster's worker
     casts it: the float32 ``(H, W, 4)`` partial image that the technique's ``ModeEntry.merge``
     combines with the other parts' (premultiplied RGBA; for the average, the unclipped windowed
     mean and the sample count) and the samples taken. ``volume`` is the sub-volume, with the
-    whole volume's value range (``volvis.render.distributed``); no caps are laid."""
+    whole volume's value range (``volvis.render.distributed``); no caps are laid.
+
+    ``only`` (bool ``(H, W)``) casts those pixels only (the others are clear); ``stops``
+    (float32 ``(H, W)``, ``cast.View.stops``) stops each pixel's ray at that opacity too.
+    """
     height, width = settings.image.height, settings.image.width
     image = np.empty((height, width, 4), dtype=np.float32)
-    samples = _cast_rays(volume, settings, 1, image, rays, [(0, height)], None, None)
+    bands = [(0, height)]
+    samples = _cast_rays(volume, settings, 1, image, rays, bands, None, None, only, stops)
     return image, samples
 
 
@@ -347,8 +358,11 @@ def _cast_rays(
     bands: list[tuple[int, int]],
     progress: Callable[[float], None] | None,
     cancel: Callable[[], bool] | None,
+    only: np.ndarray | None = None,
+    stops: np.ndarray = NO_STOPS,
 ) -> int:
-    """Cast ``rays`` over ``volume`` into ``image``, band of block rows by band; returns the
+    """Cast ``rays`` over ``volume`` into ``image``, band of block rows by band (the ray slots
+    of ``only`` alone, if given, each stopping at its ``stops`` opacity too); returns the
     samples taken."""
     entry = MODES[settings.mode]
     height, width = image.shape[:2]
@@ -363,6 +377,8 @@ def _cast_rays(
         blocks = entry.start_blocks(volume, settings)
         placed = local_rays(rays) if is_part else rays
         starts = ray_starts(blocks, START_SHIFT, data.shape, placed, k, width, height)
+    if only is not None:
+        starts = np.where(only, np.broadcast_to(starts, only.shape), np.float32(np.inf))
     block_rows = -(-height // k)
     counts = np.zeros(block_rows, dtype=np.int64)
     threads = numba.get_num_threads()
@@ -370,7 +386,7 @@ def _cast_rays(
     for row_start, row_stop in bands:
         if cancel is not None and cancel():
             raise RenderCancelled("render cancelled")
-        frame = Frame(row_start, row_stop, threads, k, rays, starts, background)
+        frame = Frame(row_start, row_stop, threads, k, rays, starts, stops, background)
         entry.kernel(image, counts, frame, grid, params)
         if progress is not None:
             progress(row_stop / block_rows)

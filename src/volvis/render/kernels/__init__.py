@@ -3,10 +3,11 @@ them (records, ``rays.record``, where a group of numbers must travel inside one:
 parallel loops take no nested tuple).
 
 Each technique has a per-ray *march* function,
-``march(grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint)
+``march(grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, stop, dx, dy, dz, params, hint)
 -> (r, g, b, a, samples, hint)`` (the voxels as ``sampling.grid_of`` gives them, the index-space
 ray origin and direction, its interval inside the box, the ray parameter before which nothing
-can be visible (``ray_starts``), the unit world direction, a tuple of the arrays and scalars the
+can be visible (``ray_starts``), an opacity at which the ray stops (``cast.View.stops``; the
+compositing march reads it), the unit world direction, a tuple of the arrays and scalars the
 technique needs, and a hint passed on from the previous ray of the row, see ``cast``; it returns
 the ray's premultiplied colour and opacity, the samples taken and the hint for the next ray), a
 row function ``row(image, block_row, view, grid, params)`` that casts one block row with it, and

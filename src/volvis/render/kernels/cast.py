@@ -55,8 +55,17 @@ class View(NamedTuple):
     starts: np.ndarray
     """float32 start map (``ray_starts``): per ray slot, the ray parameter before which nothing
     is visible (inf: the background; a 1×1 map of −inf for techniques without one)."""
+    stops: np.ndarray
+    """float32 stop map: per ray slot, an opacity at which the ray stops if its technique's
+    own threshold has not stopped it before (a sort-last part's share of early termination,
+    ``distributed``; :data:`NO_STOPS`: none)."""
     background: np.ndarray
     """float64 (r, g, b) behind the volume."""
+
+
+#: Stop map of a frame whose rays stop only at their technique's own threshold.
+NO_STOPS = np.full((1, 1), np.inf, dtype=np.float32)
+NO_STOPS.flags.writeable = False
 
 
 class Frame(NamedTuple):
@@ -71,6 +80,7 @@ class Frame(NamedTuple):
     k: int
     rays: np.ndarray
     starts: np.ndarray
+    stops: np.ndarray
     background: np.ndarray
 
 
@@ -99,7 +109,7 @@ def cast_slot(image, counts, frame, slot, grid, row, params):  # pragma: no cove
     the technique's row function ``row`` and store its samples taken in ``counts``."""
     block_row = spread_row(slot, frame.row_start, frame.row_stop, frame.threads)
     if block_row < frame.row_stop:
-        view = View(frame.k, frame.rays, frame.starts, frame.background)
+        view = View(frame.k, frame.rays, frame.starts, frame.stops, frame.background)
         counts[block_row] = row(image, block_row, view, grid, params)
 
 
@@ -110,7 +120,7 @@ def cast_row(image, block_row, view, grid, march, params):  # pragma: no cover
     ``march`` returns the ray's premultiplied colour and opacity; an RGB ``image`` gets it laid
     over the background, an RGBA one (four channels) gets it as it is.
     """
-    k, starts, background = view.k, view.starts, view.background
+    k, starts, stops, background = view.k, view.starts, view.stops, view.background
     rays = view.rays[0]
     height, width, channels = image.shape
     row = min(block_row * k + k // 2, height - 1)
@@ -120,6 +130,8 @@ def cast_row(image, block_row, view, grid, march, params):  # pragma: no cover
     hint = -math.inf
     start_row = min(block_row, starts.shape[0] - 1)
     last_start_col = starts.shape[1] - 1
+    stop_row = min(block_row, stops.shape[0] - 1)
+    last_stop_col = stops.shape[1] - 1
     for block_col in range((width + k - 1) // k):
         col = min(block_col * k + k // 2, width - 1)
         t_first = starts[start_row, min(block_col, last_start_col)]
@@ -132,8 +144,9 @@ def cast_row(image, block_row, view, grid, march, params):  # pragma: no cover
                 ox, oy, oz, t_out, t_first = own_part(
                     ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, rays
                 )
+            stop = stops[stop_row, min(block_col, last_stop_col)]
             r, g, b, a, samples, hint = march(
-                grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint
+                grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, stop, dx, dy, dz, params, hint
             )
             taken += samples
         if channels == 3:

@@ -220,7 +220,7 @@ def classify_2d(value, magnitude, widgets, step_voxels):  # pragma: no cover - c
 
 @numba.njit(cache=True, fastmath=FASTMATH)
 def march_composite(
-    grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint
+    grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, stop, dx, dy, dz, params, hint
 ):  # pragma: no cover
     """Composite one ray; ``params`` is a :class:`CompositeParams`."""
     grad, step, shift = params.gradient, params.step, params.shift
@@ -244,7 +244,7 @@ def march_composite(
     ahead = params.leaps[octant(ix, iy, iz)]
     use_2d, use_shading, shade = params.use_2d, params.use_shading, params.shade[0]
     reads_gradient = use_2d or use_shading
-    termination = params.termination
+    termination = min(params.termination, stop)
     pre_integrated, integrals = params.pre_integrated, params.integrals
     table_low, table_scale = params.table_low, params.table_scale
     front = integrals_at(0.0, integrals, table_low, table_scale)

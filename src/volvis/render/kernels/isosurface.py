@@ -51,7 +51,7 @@ class IsosurfaceParams(NamedTuple):
 
 @numba.njit(cache=True, fastmath=FASTMATH)
 def march_isosurface(
-    grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint
+    grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, stop, dx, dy, dz, params, hint
 ):  # pragma: no cover
     """The first iso crossing of one ray; ``params`` is an :class:`IsosurfaceParams`."""
     grad, step, iso_value, colour = params.gradient, params.step, params.iso_value, params.colour

@@ -177,7 +177,7 @@ def _segment_extreme_in(voxels, grid, ray, step, s, s_end, sign, best):  # pragm
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def march_maximum(
-    grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint
+    grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, stop, dx, dy, dz, params, hint
 ):  # pragma: no cover
     """MIP of one ray; ``params`` is a :class:`ProjectionParams`."""
     value, n, taken = _extreme(
@@ -188,7 +188,7 @@ def march_maximum(
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def march_minimum(
-    grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint
+    grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, stop, dx, dy, dz, params, hint
 ):  # pragma: no cover
     """MinIP of one ray; ``params`` is a :class:`ProjectionParams` of negated values."""
     value, n, taken = _extreme(
@@ -209,7 +209,7 @@ def _grey_or_clear(value, n, taken, params, hint):  # pragma: no cover - compile
 
 @numba.njit(cache=True, fastmath=FASTMATH)
 def march_mean(
-    grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint
+    grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, stop, dx, dy, dz, params, hint
 ):  # pragma: no cover
     """Average of one ray from the sample ``first_sample`` picks for ``t_first``; ``params``
     is a :class:`MeanParams`."""

@@ -62,7 +62,7 @@ class SliceParams(NamedTuple):
 
 @numba.njit(cache=True, fastmath=FASTMATH)
 def march_slice(
-    grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, dx, dy, dz, params, hint
+    grid, ox, oy, oz, ix, iy, iz, t_in, t_out, t_first, stop, dx, dy, dz, params, hint
 ):  # pragma: no cover
     """The plane's sample on one ray; ``params`` is a :class:`SliceParams`."""
     plane = params.plane[0]
