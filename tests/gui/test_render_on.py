@@ -78,7 +78,7 @@ def test_an_unreachable_scheduler_is_a_dialog_and_frames_stay_here(
     qtbot.waitUntil(lambda: bool(answers.warnings), timeout=15_000)
     title, text = answers.warnings[0]
     assert title == "Render on"
-    assert "cannot reach the Dask scheduler at tcp://127.0.0.1:9" in text
+    assert "Cannot reach the Dask scheduler at tcp://127.0.0.1:9" in text
     assert "Frames stay on this machine" in text
     assert window.renderer_panel.scheduler_field.text() == ""
     assert preferences.value("scheduler_address") == ""

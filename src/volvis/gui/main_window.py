@@ -761,7 +761,8 @@ class MainWindow(QMainWindow):
         self.worker.render_on(None)
         self.renderer_panel.set_scheduler("")
         self.preferences.setValue("scheduler_address", "")
-        QMessageBox.warning(self, "Render on", f"{message}\n\nFrames stay on this machine.")
+        sentence = message[:1].upper() + message[1:]
+        QMessageBox.warning(self, "Render on", f"{sentence}.\n\nFrames stay on this machine.")
 
     def _on_frame_failed(self, _request: FrameRequest, message: str) -> None:
         self.preparing_label.hide()
