@@ -8,7 +8,8 @@ for_volume``: the automatic semi-transparent transfer function), unshaded compos
 - **overhead**: the cluster frame less its slowest part's cast on its worker (scheduling,
   sending the settings and rays, the partial images' transfer, the merge);
 - **bytes**: the partial images received per frame;
-- **turntable**: frames per second of a 36-frame turntable, one frame after the other;
+- **turntable**: frames per second of a 36-frame turntable: here, on the cluster one frame
+  after the other (sort-last), and whole frames in parallel (``distributed.frames``);
 - **re-cast**: the turntable's frames with pixels cast again (rays reaching early termination
   across parts, ``distributed.over``) and those pixels in all.
 
@@ -86,6 +87,10 @@ def _case(client, volume: Volume, mode: RenderMode, repeats: int) -> dict:
     start = time.perf_counter()
     recast = [render(volume, f, cluster=client).cluster.recast_pixels for f in frames]
     cluster_fps = len(frames) / (time.perf_counter() - start)
+    list(distributed.frames(client, volume, frames[:2]))  # the volume on every worker
+    start = time.perf_counter()
+    assert all(result.cluster.whole for result in distributed.frames(client, volume, frames))
+    whole_fps = len(frames) / (time.perf_counter() - start)
     return {
         "local_ms": 1e3 * statistics.median(local),
         "cluster_ms": 1e3 * statistics.median(cluster),
@@ -93,6 +98,7 @@ def _case(client, volume: Volume, mode: RenderMode, repeats: int) -> dict:
         "bytes_per_frame": int(statistics.median(sent)),
         "turntable_fps_local": local_fps,
         "turntable_fps_cluster": cluster_fps,
+        "turntable_fps_whole": whole_fps,
         "turntable_recast_frames": sum(pixels > 0 for pixels in recast),
         "turntable_recast_pixels": sum(recast),
     }
@@ -105,8 +111,8 @@ def section(report: dict) -> str:
         f"{machine['date']}, {machine['cpu']}, {machine['cores']} cores, {report['repeats']} "
         "repeats.",
         "",
-        "| data, mode | local | cluster | overhead | received | turntable local / cluster | "
-        "re-cast |",
+        "| data, mode | local | cluster | overhead | received | turntable local / cluster / "
+        "whole | re-cast |",
         "|---|---:|---:|---:|---:|---:|---:|",
     ]
     for row in report["rows"]:
@@ -114,7 +120,8 @@ def section(report: dict) -> str:
             f"| {NAMES[row['dataset']]}, {row['mode']} | {row['local_ms']:.1f} ms | "
             f"{row['cluster_ms']:.1f} ms | {row['overhead_ms']:.1f} ms | "
             f"{row['bytes_per_frame'] / 2**20:.2f} MiB | {row['turntable_fps_local']:.2f} / "
-            f"{row['turntable_fps_cluster']:.2f} fps | {row['turntable_recast_frames']} "
+            f"{row['turntable_fps_cluster']:.2f} / {row['turntable_fps_whole']:.2f} fps | "
+            f"{row['turntable_recast_frames']} "
             f"frames, {row['turntable_recast_pixels']:,} px |"
         )
     return "\n".join(lines)

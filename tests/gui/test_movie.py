@@ -90,10 +90,9 @@ def test_the_history_path_of_the_dialog_visits_the_undo_history_views(qtbot, doc
     assert len(dialog.frames()) == 9 and dialog.summary.text() == "9 frames, 0.4 s"
 
 
-def test_a_small_turntable_movie_shows_the_rendered_frames(qtbot, window, small_volume, tmp_path):
-    assert not window.movie_action.isEnabled(), "greyed out without a volume"
-    settings = show_mip(window, small_volume)
-    assert window.movie_action.isEnabled()
+def export_turntable(qtbot, window, settings, tmp_path) -> list[np.ndarray]:
+    """Export a 3-frame turntable GIF of ``settings`` from ``window``, check that its frames
+    are the rendered ones, and return them."""
     dialog = MovieDialog(settings, [settings.camera])
     qtbot.addWidget(dialog)
     dialog.frames_field.setValue(3)
@@ -103,8 +102,17 @@ def test_a_small_turntable_movie_shows_the_rendered_frames(qtbot, window, small_
     qtbot.waitUntil(lambda: movie.exists() and not window.exports.busy, timeout=LOAD_MS)
     written = gif_frames(movie)
     assert len(written) == 3
+    volume = window.document.volume
     for frame, image in zip(frames, written, strict=True):
-        np.testing.assert_array_equal(image, render(small_volume, frame).rgba8()[..., :3])
+        np.testing.assert_array_equal(image, render(volume, frame).rgba8()[..., :3])
+    return written
+
+
+def test_a_small_turntable_movie_shows_the_rendered_frames(qtbot, window, small_volume, tmp_path):
+    assert not window.movie_action.isEnabled(), "greyed out without a volume"
+    settings = show_mip(window, small_volume)
+    assert window.movie_action.isEnabled()
+    written = export_turntable(qtbot, window, settings, tmp_path)
     assert not np.array_equal(written[0], written[1]), "the camera turns"
     assert window.errors == []
 

@@ -97,3 +97,25 @@ def test_the_address_is_kept_and_connected_at_start(qtbot, preferences, answers,
         assert main.cluster.address == scheduler
     finally:
         main.close()
+
+
+def test_a_movie_export_renders_on_the_cluster(
+    qtbot, window, scheduler, small_volume, tmp_path, monkeypatch
+):
+    from tests.gui.test_movie import export_turntable, show_mip
+
+    from volvis.render import distributed
+
+    on_cluster = []
+    frames_of = distributed.frames
+
+    def recorded(*args, **options):
+        on_cluster.append(args[0])
+        return frames_of(*args, **options)
+
+    monkeypatch.setattr(distributed, "frames", recorded)
+    settings = show_mip(window, small_volume)
+    _enter(window, scheduler)
+    qtbot.waitUntil(lambda: window.cluster.client is not None, timeout=LOAD_MS)
+    export_turntable(qtbot, window, settings, tmp_path)
+    assert on_cluster == [window.cluster.client]

@@ -125,3 +125,22 @@ def test_unreachable_scheduler_fails_fast():
     with pytest.raises(ClusterError, match="cannot reach the Dask scheduler"):
         dist.connect("tcp://127.0.0.1:9", None, timeout_s=2.0)
     assert time.perf_counter() - start < 15.0
+
+
+@pytest.mark.parametrize("whole", [True, False])
+def test_movie_frames_in_parallel_or_sort_last(client, volume, monkeypatch, whole):
+    """A movie's frames come whole from the workers in parallel where the volume fits one,
+    else sort-last one after the other; in order, and the local frames either way."""
+    from volvis.interaction.camera_paths import turntable
+
+    if not whole:
+        monkeypatch.setattr(dist, "WHOLE_FRAME_SHARE", 0.0)
+    first = _settings(volume, RenderMode.COMPOSITE, shading=Shading(enabled=True))
+    movie = turntable(first, "y", 5)
+    assert dist.fits_a_worker(client, volume, first) is whole
+    results = list(dist.frames(client, volume, movie))
+    assert [result.settings for result in results] == list(movie)
+    for result in results:
+        assert result.cluster.whole is whole
+        expected = render(volume, result.settings).image
+        assert np.abs(result.image - expected).max() <= ONE_LEVEL

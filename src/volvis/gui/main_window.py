@@ -642,11 +642,13 @@ class MainWindow(QMainWindow):
             self.export_movie(*chosen)
 
     def export_movie(self, path: str, frames: list[RenderSettings], fps: int) -> None:
-        """Render ``frames`` in the background and write them to ``path`` as a movie."""
+        """Render ``frames`` in the background (on the cluster Renderer ▸ Render on names, if
+        any) and write them to ``path`` as a movie."""
         volume = self.document.volume
         if volume is None or self._refuse_second_export():
             return
-        self._export(path, lambda task: export_movie(volume, frames, fps, path, task))
+        client = self.cluster.client
+        self._export(path, lambda task: export_movie(volume, frames, fps, path, task, client))
 
     def _export(self, path: str, job: Callable[[Task], str]) -> None:
         """Run the export ``job`` writing ``path`` beside any load (on its own runner)."""

@@ -9,6 +9,7 @@ from __future__ import annotations
 import os
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from PySide6.QtGui import QStandardItemModel
 from PySide6.QtWidgets import (
@@ -51,9 +52,16 @@ def with_movie_suffix(path: str, chosen_filter: str) -> str:
 
 
 def export_movie(
-    volume: Volume, frames: Sequence[RenderSettings], fps: int, path: str, task: Task
+    volume: Volume,
+    frames: Sequence[RenderSettings],
+    fps: int,
+    path: str,
+    task: Task,
+    cluster: Any = None,
 ) -> str:
-    """Render ``frames`` and write them to ``path`` at ``fps``; a cancel leaves no file."""
+    """Render ``frames`` (on the Dask cluster of the ``distributed.Client`` ``cluster``, if
+    given: Renderer ▸ Render on) and write them to ``path`` at ``fps``; a cancel leaves no
+    file."""
 
     def report(fraction: float) -> None:
         frame = min(int(fraction * len(frames)) + 1, len(frames))
@@ -61,7 +69,10 @@ def export_movie(
 
     report(0.0)
     try:
-        write_movie(path, volume, frames, fps, progress=report, cancel=lambda: task.cancelled)
+        write_movie(
+            path, volume, frames, fps, progress=report, cancel=lambda: task.cancelled,
+            cluster=cluster,
+        )  # fmt: skip
     except RenderCancelled:
         raise TaskCancelled from None
     return os.fspath(path)

@@ -26,6 +26,8 @@ from collections.abc import Callable, Iterator
 import numba
 import numpy as np
 
+#: Bytes a voxel of the gradient volume takes: ``(gx, gy, gz, |g|)`` in float32.
+GRADIENT_BYTES_PER_VOXEL = 16
 #: Number of z slabs computed per kernel call, so progress can be reported in between.
 _SLABS = 16
 #: Voxels the NumPy passes take at a time (bounds their float64 temporaries to about 0.3 GB).

@@ -22,17 +22,20 @@ docs/distributed.md).
 
 from __future__ import annotations
 
+import itertools
 import math
 import threading
 import time
 import weakref
-from collections.abc import Callable, Sequence
+from collections import deque
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numba
 import numpy as np
 
+from volvis.model.gradient import GRADIENT_BYTES_PER_VOXEL
 from volvis.model.settings import ClusterError, RenderSettings
 from volvis.model.volume import Volume
 from volvis.render.arguments import background_rgb, jitter_world, step_world
@@ -48,7 +51,7 @@ from volvis.render.engine import (
 )
 from volvis.render.kernels.layers import lay_over
 from volvis.render.rays import part_rays, ray_parameters
-from volvis.render.registry import MODES, Merge
+from volvis.render.registry import MODES, Merge, reads_gradient
 
 #: Parts are cut on multiples of this many voxels (the bricks of a chunked store).
 BRICK_VOXELS = 64
@@ -275,7 +278,8 @@ class ClusterFrame:
     """How a frame cast on a cluster went (``RenderResult.cluster``, for a status bar): the
     scheduler's address, the workers, the seconds spent waiting for them and in the slowest
     part's cast (summed over rounds and a cut's halves), the partial images' bytes received and
-    the pixels cast again where rays reached early termination across parts (:func:`over`)."""
+    the pixels cast again where rays reached early termination across parts (:func:`over`),
+    and whether one worker cast it whole."""
 
     address: str
     workers: int
@@ -283,6 +287,8 @@ class ClusterFrame:
     worker_s: float = 0.0
     bytes_received: int = 0
     recast_pixels: int = 0
+    whole: bool = False
+    """The frame was cast whole by one worker (a movie's frames in parallel, :func:`frames`)."""
 
 
 #: Where each volume's parts are, per client (by ``id``), workers and ghost width.
@@ -387,6 +393,92 @@ def render_on_cluster(
         volume=weakref.ref(volume),
         cluster=job.frame,
     )
+
+
+#: A movie's frames go to the workers whole when the volume (with its gradient, where the
+#: frames read it) takes at most this share of a worker's memory limit.
+WHOLE_FRAME_SHARE = 0.5
+#: Frames in flight per worker while a movie's frames are cast whole.
+FRAMES_IN_FLIGHT = 2
+
+
+def frames(
+    client: Any,
+    volume: Volume,
+    settings_of_frames: Sequence[RenderSettings],
+    *,
+    cancel: Callable[[], bool] | None = None,
+) -> Iterator[RenderResult]:
+    """The frames of ``settings_of_frames`` (a movie's) rendered on the cluster of ``client``,
+    in order: cast whole by the workers in parallel (frame-parallel, :data:`FRAMES_IN_FLIGHT`
+    a worker) where the volume fits a worker (:func:`fits_a_worker`), else one after the
+    other, each sort-last (:func:`render_on_cluster`). ``cancel`` is polled between frames.
+    """
+    if not settings_of_frames:
+        return
+    if not fits_a_worker(client, volume, settings_of_frames[0]):
+        for settings in settings_of_frames:
+            if cancel is not None and cancel():
+                raise RenderCancelled("render cancelled")
+            yield render_on_cluster(client, volume, settings, cancel=cancel)
+        return
+    yield from _whole_frames(client, volume, settings_of_frames, cancel)
+
+
+def fits_a_worker(client: Any, volume: Volume, settings: RenderSettings) -> bool:
+    """Whether the volume, and its gradient where ``settings`` read it, take at most
+    :data:`WHOLE_FRAME_SHARE` of the smallest memory limit of the cluster's workers (a worker
+    without a limit has room)."""
+    info = client.scheduler_info(n_workers=-1)["workers"].values()
+    limits = [int(worker.get("memory_limit") or 0) for worker in info]
+    if not limits:
+        raise ClusterError(f"the Dask cluster at {client.scheduler.address} has no workers")
+    needed = volume.nbytes + (GRADIENT_BYTES_PER_VOXEL * volume.data.size
+                              if reads_gradient(settings) else 0)  # fmt: skip
+    smallest = min(limit for limit in limits) if all(limits) else math.inf
+    return needed <= WHOLE_FRAME_SHARE * smallest
+
+
+def cast_whole(volume: Volume, settings: RenderSettings) -> tuple[np.ndarray, int, float]:
+    """A worker's task: one whole frame on its threads (the image, samples and seconds)."""
+    from distributed import get_worker
+
+    numba.set_num_threads(max(1, min(get_worker().state.nthreads, numba.config.NUMBA_NUM_THREADS)))
+    result = render(volume, settings)
+    return result.image, result.samples, result.elapsed_s
+
+
+def _whole_frames(
+    client: Any,
+    volume: Volume,
+    settings_of_frames: Sequence[RenderSettings],
+    cancel: Callable[[], bool] | None,
+) -> Iterator[RenderResult]:
+    """Each frame cast whole by a worker that holds the whole volume (sent to every worker
+    once), :data:`FRAMES_IN_FLIGHT` frames a worker at a time, yielded in order."""
+    workers = len(_workers(client))
+    [whole] = client.scatter([volume], broadcast=True)
+    address = client.scheduler.address
+    pending: deque[tuple[RenderSettings, Any, float]] = deque()
+    queued = iter(settings_of_frames)
+    for settings in itertools.islice(queued, FRAMES_IN_FLIGHT * workers):
+        pending.append((settings, client.submit(cast_whole, whole, settings, pure=False),
+                        time.perf_counter()))  # fmt: skip
+    while pending:
+        settings, future, sent = pending.popleft()
+        _wait([future], cancel, sent + FRAME_TIMEOUT_S)
+        try:
+            image, samples, seconds = future.result()
+        except Exception as error:
+            raise ClusterError(f"the Dask cluster could not render the frame: {error}") from error
+        for following in itertools.islice(queued, 1):
+            pending.append((following, client.submit(cast_whole, whole, following, pure=False),
+                            time.perf_counter()))  # fmt: skip
+        frame = ClusterFrame(address, 1, time.perf_counter() - sent, seconds, image.nbytes,
+                             whole=True)  # fmt: skip
+        yield RenderResult(image=image, settings=settings, elapsed_s=time.perf_counter() - sent,
+                           samples=samples, interactive_factor=1, volume=weakref.ref(volume),
+                           cluster=frame)  # fmt: skip
 
 
 @dataclass
@@ -619,7 +711,9 @@ __all__: list[str] = [
     "Split",
     "cast_on_worker",
     "connect",
+    "fits_a_worker",
     "forget",
+    "frames",
     "merge",
     "over",
     "part_volume",

@@ -38,7 +38,8 @@ def write_movie(
     cluster: Any = None,
 ) -> None:
     """Render each of ``frames`` and write them to ``path`` (``.mp4`` or ``.gif``) atomically
-    (each frame cast on the Dask cluster of the ``distributed.Client`` ``cluster``, if given).
+    (on the Dask cluster of the ``distributed.Client`` ``cluster``, if given: frame-parallel
+    where the volume fits a worker, else each frame sort-last, ``distributed.frames``).
 
     Each frame goes to the encoder as soon as it is rendered, so memory holds one frame, not
     the movie. ``progress`` receives the fraction of the movie rendered; ``cancel`` is polled
@@ -50,16 +51,24 @@ def write_movie(
 
     report = progress if progress is not None else (lambda _fraction: None)
     frame_writer = _gif_frames if os.fspath(path).lower().endswith(".gif") else _mp4_frames
-    with atomic_output(path) as temp, frame_writer(temp, fps) as append:
-        for index, settings in enumerate(frames):
-            rgb = render(
+    if cluster is None:
+        results = (
+            render(
                 volume,
                 settings,
                 progress=lambda fraction, i=index: report((i + fraction) / len(frames)),
                 cancel=cancel,
-                cluster=cluster,
-            ).rgba8()[..., :3]
-            append(rgb)
+            )
+            for index, settings in enumerate(frames)
+        )
+    else:
+        from volvis.render import distributed
+
+        results = distributed.frames(cluster, volume, frames, cancel=cancel)
+    with atomic_output(path) as temp, frame_writer(temp, fps) as append:
+        for index, result in enumerate(results):
+            append(result.rgba8()[..., :3])
+            report((index + 1) / len(frames))
         if cancel is not None and cancel():
             raise RenderCancelled("the movie was cancelled")
 
