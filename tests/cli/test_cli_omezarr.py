@@ -7,6 +7,7 @@ import json
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 from tests.cli.conftest import SIZE, blob
 from tests.io.ngff_stores import pyramid, write_ngff
@@ -60,14 +61,13 @@ def test_info_of_any_volume_shows_the_budget(volvis, npy_volume, monkeypatch):
     assert "levels" not in json.loads(volvis("info", npy_volume, "--json").out)
 
 
-def test_a_smaller_budget_opens_a_coarser_level(volvis, ome_zarr):
-    outcome = volvis("info", ome_zarr, "--memory-budget", str(LEVEL_BYTES[1]), "--json")
+def test_a_smaller_budget_holds_an_overview_in_memory(volvis, ome_zarr):
+    outcome = volvis("info", ome_zarr, "--memory-budget", str(LEVEL_BYTES[0] - 1), "--json")
     assert outcome.code == 0
     facts = json.loads(outcome.out)
     assert facts["shape_xyz"] == [11, 9, 7]
     assert [level["opened"] for level in facts["levels"]] == [False, True, False]
-    assert outcome.err.startswith("volvis: warning: ") and "opening level 1 (11×9×7" in outcome.err
-    assert len(outcome.err.splitlines()) == 1
+    assert outcome.err == ""
 
 
 @pytest.mark.parametrize(("level", "shape"), [("2", [6, 5, 4]), ("auto", [22, 18, 14])])
@@ -109,7 +109,34 @@ def test_a_render_keeps_the_level_and_renders_again_identically(volvis, ome_zarr
     rendered = volvis("render", ome_zarr, "--memory-budget", budget, "--size", SIZE, "-o", image)
     assert rendered.code == 0, rendered.err
     scene = json.loads(volvis("scene", image).out)
-    assert scene["volume"]["options"] == {"level": 1}
+    assert scene["volume"]["options"] == {"level": "auto", "overview": 2}
+    assert "in bricks" in rendered.out
     outcome = volvis("rerender", image, "-o", again)  # the default budget would open level 0
     assert outcome.code == 0, outcome.err
     assert "identical" in outcome.out
+
+
+def test_a_level_beyond_the_budget_renders_from_its_bricks_like_the_level_read_whole(
+    volvis, ome_zarr, tmp_path
+):
+    whole, bricks = tmp_path / "whole.png", tmp_path / "bricks.png"
+    common = ["--level", "0", "--size", SIZE, "--mode", "mip"]
+    assert volvis("render", ome_zarr, *common, "-o", whole).code == 0
+    outcome = volvis("render", ome_zarr, *common, "--memory-budget", "100", "-o", bricks)
+    assert outcome.code == 0, outcome.err
+    assert "OME-Zarr level 0 of 3 (22×18×14) in bricks" in outcome.out
+    from PIL import Image
+
+    first, second = (np.asarray(Image.open(p)).astype(int) for p in (whole, bricks))
+    assert np.abs(first - second).max() <= 1
+
+
+def test_a_broken_chunk_met_in_a_frame_is_one_clear_error(volvis, ome_zarr, tmp_path):
+    chunk = next(path for path in sorted((ome_zarr / "0").rglob("*")) if path.is_file()
+                 and path.name != "zarr.json")  # fmt: skip
+    chunk.write_bytes(b"not a chunk")
+    outcome = volvis("render", ome_zarr, "--level", "0", "--memory-budget", "100", "--size",
+                     SIZE, "-o", tmp_path / "x.png")  # fmt: skip
+    assert outcome.code == 2
+    assert outcome.err.startswith("volvis: error: ") and len(outcome.err.splitlines()) == 1
+    assert "blob.ome.zarr" in outcome.err

@@ -48,6 +48,29 @@ def preferences(tmp_path):
 
 
 @pytest.fixture
+def answers(monkeypatch):
+    """The message boxes replaced by a recorder (``gui_fakes.Answers``)."""
+    from tests.gui.gui_fakes import Answers
+
+    return Answers().install(monkeypatch)
+
+
+@pytest.fixture
+def window(qtbot, preferences, answers):
+    """A new main window on screen at 760×520 (no volume); unsaved changes are dropped."""
+    from volvis.gui.main_window import MainWindow
+
+    main = MainWindow(preferences)
+    qtbot.addWidget(main)
+    main.resize(760, 520)
+    main.show()
+    qtbot.waitExposed(main)
+    yield main
+    main.document.mark_saved(main.document.scene_path or "unused.json")
+    main.close()
+
+
+@pytest.fixture
 def shown_window(qtbot, monkeypatch, preferences, doc):
     """A main window showing ``doc``, on screen; unsaved changes are discarded at the end."""
     from PySide6.QtWidgets import QMessageBox

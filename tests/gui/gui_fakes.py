@@ -27,6 +27,7 @@ class FakeResult:
     samples: int = 0
     level: int = 0
     cluster: object = None
+    bricks: object = None
 
     def rgba8(self) -> np.ndarray:
         image = self.settings.image

@@ -13,7 +13,7 @@ pytest.importorskip("PySide6")
 
 from PySide6.QtWidgets import QApplication, QMessageBox
 from tests.analysis.test_first_picture import potted
-from tests.gui.gui_fakes import Answers, drop_file
+from tests.gui.gui_fakes import drop_file
 
 from volvis.gui.main_window import MainWindow, open_filter
 from volvis.interaction.views import SCAN_VIEW_UPRIGHT
@@ -25,23 +25,6 @@ from volvis.model.scene import Scene, VolumeReference
 
 DATA = Path(__file__).resolve().parents[2].parent / "shared" / "data"
 LOAD_MS = 60_000
-
-
-@pytest.fixture
-def answers(monkeypatch) -> Answers:
-    return Answers().install(monkeypatch)
-
-
-@pytest.fixture
-def window(qtbot, preferences, answers):
-    main = MainWindow(preferences)
-    qtbot.addWidget(main)
-    main.resize(760, 520)
-    main.show()
-    qtbot.waitExposed(main)
-    yield main
-    main.document.mark_saved(main.document.scene_path or "unused.json")
-    main.close()
 
 
 def wait_for_full_frame(qtbot, window) -> None:

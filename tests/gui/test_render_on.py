@@ -9,28 +9,10 @@ import pytest
 pytest.importorskip("PySide6")
 pytest.importorskip("distributed")
 
-from tests.gui.gui_fakes import Answers
 from tests.gui.test_main_window import LOAD_MS, wait_for_full_frame
 
 from volvis.gui.main_window import MainWindow
 from volvis.render import render
-
-
-@pytest.fixture
-def answers(monkeypatch) -> Answers:
-    return Answers().install(monkeypatch)
-
-
-@pytest.fixture
-def window(qtbot, preferences, answers):
-    main = MainWindow(preferences)
-    qtbot.addWidget(main)
-    main.resize(760, 520)
-    main.show()
-    qtbot.waitExposed(main)
-    yield main
-    main.document.mark_saved("unused.json")
-    main.close()
 
 
 @pytest.fixture(scope="module")

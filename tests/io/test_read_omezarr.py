@@ -25,6 +25,7 @@ from volvis.model.memory import (
     memory_budget_bytes,
     parse_size,
 )
+from volvis.model.volume import READER_OPTIONS
 
 #: A non-constant volume of 12×10×8 voxels (x, y, z).
 VOXELS = (np.arange(8 * 10 * 12) % 251).reshape(8, 10, 12).astype("<u2")
@@ -205,15 +206,26 @@ def test_the_folder_is_recognised_by_its_metadata_whatever_its_name(tmp_path):
 # --- the memory budget --------------------------------------------------------------------
 
 
-def test_the_budget_picks_the_finest_level_that_fits(tmp_path, budget):
+def test_a_level_larger_than_the_budget_opens_an_overview_beside_its_pyramid(tmp_path, budget):
     path = store(tmp_path)
     budget(level_bytes(1))
-    with pytest.warns(VolumeReadWarning, match=r"opening level 1 \(6×5×4, 240 B\)") as caught:
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
         volume = read_volume(path)
-    assert volume.shape_xyz == (6, 5, 4)
-    assert volume.metadata[LEVEL_KEY] == 1
-    assert "within the memory budget of 240 B" in volume.metadata["ome_zarr_level_reason"]
-    assert "level 0 (12×10×8, 1.9 KiB) is larger" in str(caught[0].message)
+    assert volume.shape_xyz == (3, 3, 2)  # the finest within a quarter of the budget
+    assert volume.pyramid_level == volume.metadata[LEVEL_KEY] == 2
+    reason = volume.metadata["ome_zarr_level_reason"]
+    assert "level 0 is larger than the memory budget of 240 B" in reason
+    pyramid = volume.pyramid
+    assert [level.shape_zyx for level in pyramid.levels] == [(8, 10, 12), (4, 5, 6), (2, 3, 3)]
+    assert pyramid.level_policy is None
+    assert pyramid.value_range == (float(volume.data.min()), float(volume.data.max()))  # no omero
+    assert np.array_equal(pyramid.region(0, (1, 2, 3), (5, 7, 9)), VOXELS[1:5, 2:7, 3:9])
+
+
+def test_the_overview_is_the_finest_level_within_a_quarter_of_the_budget(tmp_path, budget):
+    budget(level_bytes(0) - 1)
+    assert read_volume(store(tmp_path)).pyramid_level == 1
 
 
 def test_the_finest_level_within_the_budget_opens_without_a_warning(tmp_path, budget):
@@ -223,14 +235,16 @@ def test_the_finest_level_within_the_budget_opens_without_a_warning(tmp_path, bu
         assert read_volume(store(tmp_path)).metadata[LEVEL_KEY] == 0
 
 
-def test_when_no_level_fits_the_coarsest_opens_with_a_warning(tmp_path, budget):
+def test_a_level_asked_for_beyond_the_budget_is_read_in_bricks(tmp_path, budget):
     budget(1)
-    with pytest.warns(VolumeReadWarning, match="the coarsest level, though none is within"):
-        assert read_volume(store(tmp_path)).shape_xyz == (3, 3, 2)
+    volume = read_volume(store(tmp_path), level=0)
+    assert volume.shape_xyz == (3, 3, 2)
+    assert volume.pyramid.level_policy == 0
+    assert volume.metadata[READER_OPTIONS] == {"level": 0, "overview": 2}
 
 
-def test_a_level_asked_for_opens_whatever_the_budget(tmp_path, budget):
-    budget(1)
+def test_a_level_asked_for_within_the_budget_is_read_whole(tmp_path, budget):
+    budget(level_bytes(0))
     volume = read_volume(store(tmp_path), level=0)
     assert volume.shape_xyz == (12, 10, 8)
     assert volume.metadata["ome_zarr_level_reason"] == "level=0 was asked for"
@@ -247,8 +261,9 @@ def test_a_level_asked_for_that_exceeds_the_memory_free_is_refused(tmp_path, mon
 def test_the_environment_sets_the_budget(tmp_path, monkeypatch):
     monkeypatch.setenv(MEMORY_BUDGET_ENV, "300B")
     assert memory_budget_bytes() == 300
-    with pytest.warns(VolumeReadWarning, match="opening level 1"):
-        assert read_volume(store(tmp_path)).metadata[LEVEL_KEY] == 1
+    assert (
+        "memory budget of 300 B" in read_volume(store(tmp_path)).metadata["ome_zarr_level_reason"]
+    )
     monkeypatch.setenv(MEMORY_BUDGET_ENV, "lots")
     with pytest.raises(VolumeReadError, match=f"{MEMORY_BUDGET_ENV}: 'lots' is not a size"):
         read_volume(tmp_path / "image.ome.zarr")
@@ -303,15 +318,25 @@ def test_a_percentage_is_of_the_physical_memory(monkeypatch):
 
 def test_a_scene_keeps_the_level_the_budget_chose_and_opens_it_again(tmp_path, budget):
     path = store(tmp_path)
-    budget(level_bytes(1))
-    with pytest.warns(VolumeReadWarning):
-        source = open_source(path)
+    budget(level_bytes(0))
+    source = open_source(path, options={"level": 1})
     reference = source.reference
     assert reference.options == {"level": 1}
-    budget(None)  # another machine: the default budget would open level 0
+    budget(None)
     again = open_reference(reference, tmp_path / "scene.json")
     assert again.sha256 == reference.sha256
     assert again.metadata[LEVEL_KEY] == 1
+
+
+def test_a_scene_of_bricks_keeps_its_overview_and_opens_it_again(tmp_path, budget):
+    path = store(tmp_path)
+    budget(level_bytes(1))
+    reference = open_source(path).reference
+    assert reference.options == {"level": "auto", "overview": 2}
+    budget(None)  # another machine: the default budget would hold level 0 whole
+    again = open_reference(reference, tmp_path / "scene.json")
+    assert again.sha256 == reference.sha256
+    assert again.pyramid_level == 2 and again.pyramid.level_policy is None
 
 
 # --- malformed stores ---------------------------------------------------------------------
@@ -459,7 +484,7 @@ def test_a_malformed_store_is_one_clear_error(tmp_path, case):
         ({"level": True}, "option level=True must be a whole number"),
         ({"time": 1}, "option time=1: the image has no time axis"),
         ({"channel": 1.5}, "option channel=1.5 must be a whole number"),
-        ({"index": 0}, r"do not apply to OME-Zarr \(it takes: level, time, channel\)"),
+        ({"index": 0}, r"do not apply to OME-Zarr \(it takes: level, time, channel, overview\)"),
     ],
 )
 def test_bad_options_are_one_clear_error(tmp_path, options, problem):

@@ -144,3 +144,51 @@ def test_movie_frames_in_parallel_or_sort_last(client, volume, monkeypatch, whol
         assert result.cluster.whole is whole
         expected = render(volume, result.settings).image
         assert np.abs(result.image - expected).max() <= ONE_LEVEL
+
+
+# --- a pyramid's parts, read by the workers from the store ---------------------------------
+
+
+def _store_volume(tmp_path, whole, level):
+    """``whole`` written as an OME-Zarr store and opened with its coarsest level in memory,
+    frames reading ``level``."""
+    from volvis.io import read_volume
+    from volvis.io.omezarr_write import write_omezarr
+    from volvis.model.memory import MEMORY_BUDGET_BYTES
+
+    path = write_omezarr(whole, tmp_path / "blob.ome.zarr", chunk=8)
+    token = MEMORY_BUDGET_BYTES.set(1)
+    try:
+        return read_volume(path, level=level)
+    finally:
+        MEMORY_BUDGET_BYTES.reset(token)
+
+
+def test_workers_read_their_parts_from_the_store(client, volume, tmp_path):
+    stored = _store_volume(tmp_path, volume, level=0)
+    assert stored.pyramid_level > 0
+    for mode in (RenderMode.COMPOSITE, RenderMode.MIP):
+        settings = _settings(volume, mode, BEHIND, shading=Shading(enabled=True))
+        result = dist.render_on_cluster(client, stored, settings, layout=LAYOUT)
+        assert np.abs(result.image - render(volume, settings).image).max() <= ONE_LEVEL
+        assert result.cluster.workers == 2
+    placement = next(iter(dist._placements[stored].values()))
+    assert len(placement.parts) == LAYOUT.parts
+    read = dict(placement.volumes)
+    where = client.who_has(list(read.values()))
+    for index, future in read.items():  # each read where it is cast
+        assert list(where[future.key]) == [placement.workers[index]]
+    dist.render_on_cluster(client, stored, settings, layout=LAYOUT)
+    assert all(placement.volumes[index] is future for index, future in read.items())
+
+
+def test_workers_read_only_the_parts_the_view_covers(client, volume, tmp_path):
+    from volvis.model import Camera
+
+    stored = _store_volume(tmp_path, volume, level=0)
+    camera = Camera.from_angles(azimuth_deg=0.0, elevation_deg=0.0, zoom=5.0, pan=(8.0, 6.0))
+    settings = _settings(volume, RenderMode.MIP, camera)
+    result = dist.render_on_cluster(client, stored, settings, layout=dist.Layout(12, 8))
+    assert np.abs(result.image - render(volume, settings).image).max() <= ONE_LEVEL
+    placement = next(iter(dist._placements[stored].values()))
+    assert 0 < len(placement.volumes) < len(placement.parts)

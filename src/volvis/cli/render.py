@@ -104,7 +104,8 @@ def run_render(args: argparse.Namespace) -> int:
         place = where(client)
     scene = Scene(volume=source.reference, settings=settings, build=current_build())
     write_png(args.output, result.rgba8(), scene)
-    described = f"{_describe(settings)}{level_note(source)}, {result.elapsed_s:.2f} s{place}"
+    note = level_note(source, result)
+    described = f"{_describe(settings)}{note}, {result.elapsed_s:.2f} s{place}"
     print(f"wrote {args.output} ({described})")
     return 0
 

@@ -11,7 +11,7 @@ import contextlib
 import os
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from volvis.cli.arguments import (
     finite_float,
@@ -27,7 +27,7 @@ from volvis.cli.progress import progress_bar
 from volvis.cli.view import apply_assignments, chosen_preset, view_assignments, with_preset
 from volvis.data import PHANTOMS
 from volvis.document import first_settings
-from volvis.io.common import format_dims
+from volvis.io.common import format_bytes, format_dims
 from volvis.io.omezarr import LEVEL_KEY, LEVELS_KEY, SCREEN_PIXELS
 from volvis.io.references import open_reference
 from volvis.io.scenes import load_scene
@@ -36,6 +36,9 @@ from volvis.model import RenderSettings, Volume
 from volvis.model.memory import MEMORY_BUDGET_BYTES, MEMORY_BUDGET_ENV, MEMORY_BUDGET_FRACTION
 from volvis.model.scene import Scene, VolumeReference
 from volvis.model.settings import ImageSettings
+
+if TYPE_CHECKING:
+    from volvis.render.engine import RenderResult
 
 
 def add_source_arguments(parser: argparse.ArgumentParser, *, required: bool = True) -> None:
@@ -241,9 +244,13 @@ def load_source(args: argparse.Namespace) -> Source:
         )
 
 
-def level_note(source: Source) -> str:
-    """ ", OME-Zarr level L of N (dims)" for a volume read from a pyramid of several levels,
-    else ""."""
+def level_note(source: Source, result: RenderResult | None = None) -> str:
+    """ ", OME-Zarr level L of N (dims)" for a volume read from a pyramid of several levels (the
+    level ``result`` read in bricks, with the bytes read, where it did), else ""."""
+    bricks = None if result is None else result.bricks
+    if bricks is not None:
+        dims, read = format_dims(bricks.shape_xyz), format_bytes(bricks.bytes_read)
+        return f", OME-Zarr level {bricks.level} of {bricks.levels} ({dims}) in bricks, {read} read"
     metadata = source.volume.metadata
     levels, level = metadata.get(LEVELS_KEY), metadata.get(LEVEL_KEY)
     if not isinstance(levels, list) or len(levels) < 2 or not isinstance(level, int):

@@ -47,12 +47,15 @@ from volvis.gui.widgets import SECTION_NAMES, guard_wheels
 from volvis.interaction import STANDARD_VIEWS, distinct_cameras, reset, standard_view
 from volvis.interaction.views import first_view
 from volvis.io import VolumeReadError, supported_formats
+from volvis.io.common import format_bytes
 from volvis.io.errors import DataOutsideFolder
 from volvis.io.png import PngError
 from volvis.io.scenes import SceneFileError, save_scene
 from volvis.model.camera import Projection
+from volvis.model.memory import MEMORY_BUDGET_BYTES, SizeError, parse_size
 from volvis.model.settings import ImageSettings, RenderSettings
 from volvis.model.volume import Volume
+from volvis.render.bricked import BrickFrame, level_text
 from volvis.render.budget import TARGET_FRAME_MS
 from volvis.render.frame_queue import FrameRequest
 from volvis.render.levels import detail_label
@@ -94,12 +97,17 @@ def history_text(verb: str, sections: tuple[str, ...]) -> str:
     return " ".join([verb, ", ".join(SECTION_NAMES[name] for name in sections)]).rstrip()
 
 
-def frame_text(request: FrameRequest, level: int = 0) -> str:
-    """The status bar's words for a frame: what it shows, the level of detail it read if
-    coarser, and its size (``"1/8 res · level 2: 128×128×34 voxels · 851×774"``)."""
-    image = request.settings.image
-    shape = request.volume.data.shape
-    parts = [request.label, detail_label(level, shape), f"{image.width}×{image.height}"]
+def frame_text(request: FrameRequest, level: int = 0, bricks: BrickFrame | None = None) -> str:
+    """The status bar's words for a frame: what it shows, the pyramid level it read (in bricks,
+    or the level in memory), the level of detail it read if coarser, and its size
+    (``"1/8 res · level 2: 128×128×34 voxels · 851×774"``)."""
+    image, volume = request.settings.image, request.volume
+    shape = volume.data.shape
+    stored = "" if bricks is None else bricks.label()
+    if bricks is None and volume.pyramid is not None:
+        count = len(volume.pyramid.levels)
+        stored = level_text(volume.pyramid_level, count, volume.shape_xyz, "in memory")
+    parts = [request.label, stored, detail_label(level, shape), f"{image.width}×{image.height}"]
     return " · ".join(part for part in parts if part)
 
 
@@ -376,6 +384,7 @@ class MainWindow(QMainWindow):
         self.renderer_panel.idle_delay_changed.connect(self._set_idle_delay)
         self.renderer_panel.frame_budget_changed.connect(self._set_frame_budget)
         self.renderer_panel.scheduler_changed.connect(self.cluster.connect_to)
+        self.renderer_panel.memory_budget_changed.connect(self._set_memory_budget)
         self.cluster.connected.connect(self._on_cluster)
         self.cluster.failed.connect(self._on_cluster_failed)
         self.view.resized.connect(lambda _width, _height: self.fit_image_to_view())
@@ -405,9 +414,30 @@ class MainWindow(QMainWindow):
         target_ms = int(self.preferences.value("frame_budget_ms", TARGET_FRAME_MS))
         self.scheduler.budget.target_ms = target_ms
         self.renderer_panel.set_frame_budget(target_ms)
+        if MEMORY_BUDGET_BYTES.get() is None:  # `volvis gui --memory-budget` comes first
+            budget = str(self.preferences.value("memory_budget", ""))
+            self.renderer_panel.set_memory_budget(budget)
+            self._set_memory_budget(budget, quiet=True)
         address = str(self.preferences.value("scheduler_address", ""))
         self.renderer_panel.set_scheduler(address)
         self.cluster.connect_to(address)
+
+    def _set_memory_budget(self, text: str, quiet: bool = False) -> None:
+        """Renderer ▸ Memory for volumes: the budget of the volumes opened from now on (""
+        the default), kept in the preferences; a size that is not one is a dialog."""
+        try:
+            budget = parse_size(text) if text else None
+        except SizeError as error:
+            QMessageBox.warning(
+                self, "Memory for volumes", f"{error}. Give a size such as 4GiB, 512MB or 25%."
+            )
+            self.renderer_panel.set_memory_budget(str(self.preferences.value("memory_budget", "")))
+            return
+        MEMORY_BUDGET_BYTES.set(budget)  # the loading tasks copy this context
+        self.preferences.setValue("memory_budget", text)
+        if not quiet:
+            shown = "the default" if budget is None else format_bytes(budget)
+            self.statusBar().showMessage(f"Volumes opened from now on may take {shown}", 8000)
 
     # -- opening ----------------------------------------------------------------------------
 
@@ -748,7 +778,7 @@ class MainWindow(QMainWindow):
         where = where_text(result.cluster)
         self.where_label.setText(where)
         self.where_label.setVisible(bool(where))
-        self.resolution_label.setText(frame_text(request, result.level))
+        self.resolution_label.setText(frame_text(request, result.level, result.bricks))
 
     def _on_cluster(self, client: Any, description: str) -> None:
         """Renderer ▸ Render on connected (or went back to this machine): the next full frames

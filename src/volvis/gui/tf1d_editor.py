@@ -20,6 +20,7 @@ from PySide6.QtWidgets import (
     QFormLayout,
     QHBoxLayout,
     QInputDialog,
+    QLabel,
     QMessageBox,
     QPushButton,
     QToolTip,
@@ -55,6 +56,15 @@ PRESETS_PROMPT = "choose…"
 AUTOMATIC = "Automatic (from the histogram)"
 #: Pixels a dragged point may lag the pointer before the editor says why it stopped.
 LIMIT_SLACK_PX = 3.0
+
+
+def histogram_note(volume: Volume) -> str:
+    """Where the histogram comes from when it is not the finest voxels: ``"of level 3
+    (256×256×480)"`` for a volume held as a coarse level of its pyramid, else ""."""
+    if volume.pyramid is None or volume.pyramid_level == 0:
+        return ""
+    x, y, z = volume.shape_xyz
+    return f"of level {volume.pyramid_level} ({x}×{y}×{z})"
 
 
 def histogram_heights(counts: np.ndarray, log_scale: bool) -> np.ndarray:
@@ -351,6 +361,8 @@ class TF1DEditor(TFEditor):
         self.remove_button = QPushButton("Remove point")
         self.log_box = QCheckBox("Log histogram")
         self.log_box.setChecked(True)
+        self.level_note = QLabel()
+        self.level_note.hide()
         self.preset_box = PresetBox(document, "tf1d", {AUTOMATIC: self.automatic})
         self.save_preset_button = QPushButton("Save as preset…")
         self.reset_button = QPushButton("Reset")
@@ -395,6 +407,7 @@ class TF1DEditor(TFEditor):
         fields.addRow("Preset", preset_row)
         tools = QHBoxLayout()
         tools.addWidget(self.log_box)
+        tools.addWidget(self.level_note)
         tools.addStretch(1)
         tools.addWidget(self.reset_button)
         layout = QVBoxLayout(self)
@@ -448,8 +461,10 @@ class TF1DEditor(TFEditor):
         if volume is not None:
             self._update(auto_tf1d(volume))
 
-    def _on_volume(self, _volume: Volume) -> None:
+    def _on_volume(self, volume: Volume) -> None:
         self.save_preset_button.setEnabled(True)
+        self.level_note.setText(histogram_note(volume))
+        self.level_note.setVisible(bool(self.level_note.text()))
 
     def _on_function(self, function: TransferFunction1D) -> None:
         self.colour_bar.set_function(function, self.canvas.value_range())

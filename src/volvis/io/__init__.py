@@ -27,6 +27,7 @@ from volvis.io import (
     tuwien,
 )
 from volvis.io.common import OUTSIDE_FOLDER_ALLOWED, Progress, finish, report
+from volvis.io.dask_volume import volume_from_dask
 from volvis.io.errors import VolumeReadError, VolumeReadWarning
 from volvis.io.registry import FormatInfo
 from volvis.model import Volume
@@ -133,4 +134,11 @@ class _GuardedProgress:
             raise
 
 
-__all__ = ["FormatInfo", "VolumeReadError", "VolumeReadWarning", "read_volume", "supported_formats"]
+__all__ = [
+    "FormatInfo",
+    "VolumeReadError",
+    "VolumeReadWarning",
+    "read_volume",
+    "supported_formats",
+    "volume_from_dask",
+]

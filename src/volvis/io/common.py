@@ -17,6 +17,7 @@ import numpy as np
 from volvis.io.errors import DataOutsideFolder, VolumeReadError, VolumeReadWarning
 from volvis.model import Volume
 from volvis.model.memory import usable_memory_bytes
+from volvis.model.pyramid import Pyramid
 from volvis.model.volume import READER_OPTIONS, SOURCE_PATH, SUPPORTED_DTYPES
 
 Progress = Callable[[float], None] | None
@@ -50,6 +51,9 @@ class Decoded:
     """Reader options that pin what the reader chose by itself (the OME-Zarr level the memory
     budget picked): recorded with the options given, so a scene opens the same voxels on any
     machine."""
+    pyramid: Pyramid | None = None
+    """The multiresolution store ``data`` is one level of (``Volume.pyramid``)."""
+    pyramid_level: int = 0
 
 
 def report(progress: Progress, fraction: float) -> None:
@@ -467,6 +471,8 @@ def finish(
             origin=tuple(float(o) for o in decoded.origin),
             name=path.name,
             metadata=metadata,
+            pyramid=decoded.pyramid,
+            pyramid_level=decoded.pyramid_level,
         )
     except ValueError as exc:
         raise VolumeReadError(path, str(exc)) from exc

@@ -9,11 +9,16 @@ axes of size 1. Spacing and origin are a level's scale and translation followed 
 multiscale-wide ones, in the unit the space axes name (``metadata["spacing_unit"]``; differing
 units are converted to the x axis's).
 
-The ``level`` option picks a level (0 is the finest); without it the finest level whose voxels
-fit the memory budget (:func:`volvis.model.memory.memory_budget_bytes`) is opened, with a
-VolumeReadWarning when that is not level 0. The level is read whole into memory, after its bytes
-are checked against the memory available now; ``metadata["ome_zarr_level"]`` says which,
-``metadata["ome_zarr_levels"]`` lists them all.
+The ``level`` option names the level frames read (0 is the finest); without it, the coarsest
+whose voxels are no larger than a pixel of the image (:data:`SCREEN_PIXELS`, the finest where
+that is not set). That level is read whole into memory when it fits the memory budget
+(:func:`volvis.model.memory.memory_budget_bytes`; a 2-D image's level falls back to a coarser
+one, with a VolumeReadWarning). A 3-D level larger than the budget is not read: an overview
+level is (``overview``, else the finest within :data:`OVERVIEW_SHARE` of the budget and
+:data:`OVERVIEW_BYTES`), and the volume carries the pyramid (``Volume.pyramid``, read by
+:class:`OmeZarrRegions`), from which frames read the bricks they need. A level read whole is
+checked first against the memory available now; ``metadata["ome_zarr_level"]`` says which level
+is in memory, ``metadata["ome_zarr_levels"]`` lists them all.
 
 Every file zarr asks for must be a regular file inside the folder (symbolic links resolved;
 ``allow_outside_folder`` lifts that), metadata at most ``HEADER_LIMIT_BYTES``, a chunk at most
@@ -28,11 +33,14 @@ from __future__ import annotations
 import bz2
 import contextlib
 import functools
+import itertools
 import lzma
 import math
 import os
+import threading
 import warnings
 import zlib
+from collections import OrderedDict
 from collections.abc import Callable, Iterator, Sequence
 from contextvars import ContextVar
 from dataclasses import dataclass
@@ -55,6 +63,7 @@ from volvis.io.common import (
 from volvis.io.errors import DataOutsideFolder, VolumeReadError, VolumeReadWarning
 from volvis.io.registry import Format
 from volvis.model.memory import MEMORY_BUDGET_ENV, SizeError, memory_budget_bytes
+from volvis.model.pyramid import Pyramid, PyramidLevel
 
 #: The shorter side, in pixels, of the image a volume read in this context is drawn on whole
 #: (the command line sets it from the image size and zoom): the automatic level is then the
@@ -65,6 +74,14 @@ SUFFIXES = (".ome.zarr", ".zarr")
 #: Metadata keys: the level opened and every level (path, shape, spacing, type and bytes).
 LEVEL_KEY = "ome_zarr_level"
 LEVELS_KEY = "ome_zarr_levels"
+#: The level held in memory beside a pyramid read in bricks takes at most this share of the
+#: memory budget and at most this many bytes (opening stays quick).
+OVERVIEW_SHARE = 0.25
+OVERVIEW_BYTES = 256 * 1024**2
+#: Decoded chunks kept by a reader of regions, bytes.
+CHUNK_CACHE_BYTES = 512 * 1024**2
+#: The least memory a pyramid's bricks may take, whatever the budget left.
+MIN_BRICK_BUDGET_BYTES = 64 * 1024**2
 #: The most pyramid levels a multiscale may list.
 MAX_LEVELS = 64
 #: The files of zarr metadata, by name.
@@ -119,10 +136,67 @@ def read_omezarr(
     level: Any = None,
     time: Any = 0,
     channel: Any = 0,
+    overview: Any = None,
 ) -> Decoded:
-    """Read one pyramid level of an OME-Zarr image group: ``level``, else the finest that fits
-    the memory budget; ``time`` and ``channel`` pick the t and c index where there are such
-    axes."""
+    """Read an OME-Zarr image group: the level frames read (``level``, else the coarsest no
+    finer than a pixel of the image, :data:`SCREEN_PIXELS`), whole when it fits the memory
+    budget, else an overview level (``overview``, else :func:`_overview_level`) with the pyramid
+    beside it, from which frames read the bricks they need; ``time`` and ``channel`` pick the t
+    and c index where there are such axes."""
+    image = _open_image(path, time=time, channel=channel)
+    levels, axes = image.levels, image.axes
+    asked = _level_option(path, level, len(levels))
+    held = _level_option(path, overview, len(levels), "overview")
+    budget = _budget(path)
+    target = asked if asked is not None else _screen_level(levels, axes)
+    if held is not None:
+        chosen, reason = held, f"overview={held} was asked for"
+    elif image.is_3d and budget is not None and levels[target].nbytes(axes) > budget:
+        chosen = _overview_level(levels, axes, budget)
+        reason = (
+            f"an overview: level {target} is larger than the memory budget of "
+            f"{format_bytes(budget)}, and frames read its bricks from the store"
+        )
+    else:
+        chosen, reason = _choose_level(path, levels, axes, asked, budget)
+    bricked = image.is_3d and chosen > target
+    data = _read_level(path, image.store, levels[chosen], axes, image.picks, progress)
+    unit, factors = _unit(path, axes)
+    spacing, origin = _physical(levels[chosen], axes, factors)
+    pyramid = None
+    if image.is_3d and len(levels) > 1:
+        pyramid = _pyramid(path, image, factors, data, asked, budget, chosen)
+    pinned = {"level": "auto" if asked is None else asked, "overview": chosen}
+    return Decoded(
+        data=data,
+        spacing=spacing,
+        origin=origin,
+        metadata=_metadata(axes, levels, chosen, reason, image.picks, image.zarr_format, unit),
+        chosen_options=pinned if bricked else {"level": chosen},
+        pyramid=pyramid,
+        pyramid_level=chosen,
+    )
+
+
+@dataclass
+class _Image:
+    """An opened image group: its zarr format, guarded store, axes, levels and picks."""
+
+    zarr_format: int
+    store: Any
+    axes: list[_Axis]
+    levels: list[_Level]
+    picks: dict[str, int]
+    attributes: dict[str, Any]
+
+    @property
+    def is_3d(self) -> bool:
+        """Whether the image has a z axis (a pyramid is read in bricks only then)."""
+        return any(axis.name == "z" for axis in self.axes)
+
+
+def _open_image(path: Path, *, time: Any = 0, channel: Any = 0) -> _Image:
+    """Open the image group at ``path`` and check its multiscale metadata."""
     zarr_format = _zarr_format(path)
     store = _guarded_store(path, zarr_format)
     with _zarr_problems(path, "cannot open the zarr group"):
@@ -132,18 +206,183 @@ def read_omezarr(
     axes = _axes(path, multiscale.get("axes"))
     levels = _levels(path, group, multiscale, axes)
     picks = _picks(path, axes, time=time, channel=channel)
-    chosen, reason = _choose_level(path, levels, axes, _level_option(path, level, len(levels)))
-    data = _read_level(path, store, levels[chosen], axes, picks, progress)
-    unit, factors = _unit(path, axes)
-    spacing = levels[chosen].spacing_xyz(axes)
-    origin = levels[chosen].origin_xyz(axes)
-    return Decoded(
-        data=data,
-        spacing=[s * f for s, f in zip(spacing, factors, strict=True)],
-        origin=[o * f for o, f in zip(origin, factors, strict=True)],
-        metadata=_metadata(axes, levels, chosen, reason, picks, zarr_format, unit),
-        chosen_options={"level": chosen},
+    return _Image(zarr_format, store, axes, levels, picks, attributes)
+
+
+def _physical(
+    level: _Level, axes: Sequence[_Axis], factors: Sequence[float]
+) -> tuple[list[float], list[float]]:
+    """A level's spacing and origin (x, y, z) in the unit of the x axis."""
+    spacing = [s * f for s, f in zip(level.spacing_xyz(axes), factors, strict=True)]
+    origin = [o * f for o, f in zip(level.origin_xyz(axes), factors, strict=True)]
+    return spacing, origin
+
+
+def _budget(path: Path) -> int | None:
+    """The memory budget, bytes (None where the platform does not tell its memory)."""
+    try:
+        return memory_budget_bytes()
+    except SizeError as error:
+        raise VolumeReadError(path, str(error)) from None
+
+
+def _overview_level(levels: Sequence[_Level], axes: Sequence[_Axis], budget: int) -> int:
+    """The level held in memory beside a pyramid read in bricks: the finest within
+    :data:`OVERVIEW_SHARE` of the memory budget and :data:`OVERVIEW_BYTES`, else the
+    coarsest."""
+    limit = min(budget * OVERVIEW_SHARE, OVERVIEW_BYTES)
+    fitting = [n for n, level in enumerate(levels) if level.nbytes(axes) <= limit]
+    return fitting[0] if fitting else len(levels) - 1
+
+
+def _pyramid(
+    path: Path,
+    image: _Image,
+    factors: Sequence[float],
+    data: np.ndarray,
+    asked: int | None,
+    budget: int | None,
+    opened: int,
+) -> Pyramid:
+    """The pyramid of ``image`` beside its level ``opened`` (``data``): its levels' grids, the
+    value range the store records (``omero`` window limits; else the opened level's), and a
+    reader of regions; bricks may take the memory budget less the opened level and the
+    reader's chunks."""
+    grids = []
+    for level in image.levels:
+        spacing, origin = _physical(level, image.axes, factors)
+        chunk = level.array.shards or level.array.chunks
+        chunk_xyz = [level._per_axis(image.axes, chunk, name, 1) for name in "xyz"]
+        grids.append(
+            PyramidLevel(
+                tuple(level.sizes_xyz(image.axes)[::-1]), tuple(spacing), tuple(origin),
+                tuple(int(c) for c in chunk_xyz[::-1]),
+            )
+        )  # fmt: skip
+    total = budget if budget is not None else sum(grid.voxels for grid in grids) * data.itemsize
+    return Pyramid(
+        levels=tuple(grids),
+        dtype=data.dtype,
+        value_range=_recorded_range(image.attributes) or (float(data.min()), float(data.max())),
+        read=OmeZarrRegions(str(path), image.picks),
+        source=str(path),
+        level_policy=asked,
+        budget_bytes=max(MIN_BRICK_BUDGET_BYTES, total - data.nbytes - CHUNK_CACHE_BYTES),
     )
+
+
+def _recorded_range(attributes: dict[str, Any]) -> tuple[float, float] | None:
+    """The value range of the finest level as the store records it: the first channel's
+    ``omero`` window ``min`` and ``max`` (NGFF 0.4 top level, 0.5 under ``ome``)."""
+    omero = attributes.get("ome", attributes).get("omero")
+    try:
+        window = omero["channels"][0]["window"]
+        low, high = float(window["min"]), float(window["max"])
+    except (TypeError, KeyError, IndexError, ValueError):
+        return None
+    return (low, high) if math.isfinite(low) and math.isfinite(high) and low <= high else None
+
+
+class OmeZarrRegions:
+    """Reads boxes of an OME-Zarr image's levels (``Pyramid.read``), chunk by chunk through an
+    LRU of decoded chunks (:data:`CHUNK_CACHE_BYTES`): the ghost border of one box is the
+    inside of its neighbour's, so a chunk is decoded once for both. Opens the store on first
+    use in each process (it pickles as the path and picks), with the same checks as a whole
+    level. Chunks not cached are read a run along x at a time."""
+
+    def __init__(self, path: str, picks: dict[str, int]) -> None:
+        self.path, self.picks = path, dict(picks)
+        self._image: _Image | None = None
+        self._chunks: OrderedDict[tuple, np.ndarray] = OrderedDict()
+        self._held_bytes = 0
+        self._lock = threading.Lock()
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {"path": self.path, "picks": self.picks}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__init__(state["path"], state["picks"])
+
+    def __call__(
+        self, level: int, start_zyx: tuple[int, int, int], stop_zyx: tuple[int, int, int]
+    ) -> np.ndarray:
+        path = Path(self.path)
+        with self._lock:
+            if self._image is None:
+                self._image = _open_image(path, **self.picks)
+            chosen = self._image.levels[level]
+            chunk = _level_rule(path, self._image.store, chosen)
+            edges = [chosen._per_axis(self._image.axes, chunk, name, 1) for name in "zyx"]
+            out = np.empty([b - a for a, b in zip(start_zyx, stop_zyx, strict=True)],
+                           dtype=np.dtype(chosen.array.dtype).newbyteorder("="))  # fmt: skip
+            spans = [range(a // e, -(-b // e)) for a, b, e in zip(start_zyx, stop_zyx, edges,
+                                                                  strict=True)]  # fmt: skip
+            keys = list(itertools.product(*spans))
+            for corner, block in self._pieces(level, keys, edges):
+                _paste(out, start_zyx, corner, block)
+            return out
+
+    def _pieces(
+        self, level: int, keys: list[tuple], edges: list[int]
+    ) -> list[tuple[list[int], np.ndarray]]:
+        """The decoded chunks ``keys`` of ``level`` as pieces ``(corner_zyx, voxels)``: those
+        cached one by one, the others read a run along x at a time (zarr decodes the chunks of
+        one call in parallel, and a run is pasted whole) and cached as views of their run."""
+        hits = [key for key in keys if (level, key) in self._chunks]
+        pieces = []
+        for key in hits:
+            self._chunks.move_to_end((level, key))
+            pieces.append(([k * e for k, e in zip(key, edges, strict=True)],
+                           self._chunks[(level, key)]))  # fmt: skip
+        missing = sorted(set(keys).difference(hits))
+        for (kz, ky), row in itertools.groupby(missing, key=lambda key: key[:2]):
+            xs = [key[2] for key in row]
+            for _step, run in itertools.groupby(enumerate(xs), key=lambda item: item[1] - item[0]):
+                first, *rest = [x for _n, x in run]
+                corner = [kz * edges[0], ky * edges[1], first * edges[2]]
+                stop = [(kz + 1) * edges[0], (ky + 1) * edges[1], ((rest or [first])[-1] + 1)
+                        * edges[2]]  # fmt: skip
+                box = self._read_box(level, corner, stop)
+                pieces.append((corner, box))
+                for kx in range(first, (rest or [first])[-1] + 1):  # the run lives while they do
+                    chunk = box[..., (kx - first) * edges[2] : (kx - first + 1) * edges[2]]
+                    self._chunks[(level, (kz, ky, kx))] = chunk
+                    self._held_bytes += chunk.nbytes
+        while self._held_bytes > CHUNK_CACHE_BYTES and len(self._chunks) > len(keys):
+            _key, dropped = self._chunks.popitem(last=False)
+            self._held_bytes -= dropped.nbytes
+        return pieces
+
+    def _read_box(self, level: int, start_zyx: list[int], stop_zyx: list[int]) -> np.ndarray:
+        """The voxels ``[z, y, x]`` of ``level`` in a box (cut to the level), in one read."""
+        path, image = Path(self.path), self._image
+        chosen = image.levels[level]
+        sizes = chosen.sizes_xyz(image.axes)[::-1]
+        spans = zip("zyx", start_zyx, stop_zyx, sizes, strict=True)
+        box = {name: (a, min(b, n)) for name, a, b, n in spans}
+        index = _index(path, chosen, image.axes, image.picks)
+        for number, axis in enumerate(image.axes):
+            if axis.kind == "space":
+                index[number] = slice(*box[axis.name])
+        names = "".join(axis.name for axis in image.axes if axis.kind == "space")
+        with _zarr_problems(path, f"cannot read the array '{chosen.path}'"):
+            stored = chosen.array[tuple(index)]
+            if names == "zyx":  # the usual order: no copy
+                return stored
+            out = np.empty([b - a for a, b in box.values()], dtype=stored.dtype)
+            _stored_order(out, image.axes)[...] = stored
+            return out
+
+
+def _paste(out: np.ndarray, start_zyx: Sequence[int], corner_zyx: Sequence[int], block) -> None:
+    """Copy the part of ``block`` (whose voxel 0 is at ``corner_zyx``) that falls in ``out``
+    (whose voxel 0 is at ``start_zyx``)."""
+    inside, placed = [], []
+    for a, n, c, size in zip(start_zyx, out.shape, corner_zyx, block.shape, strict=True):
+        low, high = max(a, c), min(a + n, c + size)
+        inside.append(slice(low - c, high - c))
+        placed.append(slice(low - a, high - a))
+    out[tuple(placed)] = block[tuple(inside)]
 
 
 # --- the store ---------------------------------------------------------------------------
@@ -637,14 +876,14 @@ def _picks(path: Path, axes: Sequence[_Axis], **options: Any) -> dict[str, int]:
     return picks
 
 
-def _level_option(path: Path, value: Any, count: int) -> int | None:
-    """The ``level`` option; None (or ``"auto"``): chosen by the memory budget."""
+def _level_option(path: Path, value: Any, count: int, name: str = "level") -> int | None:
+    """The ``level`` (or ``overview``) option; None (or ``"auto"``): chosen by the reader."""
     if value is None or value == "auto":
         return None
-    level = _whole(path, "level", value)
+    level = _whole(path, name, value)
     if level >= count:
         raise VolumeReadError(
-            path, f"option level={level}: the image has {count} level(s), 0 to {count - 1}"
+            path, f"option {name}={level}: the image has {count} level(s), 0 to {count - 1}"
         )
     return level
 
@@ -668,7 +907,11 @@ def _screen_level(levels: Sequence[_Level], axes: Sequence[_Axis]) -> int:
 
 
 def _choose_level(
-    path: Path, levels: Sequence[_Level], axes: Sequence[_Axis], asked: int | None
+    path: Path,
+    levels: Sequence[_Level],
+    axes: Sequence[_Axis],
+    asked: int | None,
+    budget: int | None,
 ) -> tuple[int, str]:
     """The level to open and why, in words: ``asked``; else the coarsest one no finer than a
     pixel of the image it is drawn on (:func:`_screen_level`, when :data:`SCREEN_PIXELS` is
@@ -676,7 +919,7 @@ def _choose_level(
     if asked is not None:
         return asked, f"level={asked} was asked for"
     first = _screen_level(levels, axes)
-    chosen, reason = _budget_level(path, levels, axes, first)
+    chosen, reason = _budget_level(path, levels, axes, first, budget)
     if first and chosen == first:
         reason = (
             f"the coarsest level with voxels no larger than a pixel of a "
@@ -686,14 +929,10 @@ def _choose_level(
 
 
 def _budget_level(
-    path: Path, levels: Sequence[_Level], axes: Sequence[_Axis], first: int
+    path: Path, levels: Sequence[_Level], axes: Sequence[_Axis], first: int, budget: int | None
 ) -> tuple[int, str]:
-    """Level ``first`` if it fits the memory budget, else the finest coarser one that does
+    """Level ``first`` if it fits the memory ``budget``, else the finest coarser one that does
     (the coarsest when none does), with a warning when it is not ``first``."""
-    try:
-        budget = memory_budget_bytes()
-    except SizeError as error:
-        raise VolumeReadError(path, str(error)) from None
     if budget is None:
         unknown = "this platform does not tell its memory"
         return first, unknown if first else f"the finest level ({unknown})"
@@ -739,16 +978,7 @@ def _read_level(
     dtype = np.dtype(level.array.dtype).newbyteorder("=")  # zarr says "<u2": no copy later
     nx, ny, nz = level.sizes_xyz(axes)
     check_memory(path, (nz, ny, nx), dtype)
-    with _zarr_problems(path, f"cannot read the array '{level.path}'"):
-        chunk = level.array.shards or level.array.chunks
-        codec = _compressor(path, f"the array '{level.path}'", level.array.metadata.to_dict())
-    try:
-        check_memory(path, chunk, dtype)  # zarr decodes whole chunks
-    except VolumeReadError as error:
-        raise VolumeReadError(
-            path, f"a chunk of the array '{level.path}': {error.problem}"
-        ) from None
-    store.rule = _ChunkRule(f"{level.path}/", math.prod(chunk) * dtype.itemsize, codec)
+    chunk = _level_rule(path, store, level)
     out = np.empty((nz, ny, nx), dtype=dtype)
     stored = _stored_order(out, axes)
     first = next(number for number, axis in enumerate(axes) if axis.kind == "space")
@@ -759,6 +989,23 @@ def _read_level(
             stored[start : start + step] = level.array[tuple(index)]
         report(progress, min(start + step, size) / size)
     return out
+
+
+def _level_rule(path: Path, store: Any, level: _Level) -> tuple[int, ...]:
+    """Check that a chunk of ``level`` fits in memory and make ``store`` check its chunks'
+    files against it; returns the chunk's shape (a shard's, where chunks are sharded)."""
+    dtype = np.dtype(level.array.dtype)
+    with _zarr_problems(path, f"cannot read the array '{level.path}'"):
+        chunk = level.array.shards or level.array.chunks
+        codec = _compressor(path, f"the array '{level.path}'", level.array.metadata.to_dict())
+    try:
+        check_memory(path, chunk, dtype)  # zarr decodes whole chunks
+    except VolumeReadError as error:
+        raise VolumeReadError(
+            path, f"a chunk of the array '{level.path}': {error.problem}"
+        ) from None
+    store.rule = _ChunkRule(f"{level.path}/", math.prod(chunk) * dtype.itemsize, codec)
+    return chunk
 
 
 def _index(path: Path, level: _Level, axes: Sequence[_Axis], picks: dict[str, int]) -> list[Any]:
@@ -853,8 +1100,8 @@ FORMAT = Format(
     key="omezarr",
     name="OME-Zarr",
     suffixes=SUFFIXES,
-    description="OME-Zarr image folder (NGFF 0.4 or 0.5): one pyramid level, read whole",
+    description="OME-Zarr image folder (NGFF 0.4 or 0.5): a level in memory, finer ones in bricks",
     read=read_omezarr,
-    options=("level", "time", "channel"),
+    options=("level", "time", "channel", "overview"),
     claims_folder=_holds_image,
 )

@@ -22,7 +22,7 @@ from collections.abc import Callable, Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
 from functools import partial
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -36,6 +36,9 @@ CHUNK_VOXELS = 64
 WRITE_THREADS = 2
 #: NGFF unit names of the spacing units the readers give (``Volume.length_unit``).
 NGFF_UNITS = {"mm": "millimeter", "µm": "micrometer", "nm": "nanometer", "cm": "centimeter"}
+
+
+_T = TypeVar("_T")
 
 
 class StoreWriteError(ValueError):
@@ -114,15 +117,17 @@ def _write_levels(
     total = sum(int(np.prod(shape)) for shape in shapes)
     group = zarr.open_group(folder, mode="w-", zarr_format=3)
     source: Any = volume.data
-    written = 0
+    written, low, high = 0, np.inf, -np.inf
     for number, shape in enumerate(shapes):
         chunks = tuple(min(chunk, n) for n in shape)
         array = group.create_array(str(number), shape=shape, dtype=volume.data.dtype, chunks=chunks)
         copy = partial(_copy_chunk if number == 0 else _halve_chunk, source, array)
         slabs = itertools.groupby(_chunk_boxes(shape, chunks), key=lambda box: box[0].stop)
         for z_stop, boxes in slabs:
-            for voxels in _on_threads(copy, boxes):
+            for voxels, block_low, block_high in _on_threads(copy, boxes):
                 written += voxels
+                if number == 0:
+                    low, high = min(low, block_low), max(high, block_high)
                 if progress is not None:
                     progress(written / total)
             release_pages(source, z_stop)
@@ -130,15 +135,16 @@ def _write_levels(
     group.attrs["ome"] = {
         "version": "0.5",
         "multiscales": [_multiscale(volume, len(shapes))],
+        "omero": _omero(volume.name, float(low), float(high)),
     }
 
 
-def _on_threads(task: Callable[[Any], int], items: Iterator[Any]) -> Iterator[int]:
+def _on_threads(task: Callable[[Any], _T], items: Iterator[Any]) -> Iterator[_T]:
     """``task(item)`` for each item on ``WRITE_THREADS`` threads, results in order, with a few
     tasks in flight at a time (not one future per chunk of a large volume); an interruption
     (Ctrl+C) drops the tasks not yet begun."""
     pool = ThreadPoolExecutor(max_workers=WRITE_THREADS)
-    pending: deque[Future[int]] = deque()
+    pending: deque[Future[_T]] = deque()
     try:
         for item in items:
             pending.append(pool.submit(task, item))
@@ -157,23 +163,32 @@ def _chunk_boxes(shape: tuple[int, ...], chunks: tuple[int, ...]) -> Iterator[tu
         yield tuple(slice(s, min(s + c, n)) for s, c, n in zip(corner, chunks, shape, strict=True))
 
 
-def _copy_chunk(source: Any, target: Any, box: tuple[slice, ...]) -> int:
-    """Level 0: the voxels of ``box`` copied; returns the voxels written."""
+def _copy_chunk(source: Any, target: Any, box: tuple[slice, ...]) -> tuple[int, Any, Any]:
+    """Level 0: the voxels of ``box`` copied; returns the voxels written and their least and
+    greatest value."""
     block = np.ascontiguousarray(source[box])
     target[box] = block
-    return block.size
+    return block.size, block.min(), block.max()
 
 
-def _halve_chunk(finer: Any, target: Any, box: tuple[slice, ...]) -> int:
+def _halve_chunk(finer: Any, target: Any, box: tuple[slice, ...]) -> tuple[int, Any, Any]:
     """A coarser level's chunk ``box``: the finer level's block of twice its size halved
     (``analysis.downsample.halve``; an odd last voxel is repeated as at the array's edge, so
-    the chunks together equal the whole level halved)."""
+    the chunks together equal the whole level halved); returns as :func:`_copy_chunk`."""
     doubled = tuple(
         slice(2 * s.start, min(2 * s.stop, n)) for s, n in zip(box, finer.shape, strict=True)
     )
     block = halve(np.asarray(finer[doubled]))
     target[box] = block
-    return block.size
+    return block.size, block.min(), block.max()
+
+
+def _omero(name: str, low: float, high: float) -> dict[str, Any]:
+    """NGFF ``omero`` rendering metadata: one grey channel whose window spans the value range
+    ``low`` … ``high`` (a reader takes the finest level's range from its ``min`` and ``max``)."""
+    window = {"min": low, "max": high, "start": low, "end": high}
+    channel = {"label": name or "volume", "color": "FFFFFF", "active": True}
+    return {"channels": [channel | {"window": window}], "rdefs": {"model": "greyscale"}}
 
 
 def _multiscale(volume: Volume, levels: int) -> dict[str, Any]:

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from volvis.model.gradient import compute_gradient, max_gradient_magnitude
+from volvis.model.pyramid import Pyramid
 
 #: The metadata keys of where a volume was read from, as ``volvis.io.read_volume`` records them:
 #: the file or folder, and the reader options it was read with (absent when there were none).
@@ -56,6 +57,11 @@ class Volume:
         Short human-readable name (usually the file name).
     metadata
         Reader-specific facts (format, source path, header fields), shown by ``volvis info``.
+    pyramid
+        The multiresolution store the voxels are one level of (``volvis.model.pyramid``), so
+        frames can read its finer levels; None for a volume held whole.
+    pyramid_level
+        Which of the pyramid's levels ``data`` holds.
     """
 
     data: np.ndarray
@@ -63,6 +69,8 @@ class Volume:
     origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
     name: str = "volume"
     metadata: Mapping[str, Any] = field(default_factory=dict)
+    pyramid: Pyramid | None = field(default=None, repr=False)
+    pyramid_level: int = 0
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -88,7 +96,7 @@ class Volume:
         """Pickle the voxels and the fields, not the cached derived data (so a volume travels
         to a worker process)."""
         fields = (self.data, self.spacing, self.origin, self.name, dict(self.metadata))
-        return (type(self), fields)
+        return (type(self), (*fields, self.pyramid, self.pyramid_level))
 
     @property
     def shape_xyz(self) -> tuple[int, int, int]:
@@ -142,7 +150,10 @@ class Volume:
 
     @cached_property
     def value_range(self) -> tuple[float, float]:
-        """Smallest and largest voxel value."""
+        """Smallest and largest voxel value (of the pyramid's finest level, for one level of a
+        pyramid)."""
+        if self.pyramid is not None:
+            return self.pyramid.value_range
         return (float(self.data.min()), float(self.data.max()))
 
     @cached_property

@@ -48,6 +48,15 @@ def step_world(volume: Volume, settings: RenderSettings) -> float:
     return settings.sampling.step_voxels * min(volume.spacing)
 
 
+def opacity_steps(volume: Volume, settings: RenderSettings) -> float:
+    """The step in the lengths the transfer functions' opacities are for (the exponent of the
+    step correction): voxels of the volume, or of its pyramid's finest level where it is one
+    level of a pyramid (every level then looks as thick)."""
+    if volume.pyramid is None:
+        return settings.sampling.step_voxels
+    return step_world(volume, settings) / min(volume.pyramid.levels[0].spacing)
+
+
 def jitter_world(volume: Volume, settings: RenderSettings) -> float:
     """World distance of a whole ray-start jitter: the step with ``sampling.jitter``, else 0."""
     return step_world(volume, settings) if settings.sampling.jitter else 0.0
@@ -200,8 +209,7 @@ def _classification(volume: Volume, settings: RenderSettings, use_2d: bool) -> t
     """Baked 1-D table, widget rows, their gradient-magnitude reach, and the leap and start maps
     of the blocks the transfer function makes transparent (the same with pre-integration: τ is
     zero exactly where the opacity is)."""
-    step_voxels = settings.sampling.step_voxels
-    table = bake_1d(settings.tf1d, volume, step_voxels)
+    table = bake_1d(settings.tf1d, volume, opacity_steps(volume, settings))
     widgets = widget_rows(settings.tf2d)
     low, high = value_blocks(volume, SURFACE_SHIFT)
     if use_2d:
@@ -232,7 +240,7 @@ def _integrals(volume: Volume, settings: RenderSettings, use_2d: bool, table: Ta
 
 def _composite(use_2d: bool):
     def arguments(volume: Volume, settings: RenderSettings, gradient) -> CompositeParams:
-        step_voxels = settings.sampling.step_voxels
+        step_voxels = opacity_steps(volume, settings)
         table, widgets, (g_low, g_high), leaps, _starts = _composite_classification(
             volume, settings, use_2d
         )

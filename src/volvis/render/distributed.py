@@ -36,6 +36,7 @@ import numba
 import numpy as np
 
 from volvis.model.gradient import GRADIENT_BYTES_PER_VOXEL
+from volvis.model.pyramid import Pyramid
 from volvis.model.settings import ClusterError, RenderSettings
 from volvis.model.volume import Volume
 from volvis.render.arguments import background_rgb, jitter_world, step_world
@@ -50,6 +51,15 @@ from volvis.render.engine import (
     render,
 )
 from volvis.render.kernels.layers import lay_over
+from volvis.render.pyramid_view import (
+    PART_SHARE,
+    box_voxels,
+    covered,
+    frame_pyramid_level,
+    lay_held_caps,
+    level_rays,
+    part_bytes_per_voxel,
+)
 from volvis.render.rays import part_rays, ray_parameters
 from volvis.render.registry import MODES, Merge, reads_gradient
 
@@ -226,7 +236,7 @@ def cast_on_worker(
         only, stops = np.zeros(shape, bool), np.full(shape, np.inf, np.float32)
         top, bottom, left, right = box
         only[top:bottom, left:right], stops[top:bottom, left:right] = where, stop
-        image, samples = cast_part(volume, settings, rays, only, stops)
+        image, samples = cast_part(volume, settings, rays, only, stops, (top, bottom))
     top, bottom, left, right = box
     partial = np.ascontiguousarray(image[top:bottom, left:right])
     return box, partial, samples, time.perf_counter() - start
@@ -270,7 +280,12 @@ class _Placement:
     parts: list[Part]
     workers: list[str]
     threads: list[int]
-    volumes: list[Any]
+    volumes: list[Any] | dict[int, Any]
+    """By part: the futures of the sub-volumes (parts read from a store: those read so far,
+    least recently used first)."""
+    bytes_per_voxel: int = 0
+    limit: float = math.inf
+    """Parts read from a store: a voxel's bytes, and the smallest worker memory limit."""
 
 
 @dataclass
@@ -304,20 +319,29 @@ def _workers(client: Any) -> dict[str, int]:
     return {address: int(info[address].get("nthreads", 1)) for address in sorted(info)}
 
 
-def _place(client: Any, volume: Volume, ghost: int, layout: Layout) -> _Placement:
-    """The volume's parts on the client's workers (in turn), sent there on first use and kept
-    while the volume lives and the workers, the ghost width and the layout stay the same (a
-    placement that no longer fits is dropped, and its sub-volumes with it)."""
-    workers = _workers(client)
+def _placed(client: Any, volume: Volume, workers: dict[str, int], key: tuple) -> _Placement | None:
+    """The volume's placement of ``key`` on the client's cluster, if there is one; else None,
+    and the client's other placements of the volume are dropped (with their sub-volumes)."""
     if not workers:
         raise ClusterError(f"the Dask cluster at {client.scheduler.address} has no workers")
-    key = (id(client), tuple(workers), ghost, layout)
     with _placement_lock:
         placed = _placements.setdefault(volume, {})
         if key in placed:
             return placed[key]
         for stale in [other for other in placed if other[0] == id(client)]:
             del placed[stale]
+    return None
+
+
+def _place(client: Any, volume: Volume, ghost: int, layout: Layout) -> _Placement:
+    """The volume's parts on the client's workers (in turn), sent there on first use and kept
+    while the volume lives and the workers, the ghost width and the layout stay the same (a
+    placement that no longer fits is dropped, and its sub-volumes with it)."""
+    workers = _workers(client)
+    key = (id(client), tuple(workers), ghost, layout)
+    found = _placed(client, volume, workers, key)
+    if found is not None:
+        return found
     tree, parts = parts_of(kernel_data(volume).shape, layout.parts or len(workers), ghost,
                            layout.brick_voxels)  # fmt: skip
     addresses = [list(workers)[index % len(workers)] for index in range(len(parts))]
@@ -428,7 +452,10 @@ def frames(
 def fits_a_worker(client: Any, volume: Volume, settings: RenderSettings) -> bool:
     """Whether the volume, and its gradient where ``settings`` read it, take at most
     :data:`WHOLE_FRAME_SHARE` of the smallest memory limit of the cluster's workers (a worker
-    without a limit has room)."""
+    without a limit has room); never where the frames read a finer level of the volume's
+    pyramid than the one held here (its parts are read by the workers, sort-last)."""
+    if volume.pyramid is not None and frame_pyramid_level(volume, settings) < volume.pyramid_level:
+        return False
     info = client.scheduler_info(n_workers=-1)["workers"].values()
     limits = [int(worker.get("memory_limit") or 0) for worker in info]
     if not limits:
@@ -507,6 +534,8 @@ def _frame(job: _Job, volume: Volume, settings: RenderSettings) -> tuple[np.ndar
 def _layer(job: _Job, volume: Volume, settings: RenderSettings) -> tuple[np.ndarray, int]:
     """One cast of ``settings`` on the cluster as a premultiplied RGBA layer, its caps laid on
     it here."""
+    if volume.pyramid is not None:
+        return _store_layer(job, volume, settings)
     height, width = settings.image.height, settings.image.width
     rays = ray_parameters(
         volume, kernel_data(volume).shape, settings.camera, width, height, settings.clip,
@@ -521,6 +550,108 @@ def _layer(job: _Job, volume: Volume, settings: RenderSettings) -> tuple[np.ndar
 
     rgba, samples = sort_last(volume, settings, rays, placement.tree, placement.parts, cast)
     return rgba, samples + lay_frame_caps(volume, settings, rgba, rays, 1)
+
+
+def _store_layer(job: _Job, volume: Volume, settings: RenderSettings) -> tuple[np.ndarray, int]:
+    """:func:`_layer` of a volume with a pyramid: the frame's level (no coarser than the level
+    held here) is cut into parts that the workers read from the store themselves, only those
+    the view covers, and keep for the frames that follow (:func:`_store_placement`)."""
+    pyramid = volume.pyramid
+    level = min(frame_pyramid_level(volume, settings), volume.pyramid_level)
+    grid = pyramid.levels[level]
+    rays = level_rays(volume, settings, level)
+    placement = _store_placement(job.client, volume, level, ghost_voxels(settings), job.layout,
+                                 reads_gradient(settings))  # fmt: skip
+    job.frame.workers = len(set(placement.workers))
+    shape = (settings.image.height, settings.image.width)
+
+    def cast(rays_of: list[np.ndarray], crossings: dict[int, Crossing | None]) -> dict:
+        parts = placement.parts
+        seen = {
+            index: crossing
+            for index, crossing in crossings.items()
+            if covered(rays, (parts[index].lower_xyz, parts[index].upper_xyz), grid.shape_zyx,
+                       shape) is not None
+        }  # fmt: skip
+        for index in seen:
+            _read_on_worker(job.client, placement, pyramid, level, index)
+        results = _cast_parts(job, placement, settings, rays_of, seen) if seen else {}
+        return {index: results.get(index, _NOTHING) for index in crossings}
+
+    rgba, samples = sort_last(grid, settings, rays, placement.tree, placement.parts, cast)
+    return rgba, samples + lay_held_caps(volume, settings, rgba)
+
+
+#: The result of a part no ray of the frame meets (as ``cast_on_worker`` gives it).
+_NOTHING = ((0, 0, 0, 0), np.zeros((0, 0, 4), np.float32), 0, 0.0)
+
+
+def _store_placement(
+    client: Any, volume: Volume, level: int, ghost: int, layout: Layout, gradient: bool
+) -> _Placement:
+    """The parts of pyramid level ``level`` on the client's workers (in turn), none read yet
+    (:func:`_read_on_worker`): at least one a worker, and as many as keep each within
+    ``bricked.PART_SHARE`` of the smallest worker memory limit."""
+    workers = _workers(client)
+    key = (id(client), tuple(workers), ghost, layout, "store", level, gradient)
+    found = _placed(client, volume, workers, key)
+    if found is not None:
+        return found
+    grid = volume.pyramid.levels[level]
+    per_voxel = part_bytes_per_voxel(volume.pyramid, gradient)
+    limit = _smallest_memory_limit(client)
+    count = max(layout.parts or len(workers), math.ceil(grid.voxels * per_voxel /
+                                                        (PART_SHARE * limit)))  # fmt: skip
+    brick = max(grid.chunk_zyx) if layout == Layout() else layout.brick_voxels
+    tree, parts = parts_of(grid.shape_zyx, count, ghost, brick)
+    addresses = [list(workers)[index % len(workers)] for index in range(len(parts))]
+    placement = _Placement(tree, parts, addresses, [workers[a] for a in addresses], {},
+                           per_voxel, limit)  # fmt: skip
+    with _placement_lock:
+        _placements.setdefault(volume, {})[key] = placement
+    return placement
+
+
+def _smallest_memory_limit(client: Any) -> float:
+    """The smallest memory limit of the cluster's workers, bytes (inf where there is none)."""
+    info = client.scheduler_info(n_workers=-1)["workers"].values()
+    limits = [int(worker.get("memory_limit") or 0) for worker in info]
+    return min(limits) if limits and all(limits) else math.inf
+
+
+def _read_on_worker(client: Any, placement: _Placement, pyramid: Pyramid, level: int, index: int):
+    """Have part ``index``'s worker read it from the store (once; it keeps it while the client
+    holds the future), dropping that worker's least recently used parts beyond
+    :data:`WHOLE_FRAME_SHARE` of its memory limit."""
+    volumes, address = placement.volumes, placement.workers[index]
+    if index in volumes:
+        volumes[index] = volumes.pop(index)  # most recently used last
+        return
+    part = placement.parts[index]
+    volumes[index] = client.submit(
+        store_part_volume, pyramid, level, part, workers=[address], allow_other_workers=False,
+        pure=False,
+    )  # fmt: skip
+    held = [other for other in volumes if placement.workers[other] == address]
+    room = WHOLE_FRAME_SHARE * placement.limit
+    while (
+        len(held) > 1
+        and sum(
+            box_voxels(placement.parts[other].start_zyx, placement.parts[other].stop_zyx)
+            * placement.bytes_per_voxel
+            for other in held
+        )
+        > room
+    ):
+        del volumes[held.pop(0)]
+
+
+def store_part_volume(pyramid: Pyramid, level: int, part: Part) -> Volume:
+    """A worker's task: a part's voxels (with their ghost border) read from the store, one level
+    of the pyramid (its value range and opacity length with it). Its result stays on the worker
+    for as long as the client holds its future."""
+    voxels = pyramid.region(level, part.start_zyx, part.stop_zyx)
+    return Volume(voxels, pyramid.levels[level].spacing, pyramid=pyramid, pyramid_level=level)
 
 
 def sort_last(

@@ -31,6 +31,7 @@ from volvis.render.registry import MODES, Merge
 from volvis.render.sampling import Grid, grid_of
 
 if TYPE_CHECKING:
+    from volvis.render.bricked import BrickFrame
     from volvis.render.distributed import ClusterFrame
 
 __all__ = ["FrameTooCostly", "RenderCancelled", "RenderResult", "kernel_ready", "render"]
@@ -67,6 +68,9 @@ class RenderResult:
     cluster
         How the Dask cluster that cast the frame did (``distributed.ClusterFrame``: where,
         on how many workers, how long); None for a frame cast in this process.
+    bricks
+        The pyramid level the frame read in bricks and what it read
+        (``bricked.BrickFrame``); None for a frame of the voxels held in memory.
     """
 
     image: np.ndarray
@@ -78,6 +82,7 @@ class RenderResult:
     reference: VolumeReference | None = field(default=None, repr=False)
     volume: Callable[[], Volume | None] = field(default=lambda: None, repr=False)
     cluster: ClusterFrame | None = None
+    bricks: BrickFrame | None = None
 
     def rgba8(self) -> np.ndarray:
         """The image as uint8 ``(H, W, 4)`` RGBA: each channel clipped to [0, 1], times 255 in
@@ -196,6 +201,20 @@ def render(
             progress(1.0)
         return frame
     start = time.perf_counter()
+    if not interactive and volume.pyramid is not None and MODES[settings.mode].merge is not None:
+        from volvis.render.bricked import render_bricked  # it builds on this module
+        from volvis.render.pyramid_view import frame_pyramid_level
+
+        pyramid_level = frame_pyramid_level(volume, settings)
+        if pyramid_level < volume.pyramid_level:
+            image, samples, bricks = render_bricked(
+                volume, settings, pyramid_level, progress, cancel
+            )
+            return RenderResult(
+                image=image, settings=settings, elapsed_s=time.perf_counter() - start,
+                samples=samples, interactive_factor=1, volume=weakref.ref(volume),
+                bricks=bricks,
+            )  # fmt: skip
     k = settings.sampling.interactive_factor if interactive else 1
     shape = (settings.image.height, settings.image.width)
     level = frame_level(volume, settings, k) if level is None else _checked_level(settings, level)
@@ -332,6 +351,7 @@ def cast_part(
     rays: np.ndarray,
     only: np.ndarray | None = None,
     stops: np.ndarray = NO_STOPS,
+    rows: tuple[int, int] | None = None,
 ) -> tuple[np.ndarray, int]:
     """One part of a frame cast over a sub-volume (``rays.part_rays``), as a cluster's worker
     casts it: the float32 ``(H, W, 4)`` partial image that the technique's ``ModeEntry.merge``
@@ -340,11 +360,12 @@ def cast_part(
     whole volume's value range (``volvis.render.distributed``); no caps are laid.
 
     ``only`` (bool ``(H, W)``) casts those pixels only (the others are clear); ``stops``
-    (float32 ``(H, W)``, ``cast.View.stops``) stops each pixel's ray at that opacity too.
+    (float32 ``(H, W)``, ``cast.View.stops``) stops each pixel's ray at that opacity too;
+    ``rows`` (``(top, bottom)``) casts those rows only (the others are left undefined).
     """
     height, width = settings.image.height, settings.image.width
     image = np.empty((height, width, 4), dtype=np.float32)
-    bands = [(0, height)]
+    bands = [rows or (0, height)]
     samples = _cast_rays(volume, settings, 1, image, rays, bands, None, None, only, stops)
     return image, samples
 

@@ -80,22 +80,31 @@ def at_level(rays: np.ndarray, level: int) -> np.ndarray:
     """The rays of a fine frame (a ``RAYS`` array) in the index space of level ``level``.
 
     A fine index ``i`` is ``f·j + (f − 1)/2`` at level index ``j`` (``f = 2**level``: a coarse
-    voxel sits at its block's centre), so index-space scales divide by ``f``, positions map by
-    ``j = (i − (f − 1)/2) / f`` and a plane row ``(a, b, c, d)`` becomes
-    ``(f·a, f·b, f·c, d + (f − 1)/2 · (a + b + c))``; world quantities stay. The fine box
+    voxel sits at its block's centre): :func:`on_grid` with that factor and shift. The fine box
     reaches ``(f − 1)/(2f)`` of a voxel beyond the level's grid, where samples repeat its edge
     voxels (the start maps' edge blocks reach as far: ``ray_starts``).
     """
     factor = float(1 << level)
-    shift = (factor - 1.0) / 2.0
+    return on_grid(rays, (factor,) * 3, ((factor - 1.0) / 2.0,) * 3)
+
+
+def on_grid(
+    rays: np.ndarray, factor_xyz: tuple[float, ...], shift_xyz: tuple[float, ...]
+) -> np.ndarray:
+    """``rays`` (a ``RAYS`` array) moved to another grid of the same space, whose index ``j``
+    is at ``i = factor·j + shift`` of theirs, per axis.
+
+    Index-space scales divide by the factor, positions map by ``j = (i − shift) / factor`` and a
+    plane row ``(a, b, c, d)`` becomes ``(factor·a, …, d + Σ shift·a)``; world quantities stay.
+    """
     out = rays.copy()
     ray = out[0]
-    for axis in "xyz":
+    for axis, factor, shift in zip("xyz", factor_xyz, shift_xyz, strict=True):
         ray["inverse_spacing"][axis] /= factor
         for name in ("centre_index", "box_lower", "box_upper"):
             ray[name][axis] = (ray[name][axis] - shift) / factor
     planes = ray["planes"]
-    planes[:, 3] += shift * planes[:, :3].sum(axis=1)
-    planes[:, :3] *= factor
+    planes[:, 3] += planes[:, :3] @ np.asarray(shift_xyz, dtype=np.float64)
+    planes[:, :3] *= np.asarray(factor_xyz, dtype=np.float64)
     out.flags.writeable = False
     return out

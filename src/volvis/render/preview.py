@@ -148,6 +148,12 @@ def _grey(mode: RenderMode, values, inside, window, background) -> np.ndarray:
     return np.where(inside.any(axis=1)[:, None], grey, background)
 
 
+def _opacity_unit(volume: Volume) -> float:
+    """The length the opacities are for (``arguments.opacity_steps``)."""
+    pyramid = volume.pyramid
+    return min((pyramid.levels[0] if pyramid is not None else volume).spacing)
+
+
 def preview_image(volume: Volume, settings: RenderSettings) -> np.ndarray:
     """float32 ``(H, W, 3)`` RGB: :func:`preview_mode` of ``settings`` cast coarse in NumPy."""
     factor, stride = preview_factor(settings), _stride(volume)
@@ -157,7 +163,7 @@ def preview_image(volume: Volume, settings: RenderSettings) -> np.ndarray:
     mode = preview_mode(settings)
     step = _step(volume, stride)
     composite = mode is RenderMode.COMPOSITE
-    table = bake_1d(settings.tf1d, volume, step[0] / min(volume.spacing)) if composite else None
+    table = bake_1d(settings.tf1d, volume, step[0] / _opacity_unit(volume)) if composite else None
     window = settings.window.resolve(volume.value_range)
     colours = []
     for first in range(0, len(rays[0]), _RAYS_PER_CHUNK):

@@ -29,7 +29,7 @@ import numpy as np
 from volvis.model.settings import RenderMode, RenderSettings
 from volvis.model.transfer import opacity_for_step
 from volvis.model.volume import Volume
-from volvis.render.arguments import jitter_world, step_world
+from volvis.render.arguments import jitter_world, opacity_steps, step_world
 from volvis.render.cut import front_first, halves
 from volvis.render.derived import kernel_data, kernel_gradient
 from volvis.render.lut import bake_1d, bake_integrals, segment_rgba
@@ -205,7 +205,7 @@ def _opacities(
 ) -> np.ndarray | None:
     """Step-corrected opacity of each sample as the engine classifies it (None: the 2-D TF
     before the gradient volume is computed)."""
-    step_voxels = settings.sampling.step_voxels
+    step_voxels = opacity_steps(volume, settings)
     if settings.mode is RenderMode.TF2D:
         if not volume.has_gradient:
             return None

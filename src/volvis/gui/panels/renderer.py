@@ -32,6 +32,7 @@ from volvis.gui.widgets import (
     int_spin,
 )
 from volvis.model.camera import Camera, Projection
+from volvis.model.memory import MEMORY_BUDGET_FRACTION, physical_memory_bytes
 from volvis.model.settings import GreyWindow, SlicerSettings
 from volvis.model.volume import Volume
 from volvis.render.budget import TARGET_FRAME_MS
@@ -62,6 +63,10 @@ class RendererPanel(QWidget):
     frame_budget_changed = Signal(int)
     """The target frame time was edited (ms; 0: off)."""
     scheduler_changed = Signal(str)
+    """Renderer ▸ Render on was edited: the address, or "" for this machine."""
+    memory_budget_changed = Signal(str)
+    """Renderer ▸ Memory for volumes was edited: a size (``4GiB``, ``25%``), or "" for the
+    default."""
     """The "Render on" address was edited ("": this machine)."""
     """The user changed the target frame time while editing, milliseconds (0: off)."""
 
@@ -185,6 +190,18 @@ class RendererPanel(QWidget):
             lambda: self.scheduler_changed.emit(self.scheduler_field.text().strip())
         )
         form.addRow("Render on", self.scheduler_field)
+        self.memory_field = QLineEdit()
+        self.memory_field.setPlaceholderText(f"default: {default_budget_text()}")
+        self.memory_field.setClearButtonEnabled(True)
+        self.memory_field.setToolTip(
+            "Memory the voxels of a volume opened from now on may take, e.g. 4GiB, 512MB or 25% "
+            "(of this machine's memory). An OME-Zarr level larger than that is not read whole: "
+            "a coarse level is held for an overview and full frames read the bricks they need."
+        )
+        self.memory_field.editingFinished.connect(
+            lambda: self.memory_budget_changed.emit(self.memory_field.text().strip())
+        )
+        form.addRow("Memory for volumes", self.memory_field)
 
     def _image(self, form: QFormLayout) -> None:
         doc = self._document
@@ -283,6 +300,11 @@ class RendererPanel(QWidget):
         with QSignalBlocker(self.scheduler_field):
             self.scheduler_field.setText(address)
 
+    def set_memory_budget(self, text: str) -> None:
+        """Show the memory budget (from the preferences) without emitting."""
+        with QSignalBlocker(self.memory_field):
+            self.memory_field.setText(text)
+
     def set_idle_delay(self, delay_ms: int) -> None:
         """Show the idle delay (from the saved preferences) without emitting."""
         with QSignalBlocker(self.idle_field):
@@ -359,3 +381,14 @@ class RendererPanel(QWidget):
             window=window, coalesce=None if self.sender() is self.window_auto_box else "window"
         )
         self._on_window(self._document.settings.window)
+
+
+def default_budget_text() -> str:
+    """The default memory budget in words: ``"50% of memory (11.8 GiB)"``."""
+    physical = physical_memory_bytes()
+    share = f"{MEMORY_BUDGET_FRACTION:.0%} of memory"
+    return (
+        share
+        if physical is None
+        else f"{share} ({physical * MEMORY_BUDGET_FRACTION / 2**30:.1f} GiB)"
+    )
