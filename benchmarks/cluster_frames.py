@@ -13,8 +13,9 @@ for_volume``: the automatic semi-transparent transfer function), unshaded compos
 - **re-cast**: the turntable's frames with pixels cast again (rays reaching early termination
   across parts, ``distributed.over``) and those pixels in all.
 
-The data sets: pig8 (``../shared/data/pig8.fld``) and a synthetic 512³ uint16 volume (256 MiB;
-the out-of-core store of issue 15 is not built yet). Results go to ``results/
+The data sets: pig8 (``../shared/data/pig8.fld``), a synthetic 512³ uint16 volume (256 MiB) and
+the 30 GiB OME-Zarr store of ``large_volume.py`` (made by it first), whose workers read their
+parts of the frame's level (level 3 at 512²) from the store. Results go to ``results/
 cluster_frames.json`` and the section of ``benchmarks/README.md`` between the ``cluster:begin``
 and ``cluster:end`` markers.
 
@@ -44,7 +45,7 @@ SHARED = HERE.parent.parent / "shared" / "data"
 RESULTS_JSON = HERE / "results" / "cluster_frames.json"
 README = HERE / "README.md"
 BEGIN, END = "<!-- cluster:begin -->", "<!-- cluster:end -->"
-NAMES = {"pig8": "pig8", "synthetic": "512³ uint16"}
+NAMES = {"pig8": "pig8", "synthetic": "512³ uint16", "store": "30 GiB store"}
 MODES = (RenderMode.COMPOSITE, RenderMode.MIP)
 
 
@@ -58,6 +59,13 @@ def _synthetic() -> Volume:
 
 
 def _volume(name: str) -> Volume:
+    if name == "store":
+        from large_volume import SHAPE_XYZ, default_cache, store_name
+
+        path = default_cache() / store_name(SHAPE_XYZ)
+        if not path.is_dir():
+            raise SystemExit(f"{path} is missing: run benchmarks/large_volume.py first")
+        return read_volume(path)
     return read_volume(SHARED / "pig8.fld") if name == "pig8" else _synthetic()
 
 

@@ -127,10 +127,16 @@ def evict(store: Path) -> None:
                 os.close(descriptor)
 
 
+def store_name(shape_xyz: tuple[int, int, int]) -> str:
+    """The folder name of the converted store of a synthetic volume of ``shape_xyz``."""
+    return "synthetic-{}x{}x{}.ome.zarr".format(*shape_xyz)
+
+
 def ensure_store(cache: Path, shape_xyz: tuple[int, int, int]) -> tuple[Path, dict]:
     """The converted store (made on first use) and the conversion's figures (kept beside it)."""
-    name = "synthetic-{}x{}x{}".format(*shape_xyz)
-    store, facts_file = cache / f"{name}.ome.zarr", cache / f"{name}.convert.json"
+    store = cache / store_name(shape_xyz)
+    name = store.name.removesuffix(".ome.zarr")
+    facts_file = cache / f"{name}.convert.json"
     if store.exists() and facts_file.exists():
         return store, json.loads(facts_file.read_text())
     cache.mkdir(parents=True, exist_ok=True)
@@ -258,7 +264,7 @@ def table(report: dict) -> str:
         f"{convert['seconds']:.0f} s, peak RSS {gib(convert['peak_rss'])}.",
         "",
         "| view | level read | open | first frame (cold) | again (warm) | read from the store "
-        "| process, launch to first frame | peak RSS | budget |",
+        "| process, launch to first frame | peak RSS | for bricks |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for name, case in report["cases"].items():
@@ -266,7 +272,8 @@ def table(report: dict) -> str:
         launch = case["import_s"] + case["open_s"] + first["seconds"]
         lines.append(
             f"| {name} | {first['level']} | {case['open_s']:.2f} s | {first['seconds']:.2f} s "
-            f"| {again['seconds']:.2f} s | {gib(first['bytes_read'])} ({first['parts_cast']} "
+            f"| {again['seconds']:.2f} s, {gib(again['bytes_read'])} read "
+            f"| {gib(first['bytes_read'])} ({first['parts_cast']} "
             f"parts, {first['parts_skipped']} skipped) | {launch:.2f} s | {gib(case['peak_rss'])} "
             f"| {gib(case['budget'])} |"
         )
