@@ -26,6 +26,7 @@ import math
 import os
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from pathlib import Path
@@ -204,6 +205,21 @@ def run_case(store: Path, zoom: float, repeats: int, budget: str, cold: bool) ->
                     "zoom": zoom, "budget_asked": budget}  # fmt: skip
 
 
+SERIES = ROOT.parent / "shared" / "data" / "pancreas_ct_dicom"
+
+
+def convert_series(cache: Path) -> dict | None:
+    """``volvis convert`` of the DICOM torso series (512×512×134 int16): seconds and peak
+    resident bytes (None where ``../shared`` is missing)."""
+    if not SERIES.is_dir():
+        return None
+    with tempfile.TemporaryDirectory(dir=cache) as folder:
+        argv = [sys.executable, "-m", "volvis.cli", "convert", str(SERIES),
+                str(Path(folder) / "torso.ome.zarr")]  # fmt: skip
+        seconds, peak, _curve, _out = run_sampled(argv)
+    return {"seconds": seconds, "peak_rss": peak}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--shape", type=int, nargs=3, default=SHAPE_XYZ, metavar=("X", "Y", "Z"))
@@ -226,7 +242,8 @@ def main() -> None:
     for name, case in cases.items():
         print(name, json.dumps({k: v for k, v in case.items() if k != "curve"}), flush=True)
     report = {"convert": convert, "cases": cases, "store": str(store), "shape": args.shape,
-              "machine": machine(), "date": time.strftime("%Y-%m-%d")}  # fmt: skip
+              "machine": machine(), "date": time.strftime("%Y-%m-%d"),
+              "convert_series": convert_series(args.cache)}  # fmt: skip
     if args.json:
         args.json.write_text(json.dumps(report))
     section = table(report)
@@ -254,6 +271,14 @@ def gib(count: float) -> str:
     return f"{count / 2**30:.2f} GiB"
 
 
+def _series(report: dict) -> str:
+    """``; of the DICOM torso series: …`` where it was measured."""
+    series = report.get("convert_series")
+    if not series:
+        return ""
+    return f"; of the DICOM torso series: {series['seconds']:.1f} s, {gib(series['peak_rss'])}"
+
+
 def table(report: dict) -> str:
     """The README's section: the conversion, then a row per case."""
     convert, shape = report["convert"], report["shape"]
@@ -261,7 +286,7 @@ def table(report: dict) -> str:
     lines = [
         f"{report['date']}, {report['machine']}: {shape[0]}×{shape[1]}×{shape[2]} uint16 "
         f"({gib(raw)}), 512² composite, default settings. `volvis convert` of the raw file: "
-        f"{convert['seconds']:.0f} s, peak RSS {gib(convert['peak_rss'])}.",
+        f"{convert['seconds']:.0f} s, peak RSS {gib(convert['peak_rss'])}{_series(report)}.",
         "",
         "| view | level read | open | first frame (cold) | again (warm) | read from the store "
         "| process, launch to first frame | peak RSS | for bricks |",

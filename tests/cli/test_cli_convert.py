@@ -104,8 +104,39 @@ def _write_tiff(path, data):
     return path.with_suffix(".tif")
 
 
-@pytest.mark.parametrize("write", [_write_raw, _write_npy, _write_tiff], ids=["raw", "npy", "tiff"])
-def test_a_file_larger_than_memory_streams_through_convert(volvis, monkeypatch, tmp_path, write):
+def _write_dicom_series(path, data):
+    from tests.io.conftest import write_dicom_series
+
+    write_dicom_series(path, data, intercept=0.0)
+    return path
+
+
+def _write_tiff_slices(path, data):
+    import tifffile
+
+    path.mkdir()
+    for z, image in enumerate(data):
+        tifffile.imwrite(path / f"slice_{z:03d}.tif", image, photometric="minisblack")
+    return path
+
+
+def _write_compressed_tiff(path, data):
+    import tifffile
+
+    tifffile.imwrite(path.with_suffix(".tif"), data, photometric="minisblack",
+                     compression="zlib")  # fmt: skip
+    return path.with_suffix(".tif")
+
+
+@pytest.mark.parametrize(
+    "write",
+    [_write_raw, _write_npy, _write_tiff, _write_dicom_series, _write_tiff_slices,
+     _write_compressed_tiff],
+    ids=["raw", "npy", "tiff", "dicom", "tiff-slices", "zlib-tiff"],
+)  # fmt: skip
+def test_an_input_larger_than_memory_streams_through_convert(volvis, monkeypatch, tmp_path, write):
+    """Files are mapped; series and compressed files are decoded slice by slice into a
+    temporary file's mapping, each slice let go once filled."""
     from volvis.io import common
 
     data = np.random.default_rng(5).integers(0, 4000, size=(50, 60, 64)).astype(np.uint16)
@@ -118,6 +149,21 @@ def test_a_file_larger_than_memory_streams_through_convert(volvis, monkeypatch, 
     assert result.code == 0, result.err
     monkeypatch.undo()
     np.testing.assert_array_equal(read_volume(tmp_path / "big.ome.zarr", level=0).data, data)
+
+
+def test_a_series_needs_the_disk_it_streams_through(volvis, monkeypatch, tmp_path):
+    import shutil
+
+    from volvis.io import common
+
+    data = np.zeros((12, 40, 48), np.uint16)
+    path = _write_tiff_slices(tmp_path / "series", data)
+    monkeypatch.setattr(common, "usable_memory_bytes", lambda: data.nbytes // 10)
+    monkeypatch.setattr(common.shutil, "disk_usage", lambda _folder: shutil._ntuple_diskusage(
+        10**6, 10**6 - 100, 100))  # fmt: skip
+    result = volvis("convert", path, tmp_path / "series.ome.zarr")
+    assert result.code == 2 and "of disk in" in result.err and "TMPDIR" in result.err
+    assert not (tmp_path / "series.ome.zarr").exists()
 
 
 def test_converting_a_mapped_file_takes_memory_for_chunks_not_for_the_volume(volvis, tmp_path):

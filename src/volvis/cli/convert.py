@@ -33,8 +33,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "Read a volume and write it as a new OME-Zarr image (NGFF 0.5): level 0 the voxels, "
             "each next level the one before halved (2×2×2 means) until it fits a chunk, chunk "
             "by chunk. The store appears only when complete. Uncompressed raw, MetaImage, .npy "
-            "and TIFF files are mapped from disk and streamed through, whatever their size; "
-            "other inputs are read whole and must fit in memory."
+            "and TIFF files are mapped from disk, and DICOM series, TIFF slices and compressed "
+            "TIFF are decoded slice by slice into a temporary file ($TMPDIR): they stream "
+            "through whatever their size; other inputs are read whole and must fit in memory."
         ),
         epilog=CONVERT_EXAMPLES,
     )

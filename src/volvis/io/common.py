@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 import mmap
+import shutil
+import tempfile
 import warnings
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
@@ -104,6 +106,35 @@ def release_pages(data: np.ndarray, z_stop: int | None = None) -> None:
     length = end - end % mmap.PAGESIZE
     if length > 0:
         region.madvise(mmap.MADV_DONTNEED, 0, length)
+
+
+def stack_array(path: Path, shape: Sequence[int], dtype: np.dtype | str) -> np.ndarray:
+    """The array a reader fills slice by slice (a DICOM or TIFF series, a compressed TIFF):
+    in memory when it fits what is free now; within :func:`mapped_reads` (``volvis convert``),
+    otherwise, a mapping of an unnamed temporary file, whose slices the reader lets go of once
+    filled (:func:`release_pages`), so that a series larger than memory streams through.
+
+    Raises
+    ------
+    VolumeReadError
+        It fits neither memory nor (converting) the temporary folder's free disk.
+    """
+    needed = math.prod(int(s) for s in shape) * np.dtype(dtype).itemsize
+    usable = usable_memory_bytes()
+    if not MAPPED_READS.get() or usable is None or needed <= usable:
+        check_memory(path, shape, dtype)
+        return np.empty(tuple(shape), dtype=dtype)
+    folder = tempfile.gettempdir()
+    free = shutil.disk_usage(folder).free
+    if needed > free:
+        raise VolumeReadError(
+            path,
+            f"dims {format_dims(shape)} of {np.dtype(dtype).name} need {format_bytes(needed)} "
+            f"of disk in {folder} to convert, more than its {format_bytes(free)} free "
+            "(TMPDIR names another folder)",
+        )
+    with tempfile.TemporaryFile(dir=folder) as spool:  # the mapping keeps it until unmapped
+        return np.memmap(spool, dtype=dtype, mode="w+", shape=tuple(shape))
 
 
 def check_memory(

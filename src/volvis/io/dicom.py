@@ -39,8 +39,10 @@ from volvis.io.common import (
     check_memory,
     file_size,
     format_dims,
+    release_pages,
     report,
     rescale_dtype,
+    stack_array,
 )
 from volvis.io.errors import VolumeReadError, VolumeReadWarning
 from volvis.io.library_notes import caught_notes
@@ -543,9 +545,10 @@ def _read_pixels(folder: Path, slices: list[_Slice], progress: Progress) -> np.n
     first = slices[0].dataset
     target, (slope, intercept) = _target_dtype(slices)
     shape = (len(slices), int(first.Rows), int(first.Columns))
-    check_memory(folder, shape, _stored_dtype(first) if target is None else target)
+    check_memory(folder, shape, _stored_dtype(first) if target is None else target,
+                 mappable=True)  # fmt: skip
     stored = _pixels(slices[0])
-    out = np.empty(shape, dtype=stored.dtype if target is None else target)
+    out = stack_array(folder, shape, stored.dtype if target is None else target)
     for index, slice_ in enumerate(slices):
         pixels = stored if index == 0 else _pixels(slice_)
         if pixels.shape != shape[1:]:
@@ -560,6 +563,7 @@ def _read_pixels(folder: Path, slices: list[_Slice], progress: Progress) -> np.n
             )
             out[index] = apply_rescale(pixels, own_slope, own_intercept, target)
         slice_.dataset = None  # release the pixel data read so far
+        release_pages(out, index + 1)
         report(progress, _HEADER_SHARE + (1 - _HEADER_SHARE) * (index + 1) / len(slices))
     return out
 

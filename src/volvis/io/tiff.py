@@ -33,9 +33,11 @@ from volvis.io.common import (
     format_bytes,
     format_dims,
     grid_shape,
+    release_pages,
     report,
     shape_zyx,
     spacing_option,
+    stack_array,
 )
 from volvis.io.errors import VolumeReadError, VolumeReadWarning
 from volvis.io.inflate import MAX_DEFLATE_RATIO
@@ -107,13 +109,14 @@ def _read_file(path: Path) -> tuple[np.ndarray, tuple[float, float, float]]:
         shape = _volume_shape(path, series.shape, series.axes)
         stored = np.dtype(series.dtype).newbyteorder(tif.byteorder)
         mappable = series.dataoffset is not None and stored.isnative  # contiguous, uncompressed
-        check_memory(path, shape, series.dtype, mappable=mappable)
+        check_memory(path, shape, series.dtype, mappable=True)  # streamed when converting
         _check_declared_size(path, series)
         _check_deflate_segments(path, tif, series)
         if mappable and MAPPED_READS.get():
             data = np.memmap(path, dtype=stored, mode="r", offset=series.dataoffset, shape=shape)
         else:
-            data = series.asarray().reshape(shape)
+            data = stack_array(path, shape, series.dtype)
+            series.asarray(out=data.reshape(series.shape))
         found_spacing = _imagej_spacing(tif)
     return data, found_spacing
 
@@ -231,8 +234,8 @@ def _read_folder(folder: Path, progress: Progress) -> np.ndarray:
             if out is None:
                 if len(shape) != 2:
                     raise VolumeReadError(file, f"a slice must be a 2-D grey image, not {shape}")
-                check_memory(folder, (len(files), *shape), series.dtype)
-                out = np.empty((len(files), *shape), dtype=series.dtype)
+                check_memory(folder, (len(files), *shape), series.dtype, mappable=True)
+                out = stack_array(folder, (len(files), *shape), series.dtype)
             if shape != out.shape[1:] or series.dtype != out.dtype:
                 raise VolumeReadError(
                     file,
@@ -242,6 +245,7 @@ def _read_folder(folder: Path, progress: Progress) -> np.ndarray:
             _check_declared_size(file, series)
             _check_deflate_segments(file, tif, series)
             series.asarray(out=out[index])
+        release_pages(out, index + 1)
         report(progress, (index + 1) / len(files))
     assert out is not None
     return out
