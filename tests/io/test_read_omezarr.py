@@ -183,10 +183,11 @@ def _one_level_multiscale():
     }
 
 
-def test_progress_is_reported_per_row_of_chunks(tmp_path):
+def test_progress_is_reported_per_slab_of_rows_of_chunks(tmp_path, monkeypatch):
     fractions = []
+    monkeypatch.setattr("volvis.io.omezarr.SLAB_BYTES", 960)  # two rows of 2 × 10 × 12 uint16
     read_volume(store(tmp_path, chunks=(2, 10, 12)), progress=fractions.append)
-    assert fractions[:4] == [0.25, 0.5, 0.75, 1.0]
+    assert fractions[:2] == [0.5, 1.0]
 
 
 def test_a_missing_chunk_holds_the_fill_value(tmp_path):
@@ -509,4 +510,11 @@ def test_a_bioformats2raw_collection_points_to_its_images(tmp_path):
     path = tmp_path / "collection.zarr"
     zarr.open_group(path, mode="w", zarr_format=2).attrs["bioformats2raw.layout"] = 3
     with pytest.raises(VolumeReadError, match=r"bioformats2raw collection: .*collection.zarr/0"):
+        read_volume(path)
+
+
+def test_a_level_cut_into_too_many_tiny_chunks_is_one_clear_error(tmp_path):
+    data = np.zeros((4096, 2, 2), np.uint8)
+    path = write_ngff(tmp_path / "fine.ome.zarr", data, chunks=(1, 2, 2), levels=1)
+    with pytest.raises(VolumeReadError, match="4,096 chunks of 4 B, too fine to read in time"):
         read_volume(path)

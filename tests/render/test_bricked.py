@@ -172,7 +172,7 @@ def test_the_reference_renderer_agrees_on_a_multi_brick_volume(tmp_path):
 
 def test_hidden_parts_are_not_read(whole, stored):
     """Behind an opaque front every pixel is done: those parts are skipped unread."""
-    volume = bricked_volume(stored)
+    volume = bricked_volume(stored, budget=2_500)  # parts of one brick
     settings = _settings(whole, RenderMode.ISOSURFACE, TURNED, isosurface=IsoSurface(value=20.0))
     result = render(volume, settings)
     assert result.bricks.parts_skipped > 0
@@ -220,7 +220,7 @@ def test_the_cache_drops_what_the_frame_has_not_used_least_recently_first():
     def frame(keys):
         cache.begin_frame()
         for key in keys:
-            cache.get((key,), 1000, 1, False, lambda key=key: load(key))
+            cache.get((key,), 1000, 1, lambda key=key: load(key))
             assert cache.held_bytes <= cache.budget_bytes
 
     def load(key):
@@ -241,7 +241,7 @@ def test_a_frame_larger_than_the_cache_reads_again_only_what_does_not_fit():
     for _frame in range(3):
         cache.begin_frame()
         for key in "abcde":
-            cache.get((key,), 1000, 1, False, lambda key=key: made.append(key) or
+            cache.get((key,), 1000, 1, lambda key=key: made.append(key) or
                       blob_volume("uint8", shape_zyx=(10, 10, 10)))  # fmt: skip
     assert made == [*"abcde", *"cde", *"cde"]  # a and b stay; the last used goes
 

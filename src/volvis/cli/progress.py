@@ -41,8 +41,11 @@ def progress_bar(description: str) -> Iterator[Callable[[float], None]]:
 
 
 def ensure_gradient(volume: Volume) -> None:
-    """Compute the volume's gradient (cached on it) with a progress bar."""
-    if not volume.has_gradient:
+    """Compute the volume's gradient (cached on it) with a progress bar, unless frames work it
+    out at each sample (``render.derived.live_gradients``)."""
+    from volvis.render.derived import live_gradients
+
+    if not volume.has_gradient and not live_gradients(volume):
         with progress_bar("gradient") as update:
             volume.gradient(update)
 

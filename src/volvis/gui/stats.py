@@ -9,6 +9,7 @@ import numpy as np
 
 from volvis.analysis.histograms import JointHistogram, joint_histogram
 from volvis.model.volume import Volume
+from volvis.render.derived import live_gradients
 
 #: Bins of the value histogram behind the 1-D TF editor.
 VALUE_BINS = 256
@@ -37,8 +38,10 @@ class VolumeStats:
 
 
 def compute_stats(volume: Volume, progress: Callable[[float], None] | None = None) -> VolumeStats:
-    """Both histograms of ``volume``; computes its gradient volume first (with ``progress``)."""
-    volume.gradient(progress)
+    """Both histograms of ``volume``; computes its gradient volume first (with ``progress``)
+    unless frames work it out at each sample (``render.derived.live_gradients``)."""
+    if not live_gradients(volume):
+        volume.gradient(progress)
     counts, edges = volume.histogram(VALUE_BINS)
     joint = joint_histogram(volume, VALUE_BINS, GRADIENT_BINS, gradient_quantile=1.0)
     return VolumeStats(counts=counts, edges=edges, joint=joint, gradient_max=volume.max_gradient)

@@ -78,6 +78,12 @@ LEVELS_KEY = "ome_zarr_levels"
 #: memory budget and at most this many bytes (opening stays quick).
 OVERVIEW_SHARE = 0.25
 OVERVIEW_BYTES = 256 * 1024**2
+#: Chunks smaller than this are read at most this many to an array (each costs zarr about a
+#: millisecond, present or not: a header that cuts a level into tiny chunks would hang a read).
+FINE_CHUNK_BYTES = 4096
+MAX_FINE_CHUNKS = 2048
+#: A level read whole is read in slabs of about this many bytes.
+SLAB_BYTES = 64 * 1024**2
 #: Decoded chunks kept by a reader of regions, bytes.
 CHUNK_CACHE_BYTES = 512 * 1024**2
 #: The least memory a pyramid's bricks may take, whatever the budget left.
@@ -973,7 +979,9 @@ def _read_level(
     picks: dict[str, int],
     progress: Progress,
 ) -> np.ndarray:
-    """The voxels ``[z, y, x]`` of one level, read a row of chunks at a time."""
+    """The voxels ``[z, y, x]`` of one level, read :data:`SLAB_BYTES` of whole rows of chunks
+    at a time (zarr decodes the chunks of one read in parallel; thin chunks cost a call
+    each otherwise)."""
     index = _index(path, level, axes, picks)
     dtype = np.dtype(level.array.dtype).newbyteorder("=")  # zarr says "<u2": no copy later
     nx, ny, nz = level.sizes_xyz(axes)
@@ -982,7 +990,9 @@ def _read_level(
     out = np.empty((nz, ny, nx), dtype=dtype)
     stored = _stored_order(out, axes)
     first = next(number for number, axis in enumerate(axes) if axis.kind == "space")
-    size, step = level.shape[first], chunk[first]
+    size, rows = level.shape[first], chunk[first]
+    row_bytes = max(1, out.nbytes // max(size, 1)) * rows  # a row of chunks
+    step = rows * max(1, SLAB_BYTES // row_bytes)  # whole rows of chunks, about SLAB_BYTES
     for start in range(0, size, step):
         index[first] = slice(start, min(start + step, size))
         with _zarr_problems(path, f"cannot read the array '{level.path}'"):
@@ -1004,7 +1014,16 @@ def _level_rule(path: Path, store: Any, level: _Level) -> tuple[int, ...]:
         raise VolumeReadError(
             path, f"a chunk of the array '{level.path}': {error.problem}"
         ) from None
-    store.rule = _ChunkRule(f"{level.path}/", math.prod(chunk) * dtype.itemsize, codec)
+    chunk_bytes = math.prod(chunk) * dtype.itemsize
+    count = math.prod(-(-n // c) for n, c in zip(level.shape, chunk, strict=True))
+    if chunk_bytes < FINE_CHUNK_BYTES and count > MAX_FINE_CHUNKS:
+        raise VolumeReadError(
+            path,
+            f"the array '{level.path}' is cut into {count:,} chunks of {format_bytes(chunk_bytes)}"
+            f", too fine to read in time (chunks under {format_bytes(FINE_CHUNK_BYTES)} are "
+            f"read at most {MAX_FINE_CHUNKS:,} to an array); rechunk it",
+        )
+    store.rule = _ChunkRule(f"{level.path}/", chunk_bytes, codec)
     return chunk
 
 

@@ -44,12 +44,34 @@ def available_memory_bytes() -> int | None:
     return physical_memory_bytes()
 
 
+def address_space_left_bytes() -> int | None:
+    """What the process's address-space limit (``ulimit -v``, ``RLIMIT_AS``) leaves to map
+    beyond what is mapped now (Linux); None where there is no limit or it cannot be told."""
+    try:
+        import resource
+
+        soft, _hard = resource.getrlimit(resource.RLIMIT_AS)
+        if soft == resource.RLIM_INFINITY:
+            return None
+        with open("/proc/self/status", "rb") as stream:
+            for line in stream:
+                if line.startswith(b"VmSize:"):
+                    return max(0, soft - int(line.split()[1]) * 1024)
+    except (ImportError, OSError, ValueError, IndexError):
+        pass
+    return None
+
+
 def usable_memory_bytes() -> int | None:
-    """What one array may take: the available memory less :data:`MEMORY_HEADROOM` of it (and
-    at least :data:`MEMORY_HEADROOM_MIN_BYTES`), for the rest of the program and the frames."""
+    """What one array may take: the available memory (no more than the address-space limit
+    leaves) less :data:`MEMORY_HEADROOM` of it (and at least :data:`MEMORY_HEADROOM_MIN_BYTES`),
+    for the rest of the program and the frames."""
     available = available_memory_bytes()
     if available is None:
         return None
+    left = address_space_left_bytes()
+    if left is not None:
+        available = min(available, left)
     return max(0, available - max(int(available * MEMORY_HEADROOM), MEMORY_HEADROOM_MIN_BYTES))
 
 

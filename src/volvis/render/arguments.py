@@ -25,7 +25,7 @@ from volvis.render.blocks import (
     leap_distances,
     projection_leaps,
 )
-from volvis.render.derived import derived, kernel_data, kernel_gradient
+from volvis.render.derived import derived, kernel_data, kernel_magnitudes
 from volvis.render.kernels.common import shade_of
 from volvis.render.kernels.composite import CompositeParams
 from volvis.render.kernels.isosurface import IsosurfaceParams
@@ -73,7 +73,7 @@ def magnitude_blocks(volume: Volume, shift: int) -> tuple[np.ndarray, np.ndarray
     return derived(
         volume,
         f"magnitude_blocks{shift}",
-        lambda: block_ranges(np.ascontiguousarray(kernel_gradient(volume)[..., 3]), shift),
+        lambda: block_ranges(kernel_magnitudes(volume), shift),
     )
 
 

@@ -2,19 +2,19 @@
 
 About this technique: a frame picks the pyramid level it reads
 (``pyramid_view.frame_pyramid_level``: the coarsest whose voxels are no larger than a pixel, or
-the level the pyramid's policy names).
-That level is cut by the k-d tree of ``volvis.render.distributed`` into parts of whole bricks
-small enough that several fit the pyramid's memory budget with what the renderer derives from
-them (gradient, block ranges); the cut depends on the level and the ghost width only, so the
-parts a frame reads are the ones the last frame read. Parts are visited front to back in the
-view's visibility order. A part is skipped unread when its box is outside the image, the crop
-box or a clipping plane, or when every pixel it covers is already opaque; otherwise its voxels
-and a ghost border come from the :class:`PartCache` (sub-volumes under the budget, read from
-the store on a miss) and it is cast over the pixels it covers, each ray stopping
-where the whole frame's ray stops: at opacity ``(t − α)/(1 − α)`` behind an opacity α in
-front (the exact early termination of docs/distributed.md). The partial images are merged as
-the technique's ``ModeEntry.merge`` says. A frame at level 0 equals the frame of the volume
-held whole.
+the level the pyramid's policy names). That level is cut by the k-d tree of
+``volvis.render.distributed`` into parts of whole bricks small enough that several fit the
+pyramid's memory budget with what the renderer derives from them (block ranges; gradients are
+worked out at each sample, ``sampling.LIVE_GRADIENT``); the cut depends on the level and the
+ghost width only, so the parts a frame reads are the ones the last frame read. Parts are
+visited front to back in the view's visibility order. A part is skipped unread when its box is
+outside the image, the crop box or a clipping plane, or when every pixel it covers is already
+opaque; otherwise its voxels and a ghost border come from the :class:`PartCache` (sub-volumes
+under the budget, read from the store on a miss) and it is cast over the pixels it covers, each
+ray stopping where the whole frame's ray stops: at opacity ``(t − α)/(1 − α)`` behind an
+opacity α in front (the exact early termination of docs/distributed.md). The partial images
+are merged as the technique's ``ModeEntry.merge`` says. A frame at level 0 equals the frame of
+the volume held whole.
 
 A level is sampled at the frame's step in its own voxels, and the transfer functions'
 opacities are for the finest level's voxels at every level (``arguments.opacity_steps``), so a
@@ -61,7 +61,7 @@ from volvis.render.pyramid_view import (
     part_bytes_per_voxel,
 )
 from volvis.render.rays import part_rays
-from volvis.render.registry import MODES, Merge, reads_gradient
+from volvis.render.registry import MODES, Merge
 
 #: A part holds at most this many voxels (finer parts skip more of a zoomed view).
 MAX_PART_VOXELS = 1 << 24
@@ -113,24 +113,21 @@ class PartCache:
     @property
     def held_bytes(self) -> int:
         """Bytes the cached sub-volumes take now."""
-        return sum(footprint(volume, False) for volume, _frame in self._entries.values())
+        return sum(footprint(volume) for volume, _frame in self._entries.values())
 
     def begin_frame(self) -> None:
         """A new frame begins: the sub-volumes used so far become the ones to drop first."""
         with self._lock:
             self._frame += 1
 
-    def get(
-        self, key: tuple, voxels: int, itemsize: int, gradient: bool, load: Callable[[], Volume]
-    ) -> Volume:
+    def get(self, key: tuple, voxels: int, itemsize: int, load: Callable[[], Volume]) -> Volume:
         """The sub-volume of ``key``, loaded by ``load`` on a miss; room is made first for its
-        ``voxels`` and, when ``gradient``, its gradient."""
+        ``voxels``."""
         with self._lock:
             volume = self._entries.pop(key, (None, 0))[0]
             need = voxels * (itemsize + DERIVED_SLACK_BYTES)
-            need += voxels * GRADIENT_BYTES_PER_VOXEL if gradient else 0
             if volume is not None:
-                need = max(need, footprint(volume, gradient))
+                need = max(need, footprint(volume))
             self._evict(self.budget_bytes - need)
             if volume is None:
                 volume = load()
@@ -147,17 +144,17 @@ class PartCache:
             volume, _frame = (
                 self._entries.pop(stale) if stale is not None else self._entries.popitem()[1]
             )
-            held -= footprint(volume, False)
+            held -= footprint(volume)
 
 
-def footprint(volume: Volume, gradient: bool) -> int:
+def footprint(volume: Volume) -> int:
     """Bytes of a sub-volume: its voxels, their kernel copy where the kernels widen them, the
-    derived slack and its gradient (held, or to come when ``gradient``)."""
+    derived slack and a gradient volume where one was computed."""
     voxels = volume.data.size
     total = volume.nbytes + voxels * DERIVED_SLACK_BYTES
     if kernel_dtype(volume.data.dtype) != volume.data.dtype:
         total += voxels * kernel_dtype(volume.data.dtype).itemsize
-    if gradient or volume.has_gradient:
+    if volume.has_gradient:
         total += voxels * GRADIENT_BYTES_PER_VOXEL
     return total
 
@@ -244,9 +241,8 @@ def _layer(
     if how is None:
         raise ValueError(f"{settings.mode.value} frames are not read in bricks")
     rays = level_rays(volume, settings, level)
-    gradient = reads_gradient(settings)
     itemsize = kernel_dtype(pyramid.dtype).itemsize
-    per_voxel = part_bytes_per_voxel(pyramid, gradient)
+    per_voxel = part_bytes_per_voxel(pyramid)
     ghost = ghost_voxels(settings)
     layout = part_layout(pyramid, level, ghost, per_voxel)
     grid = pyramid.levels[level]
@@ -274,7 +270,7 @@ def _layer(
         stop = np.where(alive, (threshold - front) / left_over, 0.0).astype(np.float32)
         key = (level, ghost, part.start_zyx, part.stop_zyx)
         sub = part_cache(pyramid).get(
-            key, box_voxels(part.start_zyx, part.stop_zyx), itemsize, gradient,
+            key, box_voxels(part.start_zyx, part.stop_zyx), itemsize,
             lambda part=part: store_part_volume(pyramid, level, part),
         )  # fmt: skip
         placed = part_rays(rays, part.lower_xyz, part.upper_xyz, part.offset_xyz, step)

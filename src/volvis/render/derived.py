@@ -9,6 +9,8 @@ from typing import Any
 
 import numpy as np
 
+from volvis.model.gradient import GRADIENT_BYTES_PER_VOXEL, strided_magnitudes
+from volvis.model.memory import SizeError, memory_budget_bytes
 from volvis.model.volume import Volume
 from volvis.render.sampling import GRID_DTYPES
 
@@ -70,3 +72,31 @@ def kernel_gradient(volume: Volume) -> np.ndarray:
     if min(volume.data.shape) >= 2:
         return volume.gradient()
     return derived(volume, "kernel_gradient", lambda: _widen(volume.gradient()))
+
+
+def live_gradients(volume: Volume) -> bool:
+    """Whether frames of ``volume`` work its gradient out at each sample
+    (``sampling.LIVE_GRADIENT``: the same values, no memory, about twice the time of a shaded
+    sample) instead of reading a gradient volume of 16 bytes a voxel: for the levels of a
+    pyramid, held or read in bricks, whose memory is the budget's, and for a volume whose
+    gradient volume, not yet computed, would not fit the memory budget beside it."""
+    if volume.pyramid is not None:
+        return True
+    if volume.has_gradient:
+        return False
+    try:
+        budget = memory_budget_bytes()
+    except SizeError:
+        budget = None
+    return budget is not None and volume.data.size * GRADIENT_BYTES_PER_VOXEL > (
+        budget - volume.nbytes
+    )
+
+
+def kernel_magnitudes(volume: Volume) -> np.ndarray:
+    """The gradient magnitudes ``[z, y, x]`` (float32) of the voxels as the kernels read them:
+    the gradient volume's channel where it is kept, else worked out (4 bytes a voxel, not
+    kept)."""
+    if not live_gradients(volume):
+        return np.ascontiguousarray(kernel_gradient(volume)[..., 3])
+    return strided_magnitudes(kernel_data(volume), 1)

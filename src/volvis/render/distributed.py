@@ -560,8 +560,7 @@ def _store_layer(job: _Job, volume: Volume, settings: RenderSettings) -> tuple[n
     level = min(frame_pyramid_level(volume, settings), volume.pyramid_level)
     grid = pyramid.levels[level]
     rays = level_rays(volume, settings, level)
-    placement = _store_placement(job.client, volume, level, ghost_voxels(settings), job.layout,
-                                 reads_gradient(settings))  # fmt: skip
+    placement = _store_placement(job.client, volume, level, ghost_voxels(settings), job.layout)
     job.frame.workers = len(set(placement.workers))
     shape = (settings.image.height, settings.image.width)
 
@@ -587,18 +586,18 @@ _NOTHING = ((0, 0, 0, 0), np.zeros((0, 0, 4), np.float32), 0, 0.0)
 
 
 def _store_placement(
-    client: Any, volume: Volume, level: int, ghost: int, layout: Layout, gradient: bool
+    client: Any, volume: Volume, level: int, ghost: int, layout: Layout
 ) -> _Placement:
     """The parts of pyramid level ``level`` on the client's workers (in turn), none read yet
     (:func:`_read_on_worker`): at least one a worker, and as many as keep each within
     ``bricked.PART_SHARE`` of the smallest worker memory limit."""
     workers = _workers(client)
-    key = (id(client), tuple(workers), ghost, layout, "store", level, gradient)
+    key = (id(client), tuple(workers), ghost, layout, "store", level)
     found = _placed(client, volume, workers, key)
     if found is not None:
         return found
     grid = volume.pyramid.levels[level]
-    per_voxel = part_bytes_per_voxel(volume.pyramid, gradient)
+    per_voxel = part_bytes_per_voxel(volume.pyramid)
     limit = _smallest_memory_limit(client)
     count = max(layout.parts or len(workers), math.ceil(grid.voxels * per_voxel /
                                                         (PART_SHARE * limit)))  # fmt: skip

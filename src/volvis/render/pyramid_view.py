@@ -8,7 +8,6 @@ import math
 
 import numpy as np
 
-from volvis.model.gradient import GRADIENT_BYTES_PER_VOXEL
 from volvis.model.pyramid import Pyramid, PyramidLevel
 from volvis.model.settings import RenderSettings
 from volvis.model.volume import Volume
@@ -135,11 +134,10 @@ def _on_screen(ray, corners: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None
     return columns, rows
 
 
-def part_bytes_per_voxel(pyramid: Pyramid, gradient: bool) -> int:
-    """Bytes a voxel of a part takes: as the kernels read it, the derived slack and, where the
-    frame reads it, its gradient."""
-    itemsize = kernel_dtype(pyramid.dtype).itemsize
-    return itemsize + DERIVED_SLACK_BYTES + (GRADIENT_BYTES_PER_VOXEL if gradient else 0)
+def part_bytes_per_voxel(pyramid: Pyramid) -> int:
+    """Bytes a voxel of a part takes: as the kernels read it and the derived slack (a pyramid's
+    gradients are worked out at each sample: ``derived.live_gradients``)."""
+    return kernel_dtype(pyramid.dtype).itemsize + DERIVED_SLACK_BYTES
 
 
 def box_voxels(start_zyx: tuple[int, ...], stop_zyx: tuple[int, ...]) -> int:

@@ -18,11 +18,12 @@ from volvis.model.settings import RenderMode, RenderSettings
 from volvis.model.volume import Volume
 from volvis.render import arguments
 from volvis.render.cut import frame_parts
-from volvis.render.derived import kernel_gradient
+from volvis.render.derived import kernel_gradient, live_gradients
 from volvis.render.kernels.composite import composite_kernel
 from volvis.render.kernels.isosurface import isosurface_kernel
 from volvis.render.kernels.projection import maximum_kernel, mean_kernel, minimum_kernel
 from volvis.render.kernels.slicer import slice_kernel
+from volvis.render.sampling import LIVE_GRADIENT
 
 
 class Merge(StrEnum):
@@ -121,10 +122,13 @@ class ModeEntry:
         )
 
     def gradient_of(self, volume: Volume, settings: RenderSettings) -> np.ndarray:
-        """The flat gradient volume the kernel reads, or ``NO_GRADIENT``."""
-        if self.reads_gradient(settings):
-            return kernel_gradient(volume).reshape(-1)
-        return NO_GRADIENT
+        """The flat gradient volume the kernel reads, ``LIVE_GRADIENT`` where the kernel works
+        it out (``derived.live_gradients``), or ``NO_GRADIENT``."""
+        if not self.reads_gradient(settings):
+            return NO_GRADIENT
+        if live_gradients(volume):
+            return LIVE_GRADIENT
+        return kernel_gradient(volume).reshape(-1)
 
 
 _GREY = frozenset({"sampling", "window"})

@@ -388,17 +388,24 @@ def _interpolate(flat, i, sx, sy, sz, a, b, c):  # pragma: no cover - compiled
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def trilinear_gradient(grad, grid, x, y, z):  # pragma: no cover - compiled
     """Interpolated ``(gx, gy, gz, |g|)`` of the flat gradient volume (``[z, y, x, 4]`` in C
-    order) of the grid's shape, at index position (x, y, z)."""
+    order) of the grid's shape, at index position (x, y, z); of the voxels' central differences
+    worked out here where ``grad`` is empty (:data:`LIVE_GRADIENT`)."""
     x0, a = cell(x, grid.nx)
     y0, b = cell(y, grid.ny)
     z0, c = cell(z, grid.nz)
+    if grad.size == 0:
+        return live_gradient(grid, x0, y0, z0, a, b, c)
     gx, gy, gz = gradient_cell(grad, grid, x0, y0, z0, a, b, c)
     return gx, gy, gz, channel_cell(grad, 3, grid, x0, y0, z0, a, b, c)
 
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def gradient_cell(grad, grid, x0, y0, z0, a, b, c):  # pragma: no cover - compiled
-    """Interpolated ``(gx, gy, gz)`` in the cell with lower corner (x0, y0, z0) at (a, b, c)."""
+    """Interpolated ``(gx, gy, gz)`` in the cell with lower corner (x0, y0, z0) at (a, b, c)
+    (worked out here where ``grad`` is empty)."""
+    if grad.size == 0:
+        gx, gy, gz, _magnitude = live_gradient(grid, x0, y0, z0, a, b, c)
+        return gx, gy, gz
     return (
         channel_cell(grad, 0, grid, x0, y0, z0, a, b, c),
         channel_cell(grad, 1, grid, x0, y0, z0, a, b, c),
@@ -408,9 +415,90 @@ def gradient_cell(grad, grid, x0, y0, z0, a, b, c):  # pragma: no cover - compil
 
 @numba.njit(inline="always", cache=True, fastmath=FASTMATH)
 def channel_cell(grad, ch, grid, x0, y0, z0, a, b, c):  # pragma: no cover - compiled
-    """Trilinear value of channel ``ch`` of the flat gradient volume in one cell."""
+    """Trilinear value of channel ``ch`` of the flat gradient volume in one cell (worked out
+    here where ``grad`` is empty)."""
+    if grad.size == 0:
+        return live_gradient(grid, x0, y0, z0, a, b, c)[ch]
     index, sy, sz = _corner(grid, x0, y0, z0, 4)
     return _interpolate(grad, index + np.uint64(ch), np.uint64(4), sy, sz, a, b, c)
+
+
+#: The flat gradient that asks the kernels to work the gradient out from the voxels at each
+#: sample (``registry.ModeEntry.gradient_of``): the central differences of the cell's eight
+#: corners, rounded to float32 as the gradient volume stores them, interpolated the same way.
+LIVE_GRADIENT = np.zeros(0, dtype=np.float32)
+LIVE_GRADIENT.flags.writeable = False
+
+
+@numba.njit(cache=True, fastmath=FASTMATH)
+def live_gradient(grid, x0, y0, z0, a, b, c):  # pragma: no cover - compiled
+    """``(gx, gy, gz, |g|)`` interpolated in the cell with lower corner (x0, y0, z0) at
+    (a, b, c) from its corners' central differences (see :data:`LIVE_GRADIENT`)."""
+    kind, raw = grid.kind, grid.raw
+    if kind == 0:
+        return _live_cell((raw, np.uint8(0)), grid, x0, y0, z0, a, b, c)
+    if kind == 1:
+        return _live_cell((raw, np.int16(0)), grid, x0, y0, z0, a, b, c)
+    if kind == 2:
+        return _live_cell((raw, np.uint16(0)), grid, x0, y0, z0, a, b, c)
+    if kind == 3:
+        return _live_cell((raw, np.float32(0)), grid, x0, y0, z0, a, b, c)
+    return _live_cell((raw, np.float64(0)), grid, x0, y0, z0, a, b, c)
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def _live_cell(voxels, grid, x0, y0, z0, a, b, c):  # pragma: no cover - compiled
+    g000 = _live_corner(voxels, grid, x0, y0, z0)
+    g100 = _live_corner(voxels, grid, x0 + 1, y0, z0)
+    g010 = _live_corner(voxels, grid, x0, y0 + 1, z0)
+    g110 = _live_corner(voxels, grid, x0 + 1, y0 + 1, z0)
+    g001 = _live_corner(voxels, grid, x0, y0, z0 + 1)
+    g101 = _live_corner(voxels, grid, x0 + 1, y0, z0 + 1)
+    g011 = _live_corner(voxels, grid, x0, y0 + 1, z0 + 1)
+    g111 = _live_corner(voxels, grid, x0 + 1, y0 + 1, z0 + 1)
+    return (
+        _lerp8(g000[0], g100[0], g010[0], g110[0], g001[0], g101[0], g011[0], g111[0], a, b, c),
+        _lerp8(g000[1], g100[1], g010[1], g110[1], g001[1], g101[1], g011[1], g111[1], a, b, c),
+        _lerp8(g000[2], g100[2], g010[2], g110[2], g001[2], g101[2], g011[2], g111[2], a, b, c),
+        _lerp8(g000[3], g100[3], g010[3], g110[3], g001[3], g101[3], g011[3], g111[3], a, b, c),
+    )
+
+
+@numba.njit(inline="always", cache=True)
+def _live_corner(voxels, grid, x, y, z):  # pragma: no cover - compiled
+    """``(gx, gy, gz, |g|)`` of voxel (x, y, z) as ``model.gradient`` stores it: central
+    differences (one-sided at a face), float64 rounded to float32."""
+    nx, ny, nz = grid.nx, grid.ny, grid.nz
+    row = (z * ny + y) * nx
+    x_lo, x_hi = max(x - 1, 0), min(x + 1, nx - 1)
+    y_lo, y_hi = max(y - 1, 0), min(y + 1, ny - 1)
+    z_lo, z_hi = max(z - 1, 0), min(z + 1, nz - 1)
+    gx = _difference(voxels, row + x_lo, row + x_hi, x_hi - x_lo)
+    gy = _difference(voxels, (z * ny + y_lo) * nx + x, (z * ny + y_hi) * nx + x, y_hi - y_lo)
+    gz = _difference(voxels, (z_lo * ny + y) * nx + x, (z_hi * ny + y) * nx + x, z_hi - z_lo)
+    magnitude = np.sqrt(gx * gx + gy * gy + gz * gz)
+    return np.float32(gx), np.float32(gy), np.float32(gz), np.float32(magnitude)
+
+
+@numba.njit(inline="always", cache=True)
+def _difference(voxels, low, high, span):  # pragma: no cover - compiled
+    """``(v[high] − v[low]) / span`` (0 where the axis has one voxel), float64."""
+    if span == 0:
+        return 0.0
+    weight = 0.5 if span == 2 else 1.0
+    return weight * (voxel(voxels, np.uint64(high)) - voxel(voxels, np.uint64(low)))
+
+
+@numba.njit(inline="always", cache=True, fastmath=FASTMATH)
+def _lerp8(v000, v100, v010, v110, v001, v101, v011, v111, a, b, c):  # pragma: no cover
+    """Trilinear interpolation of eight corner values, in ``_interpolate``'s order."""
+    c00 = np.float64(v000) + a * (np.float64(v100) - np.float64(v000))
+    c10 = np.float64(v010) + a * (np.float64(v110) - np.float64(v010))
+    c01 = np.float64(v001) + a * (np.float64(v101) - np.float64(v001))
+    c11 = np.float64(v011) + a * (np.float64(v111) - np.float64(v011))
+    c0 = c00 + b * (c10 - c00)
+    c1 = c01 + b * (c11 - c01)
+    return c0 + c * (c1 - c0)
 
 
 @intrinsic
@@ -451,7 +539,8 @@ def prefetch_cell(grid, grad, x, y, z):  # pragma: no cover - compiled
     index, sy, sz = _corner(grid, x0, y0, z0, 1)
     size = np.uint64(grid.itemsize)
     _prefetch_rows(grid.raw, (index * size, sy * size, sz * size))
-    _prefetch_rows(grad, _corner(grid, x0, y0, z0, 4))
+    if grad.size != 0:
+        _prefetch_rows(grad, _corner(grid, x0, y0, z0, 4))
 
 
 @numba.njit(inline="always", cache=True)
