@@ -70,4 +70,4 @@ def test_the_committed_readme_shows_the_committed_results(bench, report):
     assert bench.with_results(readme, report) == readme, (
         "run `python benchmarks/render_vs_vtk.py --update-readme`"
     )
-    assert len(readme.splitlines()) < 215  # six volumes × six modes, then each benchmark's table
+    assert len(readme.splitlines()) < 200  # six volumes × six modes in the first table

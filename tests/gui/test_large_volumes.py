@@ -78,3 +78,13 @@ def test_the_histogram_says_which_level_it_counts(qtbot, window, tmp_path):
     level = _open_store(qtbot, window, tmp_path).pyramid_level
     note = window.tf1d_editor.level_note
     assert note.isVisibleTo(window) and note.text().startswith(f"of level {level} (")
+
+
+def test_a_budget_given_on_the_command_line_is_shown_and_wins(qtbot, preferences, answers):
+    preferences.setValue("memory_budget", "300MB")
+    MEMORY_BUDGET_BYTES.set(20_000_000)  # volvis gui --memory-budget 20MB
+    main = MainWindow(preferences)
+    qtbot.addWidget(main)
+    assert MEMORY_BUDGET_BYTES.get() == 20_000_000
+    assert main.renderer_panel.memory_field.text() == "20000000"
+    main.close()

@@ -414,10 +414,13 @@ class MainWindow(QMainWindow):
         target_ms = int(self.preferences.value("frame_budget_ms", TARGET_FRAME_MS))
         self.scheduler.budget.target_ms = target_ms
         self.renderer_panel.set_frame_budget(target_ms)
-        if MEMORY_BUDGET_BYTES.get() is None:  # `volvis gui --memory-budget` comes first
+        given = MEMORY_BUDGET_BYTES.get()  # `volvis gui --memory-budget` comes first
+        if given is None:
             budget = str(self.preferences.value("memory_budget", ""))
             self.renderer_panel.set_memory_budget(budget)
             self._set_memory_budget(budget, quiet=True)
+        else:
+            self.renderer_panel.set_memory_budget(str(given))
         address = str(self.preferences.value("scheduler_address", ""))
         self.renderer_panel.set_scheduler(address)
         self.cluster.connect_to(address)

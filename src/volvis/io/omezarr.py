@@ -1021,7 +1021,8 @@ def _level_rule(path: Path, store: Any, level: _Level) -> tuple[int, ...]:
             path,
             f"the array '{level.path}' is cut into {count:,} chunks of {format_bytes(chunk_bytes)}"
             f", too fine to read in time (chunks under {format_bytes(FINE_CHUNK_BYTES)} are "
-            f"read at most {MAX_FINE_CHUNKS:,} to an array); rechunk it",
+            f"read at most {MAX_FINE_CHUNKS:,} to an array); write it again with chunks of "
+            "64³ voxels or more (zarr, ome-zarr)",
         )
     store.rule = _ChunkRule(f"{level.path}/", chunk_bytes, codec)
     return chunk

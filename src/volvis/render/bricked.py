@@ -55,7 +55,7 @@ from volvis.render.pyramid_view import (
     DERIVED_SLACK_BYTES,
     PART_SHARE,
     box_voxels,
-    covered,
+    covered_windows,
     lay_held_caps,
     level_rays,
     part_bytes_per_voxel,
@@ -253,11 +253,12 @@ def _layer(
     out = np.zeros((*shape, 4), np.float32)
     partials, samples = [], 0
     order = visibility_order(layout.tree, rays)
+    boxes = [(part.lower_xyz, part.upper_xyz) for part in layout.parts]
+    windows = covered_windows(rays, boxes, grid.shape_zyx, shape)
     for done, index in enumerate(order):
         if cancel is not None and cancel():
             raise RenderCancelled("render cancelled")
-        part = layout.parts[index]
-        window = covered(rays, (part.lower_xyz, part.upper_xyz), grid.shape_zyx, shape)
+        part, window = layout.parts[index], windows[index]
         if window is not None:
             top, bottom, left, right = window
             front = out[top:bottom, left:right, 3].astype(np.float64)

@@ -54,7 +54,7 @@ from volvis.render.kernels.layers import lay_over
 from volvis.render.pyramid_view import (
     PART_SHARE,
     box_voxels,
-    covered,
+    covered_windows,
     frame_pyramid_level,
     lay_held_caps,
     level_rays,
@@ -564,14 +564,11 @@ def _store_layer(job: _Job, volume: Volume, settings: RenderSettings) -> tuple[n
     job.frame.workers = len(set(placement.workers))
     shape = (settings.image.height, settings.image.width)
 
+    boxes = [(part.lower_xyz, part.upper_xyz) for part in placement.parts]
+    windows = covered_windows(rays, boxes, grid.shape_zyx, shape)
+
     def cast(rays_of: list[np.ndarray], crossings: dict[int, Crossing | None]) -> dict:
-        parts = placement.parts
-        seen = {
-            index: crossing
-            for index, crossing in crossings.items()
-            if covered(rays, (parts[index].lower_xyz, parts[index].upper_xyz), grid.shape_zyx,
-                       shape) is not None
-        }  # fmt: skip
+        seen = {index: crossing for index, crossing in crossings.items() if windows[index]}
         for index in seen:
             _read_on_worker(job.client, placement, pyramid, level, index)
         results = _cast_parts(job, placement, settings, rays_of, seen) if seen else {}

@@ -5,6 +5,7 @@ and the pixels each box of the level covers (for ``volvis.render.bricked`` and t
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -78,60 +79,78 @@ def covered(
     shape_zyx: tuple[int, ...],
     image_hw: tuple[int, int],
 ) -> tuple[int, int, int, int] | None:
-    """The rows and columns ``(top, bottom, left, right)`` of the pixels whose rays (a
-    ``RAYS`` array) can take a sample in the index-space ``box`` (lower and upper corners,
-    ±inf on the faces of a grid of ``shape_zyx``): the screen box of its samples, a pixel wider
+    """:func:`covered_windows` of one index-space ``box`` (lower and upper corners)."""
+    return covered_windows(rays, [box], shape_zyx, image_hw)[0]
+
+
+def covered_windows(
+    rays: np.ndarray,
+    boxes: Sequence[tuple[tuple[float, ...], tuple[float, ...]]],
+    shape_zyx: tuple[int, ...],
+    image_hw: tuple[int, int],
+) -> list[tuple[int, int, int, int] | None]:
+    """For each index-space box (lower and upper corners, ±inf on the faces of a grid of
+    ``shape_zyx``), the rows and columns ``(top, bottom, left, right)`` of the pixels whose rays
+    (a ``RAYS`` array) can take a sample in it: the screen box of its samples, a pixel wider
     each way; None where there are none (the box is outside the image, the crop box or a
-    clipping plane)."""
+    clipping plane). All boxes at once: a level has a thousand parts."""
     ray = rays[0]
-    lower = np.maximum(_finite(box[0], -1.0), np.array(ray["box_lower"].tolist()))
-    upper = np.minimum(
-        _finite(box[1], np.asarray(shape_zyx[::-1], float)), np.array(ray["box_upper"].tolist())
-    )
-    if np.any(lower > upper):
-        return None
-    sides = zip(lower - 1.0, upper + 1.0, strict=True)
-    corners = np.array(np.meshgrid(*sides, indexing="ij")).reshape(3, -1).T
-    for a, b, c, d in ray["planes"][: int(ray["plane_count"])]:
-        if np.all(corners @ np.array([a, b, c]) + d < 0.0):
-            return None
-    columns_rows = _on_screen(ray, corners)
+    bounds = np.asarray(boxes, dtype=np.float64)  # (N, 2, 3)
+    lower = np.maximum(_finite(bounds[:, 0], -1.0), np.array(ray["box_lower"].tolist()))
+    grid_upper = np.asarray(shape_zyx[::-1], float)
+    upper = np.minimum(_finite(bounds[:, 1], grid_upper), np.array(ray["box_upper"].tolist()))
+    empty = np.any(lower > upper, axis=1)
+    pick = np.array(np.meshgrid(*([[0, 1]] * 3), indexing="ij")).reshape(3, -1).T  # (8, 3)
+    corners = np.where(pick[None], (upper + 1.0)[:, None], (lower - 1.0)[:, None])  # (N, 8, 3)
+    planes = ray["planes"][: int(ray["plane_count"])]
+    if len(planes):
+        side = corners @ planes[:, :3].T + planes[:, 3]  # (N, 8, P)
+        empty |= np.any(np.all(side < 0.0, axis=1), axis=1)
+    columns, rows, behind = _on_screen(ray, corners)
     height, width = image_hw
-    if columns_rows is None:
-        return (0, height, 0, width)
-    columns, rows = columns_rows
-    left, right = max(0, math.floor(columns.min()) - 1), min(width, math.ceil(columns.max()) + 2)
-    top, bottom = max(0, math.floor(rows.min()) - 1), min(height, math.ceil(rows.max()) + 2)
-    return (top, bottom, left, right) if left < right and top < bottom else None
+    left = np.maximum(0, np.floor(columns.min(axis=1)) - 1)
+    right = np.minimum(width, np.ceil(columns.max(axis=1)) + 2)
+    top = np.maximum(0, np.floor(rows.min(axis=1)) - 1)
+    bottom = np.minimum(height, np.ceil(rows.max(axis=1)) + 2)
+    windows: list[tuple[int, int, int, int] | None] = []
+    for n in range(len(bounds)):
+        if empty[n]:
+            windows.append(None)
+        elif behind[n]:
+            windows.append((0, height, 0, width))
+        elif left[n] < right[n] and top[n] < bottom[n]:
+            windows.append((int(top[n]), int(bottom[n]), int(left[n]), int(right[n])))
+        else:
+            windows.append(None)
+    return windows
 
 
-def _finite(bound: tuple[float, ...], instead) -> np.ndarray:
-    """A part's box side with its infinite faces (the volume's faces) at ``instead``."""
-    values = np.asarray(bound, dtype=np.float64)
-    return np.where(np.isfinite(values), values, instead)
+def _finite(bound: np.ndarray, instead) -> np.ndarray:
+    """Box sides with their infinite faces (the volume's faces) at ``instead``."""
+    return np.where(np.isfinite(bound), bound, instead)
 
 
-def _on_screen(ray, corners: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-    """The column and row each index-space corner projects to (None: a corner is at or behind
-    a perspective eye, so the whole image may see the box)."""
+def _on_screen(ray, corners: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The column and row each index-space corner (``(N, 8, 3)``) projects to, and per box
+    whether a corner is at or behind a perspective eye (the whole image may see it)."""
     world = (corners - np.array(ray["centre_index"].tolist())) / np.array(
         ray["inverse_spacing"].tolist()
     )
-    origin = np.array(ray["origin"].tolist())
+    offset = world - np.array(ray["origin"].tolist())
     per_column = np.array(ray["origin_per_column"].tolist())
     per_row = np.array(ray["origin_per_row"].tolist())
-    offset = world - origin
+    behind = np.zeros(len(corners), bool)
     if math.isfinite(float(ray["t_min"])):
-        view = np.array(ray["view_direction"].tolist())
-        depth = offset @ view
-        if np.any(depth <= 1e-9 * (1.0 + np.abs(offset).max())):
-            return None
-        offset = offset / depth[:, None] - np.array(ray["direction"].tolist())
+        depth = offset @ np.array(ray["view_direction"].tolist())
+        near = 1e-9 * (1.0 + np.abs(offset).max(axis=(1, 2)))
+        behind = np.any(depth <= near[:, None], axis=1)
+        depth = np.where(depth <= near[:, None], 1.0, depth)  # those boxes see the whole image
+        offset = offset / depth[..., None] - np.array(ray["direction"].tolist())
         per_column = np.array(ray["direction_per_column"].tolist())
         per_row = np.array(ray["direction_per_row"].tolist())
     columns = offset @ per_column / (per_column @ per_column)
     rows = offset @ per_row / (per_row @ per_row)
-    return columns, rows
+    return columns, rows, behind
 
 
 def part_bytes_per_voxel(pyramid: Pyramid) -> int:

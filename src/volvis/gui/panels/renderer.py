@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from PySide6.QtCore import QSignalBlocker, Qt, Signal
+from PySide6.QtCore import QSignalBlocker, Qt, Signal, SignalInstance
 from PySide6.QtWidgets import (
     QCheckBox,
     QComboBox,
@@ -178,28 +178,20 @@ class RendererPanel(QWidget):
         form.addRow("Interactive factor k", self.factor_field)
         form.addRow("Idle delay", self.idle_field)
         form.addRow("Frame time", self.budget_field)
-        self.scheduler_field = QLineEdit()
-        self.scheduler_field.setPlaceholderText("this machine")
-        self.scheduler_field.setClearButtonEnabled(True)
-        self.scheduler_field.setToolTip(
+        self.scheduler_field = text_field(
+            "this machine",
             "Empty: frames are cast here. tcp://HOST:PORT of a Dask scheduler: full frames are "
             "cast on its workers, a sub-volume each (sort-last); frames while you drag stay "
-            "here. Needs dask.distributed (pip install 'volvis[cluster]')."
-        )
-        self.scheduler_field.editingFinished.connect(
-            lambda: self.scheduler_changed.emit(self.scheduler_field.text().strip())
+            "here. Needs dask.distributed (pip install 'volvis[cluster]').",
+            self.scheduler_changed,
         )
         form.addRow("Render on", self.scheduler_field)
-        self.memory_field = QLineEdit()
-        self.memory_field.setPlaceholderText(f"default: {default_budget_text()}")
-        self.memory_field.setClearButtonEnabled(True)
-        self.memory_field.setToolTip(
+        self.memory_field = text_field(
+            f"default: {default_budget_text()}",
             "Memory the voxels of a volume opened from now on may take, e.g. 4GiB, 512MB or 25% "
             "(of this machine's memory). An OME-Zarr level larger than that is not read whole: "
-            "a coarse level is held for an overview and full frames read the bricks they need."
-        )
-        self.memory_field.editingFinished.connect(
-            lambda: self.memory_budget_changed.emit(self.memory_field.text().strip())
+            "a coarse level is held for an overview and full frames read the bricks they need.",
+            self.memory_budget_changed,
         )
         form.addRow("Memory for volumes", self.memory_field)
 
@@ -392,3 +384,13 @@ def default_budget_text() -> str:
         if physical is None
         else f"{share} ({physical * MEMORY_BUDGET_FRACTION / 2**30:.1f} GiB)"
     )
+
+
+def text_field(placeholder: str, tooltip: str, finished: SignalInstance) -> QLineEdit:
+    """A clearable line edit that emits ``finished`` with its stripped text when edited."""
+    field = QLineEdit()
+    field.setPlaceholderText(placeholder)
+    field.setClearButtonEnabled(True)
+    field.setToolTip(tooltip)
+    field.editingFinished.connect(lambda: finished.emit(field.text().strip()))
+    return field
