@@ -223,3 +223,15 @@ def test_a_mapped_file_s_pages_are_let_go_once_read_and_written(tmp_path):
     size = volume.nbytes  # 32 MiB
     assert read - start < size / 4, f"reading kept {(read - start) / 2**20:.0f} MiB resident"
     assert written - read < size / 4, f"writing kept {(written - read) / 2**20:.0f} MiB resident"
+
+
+def test_a_converted_scan_keeps_which_way_the_patient_lies(volvis, tmp_path):
+    data = np.random.default_rng(7).integers(0, 4000, size=(12, 40, 48)).astype(np.uint16)
+    series = _write_dicom_series(tmp_path / "series", data)
+    assert volvis("convert", series, tmp_path / "scan.ome.zarr").code == 0
+    original, converted = read_volume(series), read_volume(tmp_path / "scan.ome.zarr")
+    assert original.patient_axes is not None
+    np.testing.assert_array_equal(converted.patient_axes, original.patient_axes)
+    group = zarr.open_group(tmp_path / "scan.ome.zarr", mode="r+")
+    group.attrs["volvis"] = {"patient_axes": [[1, 0], [0, 1]]}  # not three rows of three
+    assert read_volume(tmp_path / "scan.ome.zarr").patient_axes is None

@@ -64,6 +64,7 @@ from volvis.io.errors import DataOutsideFolder, VolumeReadError, VolumeReadWarni
 from volvis.io.registry import Format
 from volvis.model.memory import MEMORY_BUDGET_ENV, SizeError, memory_budget_bytes
 from volvis.model.pyramid import Pyramid, PyramidLevel
+from volvis.model.volume import PATIENT_AXES
 
 #: The shorter side, in pixels, of the image a volume read in this context is drawn on whole
 #: (the command line sets it from the image size and zoom): the automatic level is then the
@@ -177,7 +178,8 @@ def read_omezarr(
         data=data,
         spacing=spacing,
         origin=origin,
-        metadata=_metadata(axes, levels, chosen, reason, image.picks, image.zarr_format, unit),
+        metadata=_metadata(axes, levels, chosen, reason, image.picks, image.zarr_format, unit)
+        | _patient_axes(image.attributes),
         chosen_options=pinned if bricked else {"level": chosen},
         pyramid=pyramid,
         pyramid_level=chosen,
@@ -1102,6 +1104,20 @@ def _metadata(
     if unit is not None:
         metadata["spacing_unit"] = unit
     return metadata
+
+
+def _patient_axes(attributes: dict[str, Any]) -> dict[str, Any]:
+    """``{PATIENT_AXES: rows}`` where ``volvis convert`` recorded the patient's axes (three
+    rows of three finite numbers), else nothing."""
+    recorded = attributes.get("volvis")
+    rows = recorded.get("patient_axes") if isinstance(recorded, dict) else None
+    try:
+        axes = np.asarray(rows, dtype=np.float64)
+    except (TypeError, ValueError):
+        return {}
+    if axes.shape != (3, 3) or not np.all(np.isfinite(axes)):
+        return {}
+    return {PATIENT_AXES: axes.tolist()}
 
 
 def _holds_image(folder: Path) -> bool:

@@ -34,6 +34,8 @@ from volvis.model.volume import Volume
 CHUNK_VOXELS = 64
 #: Threads that read, halve, compress and write chunks (zarr's codecs release the GIL).
 WRITE_THREADS = 2
+#: The group attribute of what volvis keeps beside NGFF's metadata (the patient's axes).
+VOLVIS_KEY = "volvis"
 #: NGFF unit names of the spacing units the readers give (``Volume.length_unit``).
 NGFF_UNITS = {"mm": "millimeter", "µm": "micrometer", "nm": "nanometer", "cm": "centimeter"}
 
@@ -137,6 +139,9 @@ def _write_levels(
         "multiscales": [_multiscale(volume, len(shapes))],
         "omero": _omero(volume.name, float(low), float(high)),
     }
+    axes = volume.patient_axes
+    if axes is not None:  # which way the patient lies: the opening view stands them up
+        group.attrs[VOLVIS_KEY] = {"patient_axes": axes.tolist()}
 
 
 def _on_threads(task: Callable[[Any], _T], items: Iterator[Any]) -> Iterator[_T]:
